@@ -1,0 +1,17 @@
+"""The `stlc` command line: argument parsing, files and exit codes; no domain logic here."""
+
+from __future__ import annotations
+
+import click
+
+from stlc import __version__
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="stlc")
+def main() -> None:
+    """stlc: compile Signal Temporal Logic grid-code specs into verified control schedules."""
+
+
+# Each command lives in its own module and registers itself on `main`.
+

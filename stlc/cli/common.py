@@ -1,0 +1,57 @@
+"""What every command shares: consoles, `--set` parsing, and turning errors into exit codes."""
+
+from __future__ import annotations
+
+import functools
+import sys
+from typing import Any, Callable, TypeVar
+
+import click
+from rich.console import Console
+
+from stlc.errors import StlcError
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+# Results go to stdout, diagnostics and progress to stderr.
+out = Console(highlight=False, soft_wrap=False)
+err = Console(stderr=True, highlight=False)
+
+
+def guarded(fn: F) -> F:
+    """Print an StlcError as its diagnostic (no traceback) and exit with its code."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return fn(*args, **kwargs)
+        except StlcError as exc:
+            click.echo(str(exc), err=True)
+            sys.exit(exc.exit_code)
+        except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
+            click.echo(f"{exc.filename}: error: {exc.strerror}", err=True)
+            sys.exit(2)
+
+    return wrapper  # type: ignore[return-value]
+
+
+def split_sets(values: tuple[str, ...]) -> tuple[dict[str, str], dict[str, str]]:
+    """Split `--set NAME=VALUE` options into spec params (no dot) and plant keys (dotted)."""
+    params: dict[str, str] = {}
+    keys: dict[str, str] = {}
+    for item in values:
+        name, eq, value = item.partition("=")
+        name = name.strip()
+        if not eq or not name:
+            raise click.BadParameter(f"expected NAME=VALUE, got {item!r}", param_hint="--set")
+        (keys if "." in name else params)[name] = value.strip()
+    return params, keys
+
+
+set_option = click.option(
+    "--set",
+    "sets",
+    multiple=True,
+    metavar="NAME=VALUE",
+    help="Override a spec param (NAME=VALUE) or a plant key (dotted.key=VALUE). Repeatable.",
+)

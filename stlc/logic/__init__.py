@@ -1,0 +1,30 @@
+"""Core logic IR: discrete-time STL in negation normal form, the contract shared by the
+compiler (encode) and the monitor. Neither imports the other; both import this."""
+
+from stlc.logic.formula import (
+    Always,
+    And,
+    Const,
+    CoreSpec,
+    Eventually,
+    Formula,
+    Historically,
+    Once,
+    Or,
+    Pred,
+    Release,
+    Requirement,
+    Since,
+    Trigger,
+    children,
+    horizon,
+    negate,
+    signals_of,
+    subformulas,
+)
+
+__all__ = [
+    "Always", "And", "Const", "CoreSpec", "Eventually", "Formula", "Historically", "Once", "Or",
+    "Pred", "Release", "Requirement", "Since", "Trigger", "children", "horizon", "negate",
+    "signals_of", "subformulas",
+]

@@ -1,0 +1,239 @@
+"""Discrete-time STL in negation normal form (NNF) with integer step intervals.
+
+Semantics (docs/semantics.md is the full statement), on a trace y(0..N-1):
+
+* ``Pred(terms, const)``: rho(k) = sum(c * y_s(k) for s, c in terms) + const; holds iff rho >= 0.
+* ``Const(True)`` is +inf, ``Const(False)`` is -inf.
+* ``And``/``Or``: min/max over the arguments.
+* Future windows ``[lo, hi]`` at k cover k+lo .. min(k+hi, N-1); ``hi=None`` means "to the
+  end of the trace". Past windows cover max(k-hi, 0) .. k-lo; ``hi=None`` means "from 0".
+* ``Always``/``Historically``: min over the window (+inf if empty);
+  ``Eventually``/``Once``: max over the window (-inf if empty).
+* ``Until(lo, hi, left, right)``: max over k' in the window of
+  min(rho_right(k'), min(rho_left(j) for j in k..k')).
+* ``Release`` is the dual of ``Until``: min over k' of max(rho_right(k'), max(rho_left(j), j in k..k')),
+  so that rho(not (a U b)) = rho((not a) R (not b)).
+* ``Since`` / ``Trigger`` are the past mirror images of ``Until`` / ``Release`` (j in k'..k).
+
+Nodes are frozen and hashable; the span (where in the spec the node came from) is carried
+along but ignored by equality, so the encoder can memoise on (formula, k).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Iterator, Union
+
+from stlc.source import Span
+
+
+@dataclass(frozen=True, slots=True)
+class _Node:
+    span: Span | None = field(default=None, compare=False, repr=False, kw_only=True)
+
+
+@dataclass(frozen=True, slots=True)
+class Pred(_Node):
+    """Affine predicate sum(c_i * y_i) + const >= 0 (strict and non-strict share it)."""
+
+    terms: tuple[tuple[str, float], ...]
+    const: float
+
+    def __post_init__(self) -> None:
+        if not all(math.isfinite(c) for _, c in self.terms) or not math.isfinite(self.const):
+            raise ValueError("predicate coefficients must be finite")
+
+
+@dataclass(frozen=True, slots=True)
+class Const(_Node):
+    value: bool
+
+
+@dataclass(frozen=True, slots=True)
+class And(_Node):
+    args: tuple["Formula", ...]
+
+
+@dataclass(frozen=True, slots=True)
+class Or(_Node):
+    args: tuple["Formula", ...]
+
+
+@dataclass(frozen=True, slots=True)
+class _Unary(_Node):
+    lo: int
+    hi: int | None
+    arg: "Formula"
+
+    def __post_init__(self) -> None:
+        if self.lo < 0 or (self.hi is not None and self.hi < self.lo):
+            raise ValueError(f"bad interval [{self.lo}, {self.hi}]")
+
+
+@dataclass(frozen=True, slots=True)
+class _Binary(_Node):
+    lo: int
+    hi: int | None
+    left: "Formula"
+    right: "Formula"
+
+    def __post_init__(self) -> None:
+        if self.lo < 0 or (self.hi is not None and self.hi < self.lo):
+            raise ValueError(f"bad interval [{self.lo}, {self.hi}]")
+
+
+@dataclass(frozen=True, slots=True)
+class Always(_Unary):
+    pass
+
+
+@dataclass(frozen=True, slots=True)
+class Eventually(_Unary):
+    pass
+
+
+@dataclass(frozen=True, slots=True)
+class Historically(_Unary):
+    pass
+
+
+@dataclass(frozen=True, slots=True)
+class Once(_Unary):
+    pass
+
+
+@dataclass(frozen=True, slots=True)
+class Until(_Binary):
+    pass
+
+
+@dataclass(frozen=True, slots=True)
+class Release(_Binary):
+    pass
+
+
+@dataclass(frozen=True, slots=True)
+class Since(_Binary):
+    pass
+
+
+@dataclass(frozen=True, slots=True)
+class Trigger(_Binary):
+    pass
+
+
+Formula = Union[Pred, Const, And, Or, Always, Eventually, Historically, Once, Until, Release, Since, Trigger]
+
+FUTURE = (Always, Eventually, Until, Release)
+PAST = (Historically, Once, Since, Trigger)
+
+
+@dataclass(frozen=True, slots=True)
+class Requirement:
+    """A named top-level formula; it must hold at k = 0."""
+
+    name: str
+    formula: Formula
+    span: Span | None = field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True, slots=True)
+class CoreSpec:
+    """A lowered spec: every requirement must hold. ``ts`` is the step the intervals count in."""
+
+    requirements: tuple[Requirement, ...]
+    ts: float
+    path: str = "<string>"
+
+    def requirement(self, name: str) -> Requirement:
+        for req in self.requirements:
+            if req.name == name:
+                return req
+        raise KeyError(name)
+
+
+def children(phi: Formula) -> tuple[Formula, ...]:
+    match phi:
+        case Pred() | Const():
+            return ()
+        case And(args) | Or(args):
+            return args
+        case Always(_, _, arg) | Eventually(_, _, arg) | Historically(_, _, arg) | Once(_, _, arg):
+            return (arg,)
+        case Until(_, _, l, r) | Release(_, _, l, r) | Since(_, _, l, r) | Trigger(_, _, l, r):
+            return (l, r)
+    raise TypeError(f"not a formula: {phi!r}")
+
+
+def subformulas(phi: Formula) -> Iterator[Formula]:
+    """Every distinct subformula, children before parents (post-order, deduplicated)."""
+    seen: set[Formula] = set()
+    stack: list[tuple[Formula, bool]] = [(phi, False)]
+    while stack:
+        node, expanded = stack.pop()
+        if node in seen:
+            continue
+        if expanded:
+            seen.add(node)
+            yield node
+        else:
+            stack.append((node, True))
+            stack.extend((c, False) for c in reversed(children(node)) if c not in seen)
+
+
+def signals_of(phi: Formula) -> set[str]:
+    return {name for f in subformulas(phi) if isinstance(f, Pred) for name, _ in f.terms}
+
+
+def negate(phi: Formula) -> Formula:
+    """The NNF of not-phi; robustness is exactly negated."""
+    sp = phi.span
+    match phi:
+        case Pred(terms, const):
+            return Pred(tuple((s, -c) for s, c in terms), -const, span=sp)
+        case Const(v):
+            return Const(not v, span=sp)
+        case And(args):
+            return Or(tuple(negate(a) for a in args), span=sp)
+        case Or(args):
+            return And(tuple(negate(a) for a in args), span=sp)
+        case Always(lo, hi, a):
+            return Eventually(lo, hi, negate(a), span=sp)
+        case Eventually(lo, hi, a):
+            return Always(lo, hi, negate(a), span=sp)
+        case Historically(lo, hi, a):
+            return Once(lo, hi, negate(a), span=sp)
+        case Once(lo, hi, a):
+            return Historically(lo, hi, negate(a), span=sp)
+        case Until(lo, hi, l, r):
+            return Release(lo, hi, negate(l), negate(r), span=sp)
+        case Release(lo, hi, l, r):
+            return Until(lo, hi, negate(l), negate(r), span=sp)
+        case Since(lo, hi, l, r):
+            return Trigger(lo, hi, negate(l), negate(r), span=sp)
+        case Trigger(lo, hi, l, r):
+            return Since(lo, hi, negate(l), negate(r), span=sp)
+    raise TypeError(f"not a formula: {phi!r}")
+
+
+def horizon(phi: Formula) -> int | None:
+    """Future steps phi looks ahead of k; None when an unbounded future operator is inside."""
+    match phi:
+        case Pred() | Const():
+            return 0
+        case And(args) | Or(args):
+            hs = [horizon(a) for a in args]
+            return None if any(h is None for h in hs) else max(hs)  # type: ignore[type-var]
+        case Always(_, hi, a) | Eventually(_, hi, a):
+            h = horizon(a)
+            return None if hi is None or h is None else hi + h
+        case Until(_, hi, l, r) | Release(_, hi, l, r):
+            hl, hr = horizon(l), horizon(r)
+            return None if hi is None or hl is None or hr is None else hi + max(hl, hr)
+        case Historically(_, _, a) | Once(_, _, a):
+            return horizon(a)
+        case Since(_, _, l, r) | Trigger(_, _, l, r):
+            hl, hr = horizon(l), horizon(r)
+            return None if hl is None or hr is None else max(hl, hr)
+    raise TypeError(f"not a formula: {phi!r}")

@@ -1,0 +1,103 @@
+"""The linear plant every solver backend and the AFR check see: discrete, bounded, named.
+
+`load_plant` (stlc.plant.load) builds a `LinearPlant` from a TOML file; the compiler
+encodes `Ad, Bd, Ed`, the monitor reads the signals `simulate` produces. Conventions:
+
+* x(k+1) = Ad x(k) + Bd u(k) + Ed d for k = 0..T-1, with x(0) = x0 and d the constant
+  disturbance vector (the load step, applied from k = 0).
+* A Boolean input i contributes u_i(k) = b_i(k) * magnitude_i with b_i(k) in {0, 1}.
+* A signal s is y_s(k) = c_s . x(k) + d_s . u(k) + offset_s for k = 0..T. The inputs exist for
+  k = 0..T-1 only; at k = T the last input is held (zero-order hold goes on), so a signal with
+  a feed-through term has a value at every one of the T+1 samples.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+Array = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A named output y = c.x + d.u + offset, in `unit`."""
+
+    name: str
+    unit: str
+    c: Array
+    d: Array
+    offset: float = 0.0
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class Input:
+    """A plant input. Boolean inputs take 0 or `magnitude`; continuous ones range [lo, hi]."""
+
+    name: str
+    boolean: bool = True
+    magnitude: float = 1.0
+    lo: float = 0.0
+    hi: float = 1.0
+    owner: str = ""  # the unit this input belongs to (a WTG name), for reports
+
+
+@dataclass(frozen=True)
+class LinearPlant:
+    name: str
+    states: tuple[str, ...]
+    state_units: tuple[str, ...]
+    inputs: tuple[Input, ...]
+    A: Array  # continuous-time matrices, for reports
+    B: Array
+    E: Array
+    d: Array  # disturbance value(s), columns of E
+    Ad: Array
+    Bd: Array
+    Ed: Array
+    x0: Array
+    ts: float
+    steps: int  # T = horizon / ts
+    signals: dict[str, Signal]
+    effort_weight: float = 1.0
+    startup_weight: float = 0.0
+    trigger_threshold: float | None = None
+    trigger_time: float | None = None  # seconds after the disturbance the trigger fires (AFR, no support)
+    identical_groups: tuple[tuple[int, ...], ...] = ()  # inputs that are exact copies of each other
+    path: str = "<plant>"
+    sha256: str = ""
+    config: dict[str, Any] = field(default_factory=dict, repr=False)  # the validated TOML tree
+
+    @property
+    def horizon(self) -> float:
+        return self.steps * self.ts
+
+    @property
+    def boolean_inputs(self) -> tuple[int, ...]:
+        return tuple(i for i, u in enumerate(self.inputs) if u.boolean)
+
+    def input_values(self, b: Array) -> Array:
+        """Map a (m, T) schedule of 0/1 (or continuous values) to input values u(k)."""
+        b = np.asarray(b, dtype=float)
+        mags = np.array([u.magnitude if u.boolean else 1.0 for u in self.inputs])
+        return b * mags[:, None]
+
+
+def simulate(plant: LinearPlant, schedule: Array) -> tuple[Array, dict[str, Array]]:
+    """States (T+1, n) and signals {name: (T+1,)} of the discrete plant under `schedule` (m, T)."""
+    T = plant.steps
+    u = plant.input_values(np.asarray(schedule, dtype=float).reshape(len(plant.inputs), T))
+    x = np.empty((T + 1, len(plant.states)))
+    x[0] = plant.x0
+    w = plant.Ed @ plant.d
+    for k in range(T):
+        x[k + 1] = plant.Ad @ x[k] + plant.Bd @ u[:, k] + w
+    u_full = np.concatenate([u, u[:, -1:]], axis=1) if T > 0 else np.zeros((len(plant.inputs), 1))
+    signals = {
+        name: x @ s.c + s.d @ u_full + s.offset for name, s in plant.signals.items()
+    }
+    return x, signals

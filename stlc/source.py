@@ -1,0 +1,101 @@
+"""Source text, spans and diagnostics: where a message points, and how it is drawn.
+
+Only the standard library is used here, so diagnostics render the same in CI logs,
+tests and terminals without colour.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True, slots=True)
+class Span:
+    """A half-open region of a source text; lines and columns are 1-based."""
+
+    line: int
+    col: int
+    end_line: int
+    end_col: int
+    start: int = 0  # character offsets into the text
+    end: int = 0
+
+
+NO_SPAN = Span(0, 0, 0, 0)
+
+
+@dataclass(frozen=True, slots=True)
+class Source:
+    """A named text; the name is what a user sees in `file:line:col`."""
+
+    text: str
+    path: str = "<string>"
+
+    def line_text(self, line: int) -> str:
+        lines = self.text.splitlines()
+        return lines[line - 1] if 1 <= line <= len(lines) else ""
+
+    def span_at(self, start: int, end: int | None = None) -> Span:
+        """The span covering character offsets [start, end)."""
+        end = start if end is None else end
+        line, col = self.position(start)
+        end_line, end_col = self.position(end)
+        return Span(line, col, end_line, end_col, start, end)
+
+    def position(self, offset: int) -> tuple[int, int]:
+        offset = max(0, min(offset, len(self.text)))
+        line = self.text.count("\n", 0, offset) + 1
+        col = offset - (self.text.rfind("\n", 0, offset) + 1) + 1
+        return line, col
+
+
+class Severity(enum.Enum):
+    ERROR = "error"
+    WARNING = "warning"
+    NOTE = "note"
+
+
+@dataclass(frozen=True, slots=True)
+class Diagnostic:
+    """One finding about a source: what is wrong, where, and what would help."""
+
+    severity: Severity
+    code: str
+    message: str
+    span: Span = NO_SPAN
+    path: str = "<string>"
+    label: str = ""
+    notes: tuple[str, ...] = field(default=())
+
+    def render(self, source: Source | None = None) -> str:
+        """`file:line:col: error: message`, then the source line and a caret under the span."""
+        where = self.path if self.span.line == 0 else f"{self.path}:{self.span.line}:{self.span.col}"
+        out = [f"{where}: {self.severity.value}: {self.message} [{self.code}]"]
+        if source is not None and self.span.line > 0:
+            text = source.line_text(self.span.line)
+            out.append(f"  {self.span.line:>4} | {text}")
+            start = self.span.col - 1
+            if self.span.end_line == self.span.line and self.span.end_col > self.span.col:
+                width = self.span.end_col - self.span.col
+            else:
+                width = max(1, len(text) - start) if self.span.end_line > self.span.line else 1
+            caret = " " * start + "^" * max(1, width)
+            if self.label:
+                caret += f" {self.label}"
+            out.append(f"       | {caret}")
+        out.extend(f"       = {note}" for note in self.notes)
+        return "\n".join(out)
+
+    def as_dict(self) -> dict[str, object]:
+        return {
+            "severity": self.severity.value,
+            "code": self.code,
+            "message": self.message,
+            "path": self.path,
+            "line": self.span.line,
+            "col": self.span.col,
+            "end_line": self.span.end_line,
+            "end_col": self.span.end_col,
+            "notes": list(self.notes),
+        }
