@@ -1,0 +1,190 @@
+"""Window kernels on float64 arrays, each O(n) in the trace length whatever the window.
+
+Every kernel implements one formula of docs/semantics.md on a finite trace x(0..N-1):
+
+* ``window_max(x, lo, hi)[k] = max x[k+lo .. min(k+hi, N-1)]`` (-inf when empty),
+  ``hi=None`` meaning "to N-1"; ``window_min`` is the same with min and +inf.
+* ``until(l, r, lo, hi)[k] = max over k' in the window of min(r[k'], min l[k..k'])``.
+
+Past operators are the same kernels on reversed arrays (see ``reverse``): reversing the
+trace maps the past window max(k-hi, 0) .. k-lo onto the future window of N-1-k.
+
+Only min, max and negation touch the data, so every result is exact: the fast kernels and
+the plain loops of ``stlc.monitor.reference`` agree bit for bit, not merely to rounding.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+NEG = -np.inf
+POS = np.inf
+
+# Below this width a few shifted maxima beat the block decomposition (fewer passes).
+_DIRECT_WIDTH = 4
+
+
+def reverse(x: np.ndarray) -> np.ndarray:
+    return x[::-1]
+
+
+def _shift_left(x: np.ndarray, lo: int, fill: float) -> np.ndarray:
+    """y[k] = x[k+lo] for k+lo < N, else ``fill``."""
+    if lo == 0:
+        return x
+    n = x.shape[0]
+    out = np.full(n, fill)
+    if lo < n:
+        out[: n - lo] = x[lo:]
+    return out
+
+
+def _forward_sliding(x: np.ndarray, width: int, op: np.ufunc, fill: float) -> np.ndarray:
+    """y[k] = op over x[k .. min(k+width-1, N-1)], by van Herk/Gil-Werman blocks.
+
+    With blocks of ``width`` samples, the window at k is a suffix of k's block followed by
+    a prefix of the next block, so y[k] = op(suffix_acc[k], prefix_acc[k+width-1]):
+    three passes, independent of the width.
+    """
+    n = x.shape[0]
+    width = min(width, n)  # a window wider than the trace is truncated at N-1 anyway
+    if width == 1:
+        return x.copy()
+    if width <= _DIRECT_WIDTH:
+        out = x.copy()
+        for s in range(1, width):
+            op(out[: n - s], x[s:], out=out[: n - s])
+        return out
+    blocks = -(-(n + width - 1) // width)
+    padded = np.full(blocks * width, fill)
+    padded[:n] = x
+    grid = padded.reshape(blocks, width)
+    prefix = op.accumulate(grid, axis=1).reshape(-1)
+    suffix = op.accumulate(grid[:, ::-1], axis=1)[:, ::-1].reshape(-1)
+    out = suffix[:n]
+    op(out, prefix[width - 1 : width - 1 + n], out=out)
+    return out
+
+
+def _window(x: np.ndarray, lo: int, hi: int | None, op: np.ufunc, fill: float) -> np.ndarray:
+    if hi is None:
+        acc = op.accumulate(x[::-1])[::-1]  # suffix op: k .. N-1
+    else:
+        acc = _forward_sliding(x, hi - lo + 1, op, fill)
+    return _shift_left(acc, lo, fill)
+
+
+def window_max(x: np.ndarray, lo: int, hi: int | None) -> np.ndarray:
+    """Future ``eventually[lo, hi]``: max over k+lo .. min(k+hi, N-1); -inf if empty."""
+    return _window(x, lo, hi, np.maximum, NEG)
+
+
+def window_min(x: np.ndarray, lo: int, hi: int | None) -> np.ndarray:
+    """Future ``always[lo, hi]``: min over k+lo .. min(k+hi, N-1); +inf if empty."""
+    return _window(x, lo, hi, np.minimum, POS)
+
+
+# ---- until -----------------------------------------------------------------------------
+#
+# The unbounded until obeys u[k] = min(l[k], max(r[k], u[k+1])), u[N] = -inf: each step
+# applies a clamp c_k(x) = min(b_k, max(a_k, x)) with a_k = min(l[k], r[k]) <= b_k = l[k].
+# Clamps are closed under composition (c1 o c2 = clamp to [c1(a2), c1(b2)]), so u is the
+# lower end of a suffix scan of clamps, computed below by pairwise reduction in O(n) work
+# and O(log n) numpy passes. A clamp with a == b is a constant: it cuts the scan, which
+# gives the per-block untils the bounded case needs.
+
+
+def _compose(a_in: np.ndarray, b_in: np.ndarray, a_out: np.ndarray, b_out: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The clamp "apply (a_in, b_in), then (a_out, b_out)"."""
+    a = np.minimum(b_out, np.maximum(a_out, a_in))
+    b = np.minimum(b_out, np.maximum(a_out, b_in))
+    return a, b
+
+
+def _prefix_scan(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inclusive scan: element i of the result is c_i o c_{i-1} o ... o c_0."""
+    n = a.shape[0]
+    if n == 1:
+        return a.copy(), b.copy()
+    m = n // 2
+    # pairs (2j, 2j+1): apply 2j first, then 2j+1
+    pa, pb = _compose(a[0 : 2 * m : 2], b[0 : 2 * m : 2], a[1 : 2 * m : 2], b[1 : 2 * m : 2])
+    sa, sb = _prefix_scan(pa, pb)
+    out_a = np.empty(n)
+    out_b = np.empty(n)
+    out_a[1 : 2 * m : 2] = sa
+    out_b[1 : 2 * m : 2] = sb
+    out_a[0] = a[0]
+    out_b[0] = b[0]
+    # even positions 2j (j >= 1): the scan up to 2j-1, then element 2j
+    ea, eb = _compose(sa[: (n - 1) // 2], sb[: (n - 1) // 2], a[2:n:2], b[2:n:2])
+    out_a[2:n:2] = ea
+    out_b[2:n:2] = eb
+    return out_a, out_b
+
+
+def _suffix_until(l: np.ndarray, r: np.ndarray, cut: np.ndarray | None = None) -> np.ndarray:
+    """u[k] = max over k' in k..E of min(r[k'], min l[k..k']), E = N-1 or the next cut.
+
+    ``cut`` marks the last sample of each segment (the scan does not look past it).
+    """
+    a = np.minimum(l, r)
+    b = l.copy()
+    if cut is not None:
+        b[cut] = a[cut]
+    sa, _ = _prefix_scan(a[::-1], b[::-1])
+    return sa[::-1]
+
+
+def _until_from_zero(l: np.ndarray, r: np.ndarray, width: int) -> np.ndarray:
+    """v[k] = max over k' in k .. min(k+width, N-1) of min(r[k'], min l[k..k']).
+
+    Blocks of ``width`` samples: the window at k is the rest of k's block (an until that
+    stops at the block's end, by a cut scan) plus a prefix of the next block s..k+width,
+    whose contribution is min(min l[k..end of block], max over k' in s..k+width of
+    min(r[k'], min l[s..k'])), two accumulations per block.
+    """
+    n = l.shape[0]
+    if width == 0:
+        return np.minimum(l, r)
+    blocks = -(-(n + width) // width) + 1
+    size = blocks * width
+    lp = np.full(size, POS)
+    rp = np.full(size, NEG)
+    lp[:n] = l
+    rp[:n] = r
+    cut = np.zeros(size, dtype=bool)
+    cut[width - 1 :: width] = True
+    inside = _suffix_until(lp, rp, cut)
+    lg = lp.reshape(blocks, width)
+    rg = rp.reshape(blocks, width)
+    head = np.maximum.accumulate(np.minimum(rg, np.minimum.accumulate(lg, axis=1)), axis=1).reshape(-1)
+    rest_min = np.minimum.accumulate(lg[:, ::-1], axis=1)[:, ::-1].reshape(-1)
+    across = np.minimum(rest_min[:n], head[width : width + n])
+    return np.maximum(inside[:n], across)
+
+
+def until(l: np.ndarray, r: np.ndarray, lo: int, hi: int | None) -> np.ndarray:
+    """Future ``l until[lo, hi] r``; -inf where the window is empty.
+
+    With k' >= k+lo, min l[k..k'] = min(min l[k..k+lo], min l[k+lo..k']), and min
+    distributes over max, so the result is min(always[0, lo] l, until[0, hi-lo] shifted by lo).
+    """
+    n = l.shape[0]
+    if hi is None:
+        base = _suffix_until(l, r)
+    else:
+        base = _until_from_zero(l, r, min(hi - lo, n))
+    if lo == 0:
+        return base
+    return np.minimum(window_min(l, 0, lo), _shift_left(base, lo, NEG))
+
+
+def release(l: np.ndarray, r: np.ndarray, lo: int, hi: int | None) -> np.ndarray:
+    """Future ``l release[lo, hi] r``, the exact dual: -until(-l, -r); +inf if empty."""
+    return np.negative(until(np.negative(l), np.negative(r), lo, hi))
+
+
+def past(kernel, *arrays: np.ndarray, lo: int, hi: int | None) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """A past operator: the future ``kernel`` on the reversed trace, reversed back."""
+    return np.ascontiguousarray(kernel(*(a[::-1] for a in arrays), lo, hi)[::-1])

@@ -1,0 +1,134 @@
+"""The plain reference monitor: the definitions of docs/semantics.md, one loop each.
+
+Deliberately naive (O(n * window) per operator, O(n * window^2) for until): it is the
+oracle the fast kernels, the compiler's encoding and anyone else's monitor are tested
+against, so it follows the text of the definitions and nothing cleverer. Values are
+memoised per (subformula, k) only to keep nested formulas affordable.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Mapping, Sequence
+
+from stlc.logic.formula import (
+    Always,
+    And,
+    Const,
+    Eventually,
+    Formula,
+    Historically,
+    Once,
+    Or,
+    Pred,
+    Release,
+    Since,
+    Trigger,
+    Until,
+)
+
+INF = math.inf
+
+
+def future_window(k: int, lo: int, hi: int | None, n: int) -> range:
+    """k+lo .. min(k+hi, N-1) (to N-1 when hi is None); empty when k+lo > N-1."""
+    end = n - 1 if hi is None else min(k + hi, n - 1)
+    return range(k + lo, end + 1)
+
+
+def past_window(k: int, lo: int, hi: int | None) -> range:
+    """max(k-hi, 0) .. k-lo (from 0 when hi is None); empty when k-lo < 0."""
+    start = 0 if hi is None else max(k - hi, 0)
+    return range(start, k - lo + 1)
+
+
+class _Reference:
+    def __init__(self, signals: Mapping[str, Sequence[float]]):
+        self.y = {name: [float(v) for v in values] for name, values in signals.items()}
+        lengths = {len(v) for v in self.y.values()}
+        if len(lengths) > 1:
+            raise ValueError(f"signals of different lengths: {sorted(lengths)}")
+        self.n = lengths.pop() if lengths else 0
+        self.memo: dict[tuple[int, int], float] = {}
+        self.keep: list[Formula] = []  # keeps id()s of memoised nodes unique
+
+    def rho(self, phi: Formula, k: int) -> float:
+        key = (id(phi), k)
+        if key not in self.memo:
+            self.keep.append(phi)
+            self.memo[key] = self._rho(phi, k)
+        return self.memo[key]
+
+    def _rho(self, phi: Formula, k: int) -> float:
+        n = self.n
+        match phi:
+            case Pred(terms, const):
+                return sum(c * self.y[s][k] for s, c in terms) + const
+            case Const(value):
+                return INF if value else -INF
+            case And(args):
+                return min((self.rho(a, k) for a in args), default=INF)
+            case Or(args):
+                return max((self.rho(a, k) for a in args), default=-INF)
+            case Always(lo, hi, a):
+                return min((self.rho(a, j) for j in future_window(k, lo, hi, n)), default=INF)
+            case Eventually(lo, hi, a):
+                return max((self.rho(a, j) for j in future_window(k, lo, hi, n)), default=-INF)
+            case Historically(lo, hi, a):
+                return min((self.rho(a, j) for j in past_window(k, lo, hi)), default=INF)
+            case Once(lo, hi, a):
+                return max((self.rho(a, j) for j in past_window(k, lo, hi)), default=-INF)
+            case Until(lo, hi, left, right):
+                return max(
+                    (
+                        min(self.rho(right, kp), min(self.rho(left, j) for j in range(k, kp + 1)))
+                        for kp in future_window(k, lo, hi, n)
+                    ),
+                    default=-INF,
+                )
+            case Release(lo, hi, left, right):
+                return min(
+                    (
+                        max(self.rho(right, kp), max(self.rho(left, j) for j in range(k, kp + 1)))
+                        for kp in future_window(k, lo, hi, n)
+                    ),
+                    default=INF,
+                )
+            case Since(lo, hi, left, right):
+                return max(
+                    (
+                        min(self.rho(right, kp), min(self.rho(left, j) for j in range(kp, k + 1)))
+                        for kp in past_window(k, lo, hi)
+                    ),
+                    default=-INF,
+                )
+            case Trigger(lo, hi, left, right):
+                return min(
+                    (
+                        max(self.rho(right, kp), max(self.rho(left, j) for j in range(kp, k + 1)))
+                        for kp in past_window(k, lo, hi)
+                    ),
+                    default=INF,
+                )
+        raise TypeError(f"not a formula: {phi!r}")
+
+
+def robustness(phi: Formula, signals: Mapping[str, Sequence[float]], k: int = 0) -> float:
+    """rho(phi, k), straight from the definitions."""
+    ref = _Reference(signals)
+    if not 0 <= k < ref.n:
+        raise IndexError(f"k = {k} is outside the trace 0..{ref.n - 1}")
+    return ref.rho(phi, k)
+
+
+def robustness_trace(phi: Formula, signals: Mapping[str, Sequence[float]], n: int | None = None) -> list[float]:
+    """[rho(phi, k) for k in 0..N-1], sharing one memo across k.
+
+    ``n`` is needed only when ``signals`` is empty (a formula of constants).
+    """
+    ref = _Reference(signals)
+    if n is not None:
+        if signals and n != ref.n:
+            raise ValueError(f"n = {n} but the signals have {ref.n} samples")
+        ref.n = n
+    return [ref.rho(phi, k) for k in range(ref.n)]

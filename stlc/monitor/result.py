@@ -1,0 +1,163 @@
+"""Per-requirement verdicts: robustness at k = 0, the worst time and the first violation.
+
+Both locations are read off the requirement's *driving signal* (docs/semantics.md,
+"Where a requirement fails"):
+
+* ``always[lo, hi] psi`` / ``eventually[lo, hi] psi`` at the top: rho(psi, .) over the
+  window at k = 0, i.e. samples lo .. min(hi, N-1);
+* ``and`` / ``or`` at the top: the driving signal of the argument that decides rho at 0
+  (the first argument with the least / greatest robustness at 0);
+* anything else: rho(phi, .) itself at the single sample k = 0.
+
+The worst time is the earliest sample of that window where the driving signal equals the
+requirement's robustness (its min for always, its max for eventually). The first violation
+is the first maximal run of samples in that window where the driving signal is < 0, as
+(time of its first sample, time of its last sample); None when the requirement holds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import numpy as np
+
+from stlc.logic.formula import Always, And, CoreSpec, Eventually, Formula, Or, signals_of
+from stlc.monitor.robustness import Progress, check_signals, robustness_signals
+
+
+@dataclass(frozen=True, eq=False)
+class RequirementResult:
+    """One requirement's verdict; times are seconds (sample index * ts)."""
+
+    robustness: float
+    satisfied: bool
+    worst_time: float | None
+    first_violation: tuple[float, float] | None
+    signal: np.ndarray = field(repr=False)  # rho(requirement formula, k), k = 0..N-1
+    worst_index: int | None = None
+    first_violation_index: tuple[int, int] | None = None
+
+    def as_dict(self) -> dict[str, object]:
+        """The JSON shape of `stlc monitor --json` (infinities become strings)."""
+        return {
+            "robustness": _json_float(self.robustness),
+            "satisfied": self.satisfied,
+            "worst_time": self.worst_time,
+            "first_violation": list(self.first_violation) if self.first_violation else None,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class MonitorResult:
+    requirements: dict[str, RequirementResult]
+    ts: float
+    samples: int
+
+    @property
+    def satisfied(self) -> bool:
+        return all(r.satisfied for r in self.requirements.values())
+
+
+def _json_float(x: float) -> float | str:
+    if np.isfinite(x):
+        return float(x)
+    return "inf" if x > 0 else "-inf"
+
+
+def driving(phi: Formula, rho: Mapping[Formula, np.ndarray], n: int) -> tuple[np.ndarray, int, int, bool]:
+    """(signal, first sample, last sample, worst-is-max) that decides rho(phi, 0).
+
+    The window may be empty (first > last): an always/eventually whose window starts past
+    the end of the trace.
+    """
+    match phi:
+        case And(args) if args:
+            values = [rho[a][0] for a in args]
+            return driving(args[int(np.argmin(values))], rho, n)
+        case Or(args) if args:
+            values = [rho[a][0] for a in args]
+            return driving(args[int(np.argmax(values))], rho, n)
+        case Always(lo, hi, arg) | Eventually(lo, hi, arg):
+            last = n - 1 if hi is None else min(hi, n - 1)
+            return rho[arg], lo, last, isinstance(phi, Eventually)
+    return rho[phi], 0, 0, False
+
+
+def _first_run(negative: np.ndarray) -> tuple[int, int] | None:
+    """(start, end) of the first maximal run of True, inclusive; None if none."""
+    hits = np.flatnonzero(negative)
+    if hits.size == 0:
+        return None
+    start = int(hits[0])
+    after = np.flatnonzero(~negative[start:])
+    end = start + (int(after[0]) - 1 if after.size else negative.shape[0] - start - 1)
+    return start, end
+
+
+def judge(phi: Formula, rho: Mapping[Formula, np.ndarray], n: int, ts: float) -> RequirementResult:
+    """The verdict of one requirement from the signals of its subformulas."""
+    top = rho[phi]
+    value = float(top[0])
+    sig, first, last, is_max = driving(phi, rho, n)
+    worst: int | None = None
+    run: tuple[int, int] | None = None
+    if first <= last:
+        window = sig[first : last + 1]
+        pick = int(np.argmax(window) if is_max else np.argmin(window))
+        if window[pick] == value:
+            worst = first + pick
+        if value < 0:
+            found = _first_run(window < 0)
+            if found is not None:
+                run = (first + found[0], first + found[1])
+    return RequirementResult(
+        robustness=value,
+        satisfied=bool(value >= 0),
+        worst_time=None if worst is None else worst * ts,
+        first_violation=None if run is None else (run[0] * ts, run[1] * ts),
+        signal=top,
+        worst_index=worst,
+        first_violation_index=run,
+    )
+
+
+def evaluate(
+    spec: CoreSpec,
+    signals: Mapping[str, np.ndarray],
+    *,
+    ts: float | None = None,
+    progress: Progress | None = None,
+) -> MonitorResult:
+    """Monitor every requirement of ``spec`` on one trace.
+
+    ``ts`` (seconds per sample) only converts sample indices to times; it defaults to
+    ``spec.ts``, the step the spec's intervals were lowered with.
+    """
+    step = spec.ts if ts is None else ts
+    names: set[str] = set().union(*(signals_of(r.formula) for r in spec.requirements))
+    _, n = check_signals(signals, names)
+    total = max(1, len(spec.requirements))
+    results: dict[str, RequirementResult] = {}
+    for i, req in enumerate(spec.requirements):
+        sub = None if progress is None else _scaled(progress, i, total)
+        rho = robustness_signals(req.formula, signals, keep=decisive_nodes(req.formula), progress=sub)
+        results[req.name] = judge(req.formula, rho, n, step)
+    return MonitorResult(requirements=results, ts=step, samples=n)
+
+
+def _scaled(progress: Progress, i: int, total: int) -> Progress:
+    def report(done: int, count: int) -> None:
+        progress(i * count + done, total * count)
+
+    return report
+
+
+def decisive_nodes(phi: Formula) -> set[Formula]:
+    """The subformulas ``driving`` may read: and/or chains and one temporal layer below."""
+    match phi:
+        case And(args) | Or(args):
+            return {phi}.union(*(decisive_nodes(a) for a in args))
+        case Always(_, _, arg) | Eventually(_, _, arg):
+            return {phi, arg}
+    return {phi}

@@ -1,0 +1,165 @@
+"""Quantitative robustness of core-IR formulas on a finite, uniformly sampled trace.
+
+``robustness_signal(phi, signals)[k]`` is rho(phi, k) for k = 0..N-1, exactly as
+docs/semantics.md defines it. Each distinct subformula is computed once (the formula is
+walked as a DAG, children first) with an O(n) kernel, and an intermediate signal is dropped
+as soon as its last parent has used it, so memory is O(n) times the width of the DAG rather
+than its size.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections import Counter
+from typing import Callable, Collection, Iterable, Mapping
+
+import numpy as np
+
+from stlc.errors import TraceError
+from stlc.logic.formula import (
+    Always,
+    And,
+    Const,
+    Eventually,
+    Formula,
+    Historically,
+    Once,
+    Or,
+    Pred,
+    Release,
+    Since,
+    Trigger,
+    Until,
+    children,
+    signals_of,
+    subformulas,
+)
+from stlc.monitor import kernels as K
+
+Progress = Callable[[int, int], None]
+
+
+def check_signals(signals: Mapping[str, np.ndarray], names: Iterable[str]) -> tuple[dict[str, np.ndarray], int]:
+    """The named signals as 1-D float64 arrays of one common length N >= 1.
+
+    Raises TraceError for a missing signal (with a did-you-mean), a length mismatch, an
+    empty trace, or a NaN (NaN has no place in a min/max semantics).
+    """
+    out: dict[str, np.ndarray] = {}
+    length: int | None = None
+    for name in sorted(names):
+        if name not in signals:
+            close = difflib.get_close_matches(name, list(signals), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            have = ", ".join(sorted(signals)) or "none"
+            raise TraceError(f"signal {name!r} is not in the trace{hint} (the trace has: {have})")
+        arr = np.ascontiguousarray(np.asarray(signals[name], dtype=np.float64))
+        if arr.ndim != 1:
+            raise TraceError(f"signal {name!r} must be one-dimensional, got shape {arr.shape}")
+        if length is None:
+            length = arr.shape[0]
+        elif arr.shape[0] != length:
+            raise TraceError(f"signal {name!r} has {arr.shape[0]} samples, expected {length}")
+        if np.isnan(arr).any():
+            raise TraceError(f"signal {name!r} has a NaN at sample {int(np.flatnonzero(np.isnan(arr))[0])}")
+        out[name] = arr
+    if length is None:
+        length = _common_length(signals)
+    if length == 0:
+        raise TraceError("the trace has no samples")
+    return out, length
+
+
+def _common_length(signals: Mapping[str, np.ndarray]) -> int:
+    for arr in signals.values():
+        return int(np.asarray(arr).shape[0])
+    raise TraceError("the trace has no signals, so its length is unknown (a constant formula needs one)")
+
+
+def _pred(phi: Pred, ys: Mapping[str, np.ndarray], n: int) -> np.ndarray:
+    # Summed left to right, then the constant, like the reference (same rounding).
+    acc: np.ndarray | None = None
+    for name, c in phi.terms:
+        term = ys[name] * c
+        acc = term if acc is None else np.add(acc, term, out=acc)
+    if acc is None:
+        return np.full(n, phi.const)
+    acc += phi.const
+    return acc
+
+
+def _node(phi: Formula, ys: Mapping[str, np.ndarray], n: int, rho: Mapping[Formula, np.ndarray]) -> np.ndarray:
+    match phi:
+        case Pred():
+            return _pred(phi, ys, n)
+        case Const(value):
+            return np.full(n, np.inf if value else -np.inf)
+        case And(args):
+            return _fold(np.minimum, [rho[a] for a in args], np.inf, n)
+        case Or(args):
+            return _fold(np.maximum, [rho[a] for a in args], -np.inf, n)
+        case Always(lo, hi, a):
+            return K.window_min(rho[a], lo, hi)
+        case Eventually(lo, hi, a):
+            return K.window_max(rho[a], lo, hi)
+        case Historically(lo, hi, a):
+            return K.past(K.window_min, rho[a], lo=lo, hi=hi)
+        case Once(lo, hi, a):
+            return K.past(K.window_max, rho[a], lo=lo, hi=hi)
+        case Until(lo, hi, left, right):
+            return K.until(rho[left], rho[right], lo, hi)
+        case Release(lo, hi, left, right):
+            return K.release(rho[left], rho[right], lo, hi)
+        case Since(lo, hi, left, right):
+            return K.past(K.until, rho[left], rho[right], lo=lo, hi=hi)
+        case Trigger(lo, hi, left, right):
+            return K.past(K.release, rho[left], rho[right], lo=lo, hi=hi)
+    raise TypeError(f"not a formula: {phi!r}")
+
+
+def _fold(op: np.ufunc, arrays: list[np.ndarray], identity: float, n: int) -> np.ndarray:
+    if not arrays:
+        return np.full(n, identity)
+    out = arrays[0].copy()
+    for arr in arrays[1:]:
+        op(out, arr, out=out)
+    return out
+
+
+def robustness_signals(
+    phi: Formula,
+    signals: Mapping[str, np.ndarray],
+    *,
+    keep: Collection[Formula] | None = None,
+    progress: Progress | None = None,
+) -> dict[Formula, np.ndarray]:
+    """rho(psi, k) for every distinct subformula psi of phi.
+
+    With ``keep`` given, only phi and the subformulas in ``keep`` are returned, and every
+    other intermediate signal is freed as soon as its last parent has been computed.
+    ``progress(done, total)`` is called after each subformula, for progress bars.
+    """
+    ys, n = check_signals(signals, signals_of(phi))
+    order = list(subformulas(phi))
+    uses: Counter[Formula] = Counter(c for f in order for c in set(children(f)))
+    rho: dict[Formula, np.ndarray] = {}
+    for i, f in enumerate(order, 1):
+        rho[f] = _node(f, ys, n, rho)
+        if keep is not None:
+            for c in set(children(f)):
+                uses[c] -= 1
+                if uses[c] == 0 and c not in keep:
+                    del rho[c]
+        if progress is not None:
+            progress(i, len(order))
+    return rho
+
+
+def robustness_signal(phi: Formula, signals: Mapping[str, np.ndarray], *, progress: Progress | None = None) -> np.ndarray:
+    """rho(phi, k) for k = 0..N-1, as a float64 array (may hold +-inf for empty windows)."""
+    return robustness_signals(phi, signals, keep=(), progress=progress)[phi]
+
+
+def robustness(phi: Formula, signals: Mapping[str, np.ndarray]) -> float:
+    """rho(phi, 0): the robustness of phi on the whole trace."""
+    return float(robustness_signal(phi, signals)[0])
