@@ -1,0 +1,76 @@
+"""`stlc lint` and `stlc fmt`: the language's own commands."""
+
+from __future__ import annotations
+
+import difflib
+import json
+import sys
+from pathlib import Path
+
+import click
+
+from stlc.cli import main
+from stlc.cli.common import guarded, out, set_option, split_sets
+from stlc.dsl import format_spec, read_spec
+from stlc.dsl.check import lint_text
+from stlc.fileio import atomic_write_text
+
+
+@main.command()
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("--plant", type=click.Path(dir_okay=False), help="Check signals, units, ts and horizon against this plant.")
+@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True)
+@set_option
+@guarded
+def lint(spec: str, plant: str | None, fmt: str, sets: tuple[str, ...]) -> None:
+    """Report errors and warnings in SPEC (exit 1 if there is an error)."""
+    params, keys = split_sets(sets)
+    text = Path(spec).read_text(encoding="utf-8")
+    ts = horizon = units = None
+    if plant is not None:
+        from stlc.plant.load import load_plant  # only when asked: lint works without plants
+
+        lp = load_plant(plant, overrides=keys)
+        ts, horizon = lp.ts, lp.steps
+        units = {name: s.unit for name, s in lp.signals.items()}
+    report = lint_text(text, path=spec, ts=ts, horizon_steps=horizon, signal_units=units, params=params)
+    if fmt == "json":
+        payload = {
+            "path": spec,
+            "errors": report.errors,
+            "warnings": report.warnings,
+            "diagnostics": [d.as_dict() for d in report.diagnostics],
+        }
+        click.echo(json.dumps(payload, indent=2))
+    else:
+        for d in report.diagnostics:
+            click.echo(d.render(report.source))
+        style = "red" if report.errors else ("yellow" if report.warnings else "green")
+        summary = f"{spec}: {report.errors} error(s), {report.warnings} warning(s)"
+        out.print(f"[{style}]{summary}[/{style}]" if report.diagnostics else f"[green]{spec}: ok[/green]")
+    sys.exit(1 if report.errors else 0)
+
+
+@main.command()
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("--check", is_flag=True, help="Do not print; exit 1 (and show a diff) if SPEC is not formatted.")
+@click.option("-w", "--write", is_flag=True, help="Rewrite SPEC in place (atomically).")
+@guarded
+def fmt(spec: str, check: bool, write: bool) -> None:
+    """Print SPEC in canonical form (comments kept)."""
+    src, parsed = read_spec(spec)
+    formatted = format_spec(parsed)
+    if check:
+        if formatted == src.text:
+            click.echo(f"{spec}: formatted", err=True)
+            return
+        diff = difflib.unified_diff(src.text.splitlines(True), formatted.splitlines(True), spec, f"{spec} (formatted)")
+        click.echo("".join(diff), nl=False)
+        click.echo(f"{spec}: would reformat", err=True)
+        sys.exit(1)
+    if write:
+        if formatted != src.text:
+            atomic_write_text(spec, formatted)
+        click.echo(f"{spec}: {'reformatted' if formatted != src.text else 'unchanged'}", err=True)
+        return
+    click.echo(formatted, nl=False)

@@ -1,0 +1,46 @@
+"""The spec language: parse text to a surface AST, print it back, lower it to the core IR."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping
+
+from stlc.dsl.ast import SpecFile
+from stlc.dsl.lower import LowerOptions, lower_collect, lower_spec
+from stlc.dsl.parse import parse_spec
+from stlc.dsl.printer import format_spec
+from stlc.errors import SpecError
+from stlc.logic import CoreSpec
+from stlc.source import Source
+
+
+def read_spec(path: str | Path) -> tuple[Source, SpecFile]:
+    """Read and parse a spec file; SpecError carries the source for caret rendering."""
+    text = Path(path).read_text(encoding="utf-8")
+    src = Source(text, str(path))
+    try:
+        return src, parse_spec(text, path=str(path))
+    except SpecError as exc:
+        raise SpecError(exc.diagnostics, src) from None
+
+
+def lower_text(text: str, *, ts: float, path: str = "<string>", params: Mapping[str, str | float] | None = None,
+               signal_units: Mapping[str, str] | None = None) -> CoreSpec:
+    """Parse and lower spec text in one step."""
+    src = Source(text, path)
+    try:
+        spec = parse_spec(text, path=path)
+    except SpecError as exc:
+        raise SpecError(exc.diagnostics, src) from None
+    return lower_spec(spec, ts=ts, params=params, signal_units=signal_units, source=src)
+
+
+def load_spec(path: str | Path, *, ts: float, params: Mapping[str, str | float] | None = None,
+              signal_units: Mapping[str, str] | None = None) -> CoreSpec:
+    """Read, parse and lower a spec file for sample time `ts`."""
+    src, _ = read_spec(path)
+    return lower_text(src.text, ts=ts, path=str(path), params=params, signal_units=signal_units)
+
+
+__all__ = ["LowerOptions", "SpecFile", "format_spec", "load_spec", "lower_collect", "lower_spec",
+           "lower_text", "parse_spec", "read_spec"]

@@ -1,0 +1,146 @@
+"""The surface AST: what the user wrote (seconds, units, `->`, params), with source spans.
+
+Nodes are frozen; the span is excluded from equality so that parse(fmt(s)) == parse(s).
+Binary connectives stay binary (as parsed), so the printer can restore the user's grouping.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Union
+
+from stlc.source import NO_SPAN, Span
+
+
+@dataclass(frozen=True, slots=True)
+class _Node:
+    span: Span = field(default=NO_SPAN, compare=False, repr=False, kw_only=True)
+
+
+# ---- expressions --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class Num(_Node):
+    value: float
+    unit: str | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Ref(_Node):
+    """A name: a param, or (in a predicate) a signal such as `df` or `wtg1.dwr`."""
+
+    name: str
+
+
+@dataclass(frozen=True, slots=True)
+class Neg(_Node):
+    arg: "Expr"
+
+
+@dataclass(frozen=True, slots=True)
+class BinOp(_Node):
+    op: str  # one of + - * /
+    left: "Expr"
+    right: "Expr"
+
+
+@dataclass(frozen=True, slots=True)
+class Abs(_Node):
+    arg: "Expr"
+
+
+Expr = Union[Num, Ref, Neg, BinOp, Abs]
+
+
+# ---- formulas -----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class Interval(_Node):
+    lo: Num | Ref
+    hi: Num | Ref
+
+
+@dataclass(frozen=True, slots=True)
+class Compare(_Node):
+    left: Expr
+    op: str  # one of < <= > >=
+    right: Expr
+
+
+@dataclass(frozen=True, slots=True)
+class BoolConst(_Node):
+    value: bool
+
+
+@dataclass(frozen=True, slots=True)
+class Not(_Node):
+    arg: "Formula"
+
+
+@dataclass(frozen=True, slots=True)
+class Binary(_Node):
+    op: str  # one of and or -> <->
+    left: "Formula"
+    right: "Formula"
+
+
+@dataclass(frozen=True, slots=True)
+class Temporal(_Node):
+    op: str  # one of always eventually historically once
+    interval: Interval | None
+    arg: "Formula"
+
+
+@dataclass(frozen=True, slots=True)
+class TemporalBinary(_Node):
+    op: str  # until | since
+    interval: Interval | None
+    left: "Formula"
+    right: "Formula"
+
+
+Formula = Union[Compare, BoolConst, Not, Binary, Temporal, TemporalBinary]
+
+FUTURE_OPS = frozenset({"always", "eventually", "until"})
+PAST_OPS = frozenset({"historically", "once", "since"})
+
+
+# ---- statements ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class ParamDef(_Node):
+    name: str
+    value: Expr
+    name_span: Span = field(default=NO_SPAN, compare=False, repr=False)
+
+
+@dataclass(frozen=True, slots=True)
+class RequirementDef(_Node):
+    name: str
+    formula: Formula
+    name_span: Span = field(default=NO_SPAN, compare=False, repr=False)
+
+
+@dataclass(frozen=True, slots=True)
+class BareFormula(_Node):
+    formula: Formula
+
+
+Statement = Union[ParamDef, RequirementDef, BareFormula]
+
+
+@dataclass(frozen=True, slots=True)
+class Comment:
+    text: str
+    line: int
+    col: int
+
+
+@dataclass(frozen=True, slots=True)
+class SpecFile:
+    statements: tuple[Statement, ...]
+    path: str = field(default="<string>", compare=False)
+    comments: tuple[Comment, ...] = field(default=(), compare=False, repr=False)

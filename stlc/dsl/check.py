@@ -1,0 +1,48 @@
+"""`stlc lint`: every error and warning a spec has, with or without a plant to check against."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+from stlc.dsl.lower import LowerOptions, lower_collect
+from stlc.dsl.parse import parse_spec
+from stlc.errors import SpecError
+from stlc.source import Diagnostic, Severity, Source
+
+
+@dataclass(frozen=True)
+class LintReport:
+    source: Source
+    diagnostics: tuple[Diagnostic, ...]
+
+    @property
+    def errors(self) -> int:
+        return sum(d.severity is Severity.ERROR for d in self.diagnostics)
+
+    @property
+    def warnings(self) -> int:
+        return sum(d.severity is Severity.WARNING for d in self.diagnostics)
+
+
+def lint_text(
+    text: str,
+    *,
+    path: str = "<string>",
+    ts: float | None = None,
+    horizon_steps: int | None = None,
+    signal_units: Mapping[str, str] | None = None,
+    params: Mapping[str, str | float] | None = None,
+) -> LintReport:
+    """Diagnostics of a spec, sorted by position; a syntax error stops at the first one."""
+    src = Source(text, path)
+    try:
+        spec = parse_spec(text, path=path)
+    except SpecError as exc:
+        return LintReport(src, exc.diagnostics)
+    opts = LowerOptions(ts=ts, params=params or {}, signal_units=signal_units, horizon_steps=horizon_steps)
+    _, diags = lower_collect(spec, opts)
+    if not spec.statements:
+        diags.append(Diagnostic(Severity.WARNING, "W207", "the spec is empty", path=path))
+    ordered = sorted(diags, key=lambda d: (d.span.line, d.span.col, d.severity.value))
+    return LintReport(src, tuple(ordered))

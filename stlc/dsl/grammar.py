@@ -1,0 +1,63 @@
+"""Find the grammar file (packaged in the wheel, or the repository copy) and build the parser."""
+
+from __future__ import annotations
+
+import functools
+from importlib import resources
+from pathlib import Path
+
+from typing import Callable
+
+from lark import Lark, Token
+
+
+def grammar_text() -> str:
+    # A wheel carries the grammar as stlc/_grammar/stl.lark; an editable install does not
+    # see that path, so fall back to the repository's grammar/ folder.
+    packaged = resources.files("stlc") / "_grammar" / "stl.lark"
+    if packaged.is_file():
+        return packaged.read_text(encoding="utf-8")
+    return (Path(__file__).resolve().parents[2] / "grammar" / "stl.lark").read_text(encoding="utf-8")
+
+
+# Comments are ignored by the grammar but kept for `stlc fmt`: the lexer hands each one to
+# the innermost collector on this stack (parsing is synchronous, so a stack suffices).
+comment_sinks: list[Callable[[Token], None]] = []
+
+
+def _on_comment(tok: Token) -> None:
+    if comment_sinks:
+        comment_sinks[-1](tok)
+
+
+@functools.lru_cache(maxsize=1)
+def parser() -> Lark:
+    return Lark(
+        grammar_text(),
+        parser="lalr",
+        propagate_positions=True,
+        maybe_placeholders=False,
+        lexer_callbacks={"COMMENT": _on_comment},
+    )
+
+
+# Plain words for the grammar's terminals, used in "expected ..." messages.
+_NAMED = {
+    "NAME": "a name",
+    "NUMBER": "a number",
+    "CMP": "a comparison (<, <=, >, >=)",
+    "UNIT": "a unit (Hz, mHz, pu, MW, kW, s, ms)",
+    "$END": "end of spec",
+}
+
+
+def describe_terminal(name: str) -> str:
+    if name in _NAMED:
+        return _NAMED[name]
+    try:
+        pattern = parser().get_terminal(name).pattern
+    except KeyError:
+        return name.lower()
+    if pattern.type == "str":
+        return f"'{pattern.value}'"
+    return name.lower()

@@ -1,0 +1,456 @@
+"""Surface AST -> core logic IR (stlc.logic): the lowering shared by compiler and monitor.
+
+In order: params are evaluated (`--set` overrides first), numbers are converted to the unit of
+the signal they are compared with, `|e| <= c` / `|e| >= c` become pairs of linear predicates,
+`->` and `<->` are expanded, negation is pushed to the predicates (NNF), and interval bounds
+in seconds become whole numbers of samples for the given ts.
+
+Every problem is collected as a Diagnostic; `lower_spec` raises them together as a SpecError,
+`stlc lint` shows them (with the warnings this pass also finds) and goes on.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import re
+from dataclasses import dataclass, field
+from typing import Mapping
+
+from stlc import logic
+from stlc.dsl import ast
+from stlc.dsl.printer import format_formula, format_number
+from stlc.dsl.units import UNITS, unit_dim, unit_scale
+from stlc.errors import SpecError
+from stlc.source import NO_SPAN, Diagnostic, Severity, Source, Span
+
+STEP_TOLERANCE = 1e-9  # a bound may miss a whole number of samples by this much (in samples)
+
+_OVERRIDE = re.compile(
+    r"^\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*(" + "|".join(sorted(UNITS, key=len, reverse=True)) + r")?\s*$"
+)
+
+
+@dataclass(frozen=True)
+class Quantity:
+    """A constant in its base unit (s, Hz, MW, pu); dim None is a plain number."""
+
+    value: float
+    dim: str | None = None
+
+
+@dataclass
+class _Lin:
+    """sum(coefs[s] * s) + const + sum(c * |inner|) while lowering one side of a comparison."""
+
+    coefs: dict[str, float] = field(default_factory=dict)
+    const: float = 0.0
+    dim: str | None = None  # dimension of the constant part
+    absolutes: list[tuple[float, "_Lin"]] = field(default_factory=list)
+
+    @property
+    def constant(self) -> bool:
+        return not self.coefs and not self.absolutes
+
+    def scaled(self, k: float) -> "_Lin":
+        return _Lin({s: k * c for s, c in self.coefs.items()}, k * self.const, self.dim,
+                    [(k * c, inner) for c, inner in self.absolutes])
+
+    def plus(self, other: "_Lin") -> "_Lin":
+        coefs = dict(self.coefs)
+        for s, c in other.coefs.items():
+            coefs[s] = coefs.get(s, 0.0) + c
+        return _Lin(coefs, self.const + other.const, self.dim or other.dim, self.absolutes + other.absolutes)
+
+
+@dataclass(frozen=True)
+class _Target:
+    """The signal whose unit a predicate's constants convert to."""
+
+    signal: str
+    unit: str
+    scale: float
+    dim: str | None
+
+
+@dataclass
+class LowerOptions:
+    ts: float | None = None  # None: intervals are checked but not converted (lint without a plant)
+    params: Mapping[str, str | float] = field(default_factory=dict)
+    signal_units: Mapping[str, str] | None = None  # None: every non-param name is a signal
+    horizon_steps: int | None = None  # for the "reaches past the horizon" warning
+
+
+class _Lowerer:
+    def __init__(self, spec: ast.SpecFile, opts: LowerOptions):
+        self.spec = spec
+        self.opts = opts
+        self.path = spec.path
+        self.diags: list[Diagnostic] = []
+        self.params: dict[str, Quantity] = {}
+        self.param_spans: dict[str, Span] = {}
+        self.used_params: set[str] = set()
+
+    # ---- diagnostics -------------------------------------------------------------------
+    def error(self, code: str, message: str, span: Span = NO_SPAN, *notes: str) -> None:
+        self.diags.append(Diagnostic(Severity.ERROR, code, message, span, self.path, notes=tuple(notes)))
+
+    def warn(self, code: str, message: str, span: Span = NO_SPAN, *notes: str) -> None:
+        self.diags.append(Diagnostic(Severity.WARNING, code, message, span, self.path, notes=tuple(notes)))
+
+    def _suggest(self, name: str, candidates: list[str]) -> tuple[str, ...]:
+        close = difflib.get_close_matches(name, candidates, n=1, cutoff=0.6)
+        return (f"help: did you mean '{close[0]}'?",) if close else ()
+
+    # ---- params ------------------------------------------------------------------------
+    def run(self) -> tuple[logic.Requirement, ...]:
+        defined = [s.name for s in self.spec.statements if isinstance(s, ast.ParamDef)]
+        for name in self.opts.params:
+            if name not in defined:
+                self.error("E102", f"--set {name}: the spec has no param '{name}'", NO_SPAN, *self._suggest(name, defined))
+        requirements: list[logic.Requirement] = []
+        names: dict[str, Span] = {}
+        for stmt in self.spec.statements:
+            match stmt:
+                case ast.ParamDef():
+                    self._define(stmt)
+                case ast.RequirementDef(name, formula):
+                    if name in names:
+                        self.error("E106", f"duplicate requirement name '{name}'", stmt.name_span,
+                                   f"note: first defined at line {names[name].line}")
+                    names[name] = stmt.name_span
+                    requirements.append(self._requirement(name, formula, stmt.span))
+                case ast.BareFormula(formula):
+                    requirements.append(self._requirement(self._bare_name(stmt, names), formula, stmt.span))
+        for name, span in self.param_spans.items():
+            if name not in self.used_params:
+                self.warn("W201", f"param '{name}' is never used", span)
+        return tuple(requirements)
+
+    def _bare_name(self, stmt: ast.BareFormula, names: dict[str, Span]) -> str:
+        text = format_formula(stmt.formula)
+        name = text if len(text) <= 40 else f"line {stmt.span.line}"
+        while name in names:
+            name = f"{name} (line {stmt.span.line})"
+        names[name] = stmt.span
+        return name
+
+    def _define(self, stmt: ast.ParamDef) -> None:
+        if stmt.name in self.param_spans:
+            self.error("E108", f"param '{stmt.name}' is defined twice", stmt.name_span,
+                       f"note: first defined at line {self.param_spans[stmt.name].line}")
+            return
+        value = self._constant(stmt.value)
+        if stmt.name in self.opts.params:
+            value = self._override(stmt.name, self.opts.params[stmt.name], value)
+        if value is not None:
+            self.params[stmt.name] = value
+        self.param_spans[stmt.name] = stmt.name_span
+        if self.opts.signal_units and stmt.name in self.opts.signal_units:
+            self.warn("W206", f"param '{stmt.name}' hides the signal of the same name", stmt.name_span)
+
+    def _override(self, name: str, raw: str | float, default: Quantity | None) -> Quantity | None:
+        if isinstance(raw, (int, float)):
+            return Quantity(float(raw), default.dim if default else None)
+        m = _OVERRIDE.match(raw)
+        if not m or not math.isfinite(float(m.group(1))):
+            self.error("E107", f"--set {name}={raw}: expected a finite number, optionally with a unit")
+            return default
+        unit = m.group(2)
+        return Quantity(float(m.group(1)) * unit_scale(unit), unit_dim(unit) if unit else (default.dim if default else None))
+
+    def _constant(self, e: ast.Expr) -> Quantity | None:
+        """Evaluate a param expression (numbers and earlier params only)."""
+        lin = self._expr(e, allow_signals=False)
+        return None if lin is None else Quantity(lin.const, lin.dim)
+
+    # ---- expressions -------------------------------------------------------------------
+    def _expr(self, e: ast.Expr, *, allow_signals: bool, target: "_Target | None" = None) -> _Lin | None:
+        """Lower an expression. `target` is the (scale, dim) of the predicate's signals' unit."""
+        match e:
+            case ast.Num(value, unit):
+                if not math.isfinite(value):
+                    self.error("E107", "number is not finite", e.span)
+                    return None
+                return self._in_target(value * unit_scale(unit), unit_dim(unit), e.span, target)
+            case ast.Ref(name):
+                return self._ref(e, allow_signals, target)
+            case ast.Neg(arg):
+                inner = self._expr(arg, allow_signals=allow_signals, target=target)
+                return None if inner is None else inner.scaled(-1.0)
+            case ast.BinOp(op, left, right):
+                a = self._expr(left, allow_signals=allow_signals, target=target)
+                b = self._expr(right, allow_signals=allow_signals, target=target)
+                if a is None or b is None:
+                    return None
+                return self._binop(op, a, b, e)
+            case ast.Abs(arg):
+                inner = self._expr(arg, allow_signals=allow_signals, target=target)
+                if inner is None:
+                    return None
+                if inner.constant:
+                    return _Lin(const=abs(inner.const), dim=inner.dim)
+                if inner.absolutes:
+                    self.error("E110", "an absolute value inside an absolute value is not affine", e.span)
+                    return None
+                return _Lin(absolutes=[(1.0, inner)])
+        raise TypeError(e)
+
+    def _in_target(self, base: float, dim: str | None, span: Span, target: "_Target | None") -> _Lin:
+        if target is None or dim is None:
+            return _Lin(const=base, dim=dim)
+        if dim != target.dim:
+            unit = f"in {target.unit}" if target.unit else "without a unit"
+            self.error("E105", f"unit mismatch: a {dim} is compared with signal '{target.signal}', which is {unit}", span,
+                       "help: write the number in the signal's unit, or without a unit")
+        return _Lin(const=base / target.scale, dim=dim)
+
+    def _ref(self, e: ast.Ref, allow_signals: bool, target: "_Target | None") -> _Lin | None:
+        name = e.name
+        if name in self.params:
+            self.used_params.add(name)
+            q = self.params[name]
+            return self._in_target(q.value, q.dim, e.span, target)
+        if name in self.param_spans:  # defined, but its value failed to evaluate
+            self.used_params.add(name)
+            return None
+        later = [s for s in self.spec.statements if isinstance(s, ast.ParamDef) and s.name == name]
+        if later:
+            self.used_params.add(name)
+            self.error("E109", f"param '{name}' is used before its definition", e.span,
+                       f"note: defined at line {later[0].name_span.line}")
+            return None
+        if not allow_signals:
+            self.error("E102", f"undefined param '{name}'", e.span, *self._suggest(name, list(self.param_spans)))
+            return None
+        units = self.opts.signal_units
+        if units is not None and name not in units:
+            known = sorted(units)
+            notes = self._suggest(name, known + list(self.param_spans))
+            listing = ", ".join(known[:12]) + (", ..." if len(known) > 12 else "")
+            self.error("E101", f"unknown signal '{name}'", e.span, *notes, f"note: the plant's signals are {listing}")
+            return None
+        return _Lin(coefs={name: 1.0})
+
+    def _binop(self, op: str, a: _Lin, b: _Lin, e: ast.BinOp) -> _Lin | None:
+        if op in "+-":
+            if a.dim and b.dim and a.dim != b.dim and a.constant and b.constant:
+                self.error("E105", f"cannot add a {a.dim} quantity and a {b.dim} quantity", e.span)
+            return a.plus(b.scaled(-1.0) if op == "-" else b)
+        if op == "*":
+            if not a.constant and not b.constant:
+                self.error("E110", "a product of two signals is not affine", e.span,
+                           "help: multiply signals by constants only")
+                return None
+            if a.dim and b.dim:
+                self.error("E105", "cannot multiply two quantities that both have units", e.span)
+            k, other = (a, b) if a.constant else (b, a)
+            out = other.scaled(k.const)
+            out.dim = other.dim or k.dim
+            return out
+        # division: only by a constant
+        if not b.constant:
+            self.error("E110", "division by a signal is not affine", e.right.span)
+            return None
+        if b.const == 0.0:
+            self.error("E111", "division by zero", e.right.span)
+            return None
+        if a.dim and b.dim:
+            self.error("E105", "cannot divide two quantities that both have units", e.span)
+        out = a.scaled(1.0 / b.const)
+        out.dim = a.dim or b.dim
+        return out
+
+    # ---- predicates --------------------------------------------------------------------
+    def _target(self, f: ast.Compare) -> "_Target | None":
+        """The unit every constant of this predicate converts to: that of its signals."""
+        units = self.opts.signal_units
+        if units is None:
+            return None
+        names = [n for n in _refs(f.left) + _refs(f.right) if n in units and n not in self.params]
+        if not names:
+            return None
+        unit = units[names[0]]
+        return _Target(names[0], unit, unit_scale(unit), unit_dim(unit))
+
+    def _predicate(self, f: ast.Compare) -> logic.Formula | None:
+        target = self._target(f)
+        left = self._expr(f.left, allow_signals=True, target=target)
+        right = self._expr(f.right, allow_signals=True, target=target)
+        if left is None or right is None:
+            return None
+        diff = left.plus(right.scaled(-1.0)) if f.op in (">", ">=") else right.plus(left.scaled(-1.0))
+        sp = f.span
+        if not diff.absolutes:
+            if not diff.coefs:
+                holds = "always" if diff.const >= 0 else "never"
+                self.warn("W204", f"this comparison has no signal in it, so it {holds} holds", sp)
+            return logic.Pred(tuple(diff.coefs.items()), diff.const, span=sp)
+        if len(diff.absolutes) > 1 or diff.coefs:
+            self.error("E110", "an absolute value |e| can only be compared with a constant", sp,
+                       "help: write |e| <= c or |e| >= c, with the signals inside the bars")
+            return None
+        c, inner = diff.absolutes[0]
+        kappa = diff.const
+        # c*|e| + kappa >= 0 is max(c*e + kappa, -c*e + kappa) >= 0 when c > 0, and the min when c < 0.
+        plus = logic.Pred(tuple((s, c * a) for s, a in inner.coefs.items()), c * inner.const + kappa, span=sp)
+        minus = logic.Pred(tuple((s, -c * a) for s, a in inner.coefs.items()), -c * inner.const + kappa, span=sp)
+        if c > 0:
+            if kappa >= 0:
+                self.warn("W204", "an absolute value is never negative, so this always holds", sp)
+            return logic.Or((plus, minus), span=sp)
+        if kappa < 0:
+            self.warn("W204", "an absolute value is never negative, so this can never hold", sp)
+        return logic.And((plus, minus), span=sp)
+
+    # ---- formulas ----------------------------------------------------------------------
+    def _requirement(self, name: str, f: ast.Formula, span: Span) -> logic.Requirement:
+        core = self._formula(f, unbounded_above=False)
+        if core is not None and self.opts.horizon_steps is not None and self.opts.ts:
+            h = logic.horizon(core)
+            if h is not None and h > self.opts.horizon_steps:
+                self.warn("W202", f"requirement '{name}' looks {format_number(h * self.opts.ts)} s ahead, "
+                          f"past the plant's horizon of {format_number(self.opts.horizon_steps * self.opts.ts)} s", span,
+                          "note: windows are cut at the end of the horizon")
+        return logic.Requirement(name, core if core is not None else logic.Const(True), span=span)
+
+    def _formula(self, f: ast.Formula, *, unbounded_above: bool) -> logic.Formula | None:
+        sp = f.span
+        match f:
+            case ast.Compare():
+                return self._predicate(f)
+            case ast.BoolConst(value):
+                return logic.Const(value, span=sp)
+            case ast.Not(arg):
+                inner = self._formula(arg, unbounded_above=unbounded_above)
+                return None if inner is None else logic.negate(inner)
+            case ast.Binary(op, left, right):
+                a = self._formula(left, unbounded_above=unbounded_above)
+                b = self._formula(right, unbounded_above=unbounded_above)
+                if a is None or b is None:
+                    return None
+                return _connective(op, a, b, sp)
+            case ast.Temporal(op, iv, arg):
+                lo, hi = self._interval(iv)
+                unbounded = iv is None and op in ast.FUTURE_OPS
+                if unbounded and unbounded_above:
+                    self.warn("W205", f"'{op}' without an interval inside an unbounded operator ranges to the end "
+                              "of the horizon", sp, "note: on a finite horizon this only constrains the last samples")
+                inner = self._formula(arg, unbounded_above=unbounded if op in ast.FUTURE_OPS else unbounded_above)
+                if inner is None or lo is None:
+                    return None
+                cls = {"always": logic.Always, "eventually": logic.Eventually,
+                       "historically": logic.Historically, "once": logic.Once}[op]
+                return cls(lo, hi, inner, span=sp)
+            case ast.TemporalBinary(op, iv, left, right):
+                lo, hi = self._interval(iv)
+                unbounded = iv is None and op == "until"
+                a = self._formula(left, unbounded_above=unbounded_above)
+                b = self._formula(right, unbounded_above=unbounded or unbounded_above)
+                if a is None or b is None or lo is None:
+                    return None
+                return (logic.Until if op == "until" else logic.Since)(lo, hi, a, b, span=sp)
+        raise TypeError(f)
+
+    def _interval(self, iv: ast.Interval | None) -> tuple[int | None, int | None]:
+        """Steps (lo, hi); (0, None) for no interval; (None, None) after an error."""
+        if iv is None:
+            return 0, None
+        a, b = self._seconds(iv.lo), self._seconds(iv.hi)
+        if a is None or b is None:
+            return None, None
+        if a > b:
+            self.error("E103", f"interval [{format_number(a)} s, {format_number(b)} s] is empty: "
+                       "its lower bound exceeds its upper bound", iv.span)
+            return None, None
+        ts = self.opts.ts
+        if ts is None:
+            return 0, 0  # nothing to count in: checked, not converted
+        lo, hi = self._steps(a, iv.lo.span, ts), self._steps(b, iv.hi.span, ts)
+        return (None, None) if lo is None or hi is None else (lo, hi)
+
+    def _seconds(self, bound: ast.Num | ast.Ref) -> float | None:
+        if isinstance(bound, ast.Ref):
+            lin = self._ref(bound, allow_signals=False, target=None)
+            if lin is None:
+                return None
+            value, dim = lin.const, lin.dim
+        else:
+            if not math.isfinite(bound.value):
+                self.error("E107", "number is not finite", bound.span)
+                return None
+            value, dim = bound.value * unit_scale(bound.unit), unit_dim(bound.unit)
+        if dim not in (None, "time"):
+            self.error("E105", f"an interval bound must be a time, not a {dim} quantity", bound.span)
+            return None
+        if value < 0:
+            self.error("E103", "an interval bound cannot be negative", bound.span)
+            return None
+        return value
+
+    def _steps(self, seconds: float, span: Span, ts: float) -> int | None:
+        steps = seconds / ts
+        k = round(steps)
+        if abs(steps - k) > STEP_TOLERANCE:
+            self.error("E104", f"{format_number(seconds)} s is not a whole number of samples of "
+                       f"{format_number(ts)} s", span,
+                       f"help: the nearest bounds are {format_number(math.floor(steps) * ts)} s and "
+                       f"{format_number(math.ceil(steps) * ts)} s")
+            return None
+        return k
+
+
+def _refs(e: ast.Expr) -> list[str]:
+    match e:
+        case ast.Ref(name):
+            return [name]
+        case ast.Num():
+            return []
+        case ast.Neg(arg) | ast.Abs(arg):
+            return _refs(arg)
+        case ast.BinOp(_, left, right):
+            return _refs(left) + _refs(right)
+    raise TypeError(e)
+
+
+def _connective(op: str, a: logic.Formula, b: logic.Formula, sp: Span) -> logic.Formula:
+    match op:
+        case "and":
+            return _flat(logic.And, a, b, sp)
+        case "or":
+            return _flat(logic.Or, a, b, sp)
+        case "->":
+            return _flat(logic.Or, logic.negate(a), b, sp)
+        case "<->":
+            both = _flat(logic.And, a, b, sp)
+            neither = _flat(logic.And, logic.negate(a), logic.negate(b), sp)
+            return logic.Or((both, neither), span=sp)
+    raise ValueError(op)
+
+
+def _flat(cls: type[logic.And] | type[logic.Or], a: logic.Formula, b: logic.Formula, sp: Span) -> logic.Formula:
+    args: list[logic.Formula] = []
+    for x in (a, b):
+        args.extend(x.args if isinstance(x, cls) else (x,))
+    return cls(tuple(args), span=sp)
+
+
+def lower_collect(spec: ast.SpecFile, opts: LowerOptions) -> tuple[tuple[logic.Requirement, ...], list[Diagnostic]]:
+    """Lower and return every diagnostic (errors and warnings) instead of raising."""
+    lowerer = _Lowerer(spec, opts)
+    reqs = lowerer.run()
+    return reqs, lowerer.diags
+
+
+def lower_spec(spec: ast.SpecFile, *, ts: float, params: Mapping[str, str | float] | None = None,
+               signal_units: Mapping[str, str] | None = None, source: Source | None = None) -> logic.CoreSpec:
+    """The core IR of a parsed spec for sample time `ts`; raises SpecError on any error."""
+    if not (ts > 0 and math.isfinite(ts)):
+        raise ValueError(f"ts must be positive, got {ts}")
+    reqs, diags = lower_collect(spec, LowerOptions(ts=ts, params=params or {}, signal_units=signal_units))
+    errors = [d for d in diags if d.severity is Severity.ERROR]
+    if errors:
+        raise SpecError(errors, source)
+    if not reqs:
+        raise SpecError([Diagnostic(Severity.ERROR, "E112", "the spec has no requirement or formula", NO_SPAN, spec.path)], source)
+    return logic.CoreSpec(reqs, ts, spec.path)

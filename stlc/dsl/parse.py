@@ -1,0 +1,247 @@
+"""Text -> surface AST. Every failure becomes a SpecError with a span; nothing else escapes."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from lark import Token, Transformer, v_args
+from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedInput, UnexpectedToken, VisitError
+
+from stlc.dsl import ast
+from stlc.dsl.grammar import comment_sinks, describe_terminal, parser
+from stlc.errors import SpecError
+from stlc.source import Diagnostic, Severity, Source, Span
+
+# Terminals that can start an expression: when all of them are expected, say "an expression".
+_EXPR_START = {"NUMBER", "NAME", "LPAR", "MINUS", "PLUS", "VBAR", "ABS"}
+_FORMULA_START = _EXPR_START | {"NOT", "BANG", "ALWAYS", "G", "EVENTUALLY", "F", "HISTORICALLY", "ONCE", "TRUE", "FALSE"}
+
+
+def _span(src: Source, meta: Any) -> Span:
+    return src.span_at(meta.start_pos, meta.end_pos)
+
+
+class _Builder(Transformer):  # type: ignore[type-arg]
+    """lark tree -> typed nodes; lark Trees never leave this module."""
+
+    def __init__(self, src: Source):
+        super().__init__()
+        self.src = src
+
+    def _sp(self, meta: Any) -> Span:
+        return _span(self.src, meta)
+
+    def _tok(self, tok: Token) -> Span:
+        return self.src.span_at(tok.start_pos, tok.end_pos)  # type: ignore[arg-type]
+
+    # statements
+    @v_args(meta=True)
+    def start(self, meta: Any, items: list[Any]) -> tuple[ast.Statement, ...]:
+        return tuple(i for i in items if i is not None)
+
+    @v_args(meta=True)
+    def param_def(self, meta: Any, items: list[Any]) -> ast.ParamDef:
+        name, value = items
+        return ast.ParamDef(str(name), value, self._tok(name), span=self._sp(meta))
+
+    @v_args(meta=True)
+    def requirement(self, meta: Any, items: list[Any]) -> ast.RequirementDef:
+        name, formula = items
+        return ast.RequirementDef(str(name), formula, self._tok(name), span=self._sp(meta))
+
+    @v_args(meta=True)
+    def bare(self, meta: Any, items: list[Any]) -> ast.BareFormula:
+        return ast.BareFormula(items[0], span=items[0].span)
+
+    def empty(self, items: list[Any]) -> None:
+        return None
+
+    # formulas
+    def _binary(self, op: str, meta: Any, items: list[Any]) -> ast.Binary:
+        left, right = items[0], items[-1]
+        return ast.Binary(op, left, right, span=self._sp(meta))
+
+    @v_args(meta=True)
+    def implies(self, meta: Any, items: list[Any]) -> ast.Binary:
+        return self._binary("->", meta, items)
+
+    @v_args(meta=True)
+    def iff(self, meta: Any, items: list[Any]) -> ast.Binary:
+        return self._binary("<->", meta, items)
+
+    @v_args(meta=True)
+    def or_(self, meta: Any, items: list[Any]) -> ast.Binary:
+        return self._binary("or", meta, items)
+
+    @v_args(meta=True)
+    def and_(self, meta: Any, items: list[Any]) -> ast.Binary:
+        return self._binary("and", meta, items)
+
+    def _temporal_binary(self, op: str, meta: Any, items: list[Any]) -> ast.TemporalBinary:
+        interval = items[1] if len(items) == 3 else None
+        return ast.TemporalBinary(op, interval, items[0], items[-1], span=self._sp(meta))
+
+    @v_args(meta=True)
+    def until(self, meta: Any, items: list[Any]) -> ast.TemporalBinary:
+        return self._temporal_binary("until", meta, items)
+
+    @v_args(meta=True)
+    def since(self, meta: Any, items: list[Any]) -> ast.TemporalBinary:
+        return self._temporal_binary("since", meta, items)
+
+    @v_args(meta=True)
+    def not_(self, meta: Any, items: list[Any]) -> ast.Not:
+        return ast.Not(items[-1], span=self._sp(meta))
+
+    def _temporal(self, op: str, meta: Any, items: list[Any]) -> ast.Temporal:
+        interval = items[0] if len(items) == 2 else None
+        return ast.Temporal(op, interval, items[-1], span=self._sp(meta))
+
+    @v_args(meta=True)
+    def always(self, meta: Any, items: list[Any]) -> ast.Temporal:
+        return self._temporal("always", meta, items)
+
+    @v_args(meta=True)
+    def eventually(self, meta: Any, items: list[Any]) -> ast.Temporal:
+        return self._temporal("eventually", meta, items)
+
+    @v_args(meta=True)
+    def historically(self, meta: Any, items: list[Any]) -> ast.Temporal:
+        return self._temporal("historically", meta, items)
+
+    @v_args(meta=True)
+    def once(self, meta: Any, items: list[Any]) -> ast.Temporal:
+        return self._temporal("once", meta, items)
+
+    @v_args(meta=True)
+    def true(self, meta: Any, items: list[Any]) -> ast.BoolConst:
+        return ast.BoolConst(True, span=self._sp(meta))
+
+    @v_args(meta=True)
+    def false(self, meta: Any, items: list[Any]) -> ast.BoolConst:
+        return ast.BoolConst(False, span=self._sp(meta))
+
+    @v_args(meta=True)
+    def predicate(self, meta: Any, items: list[Any]) -> ast.Compare:
+        left, op, right = items
+        return ast.Compare(left, str(op), right, span=self._sp(meta))
+
+    @v_args(meta=True)
+    def interval(self, meta: Any, items: list[Any]) -> ast.Interval:
+        return ast.Interval(items[0], items[1], span=self._sp(meta))
+
+    @v_args(meta=True)
+    def param_ref(self, meta: Any, items: list[Any]) -> ast.Ref:
+        return ast.Ref(str(items[0]), span=self._sp(meta))
+
+    # expressions
+    @v_args(meta=True)
+    def quantity(self, meta: Any, items: list[Any]) -> ast.Num:
+        value = float(items[0])
+        unit = str(items[1]) if len(items) > 1 else None
+        return ast.Num(value, unit, span=self._sp(meta))
+
+    @v_args(meta=True)
+    def name(self, meta: Any, items: list[Any]) -> ast.Ref:
+        return ast.Ref(str(items[0]), span=self._sp(meta))
+
+    def _binop(self, op: str, meta: Any, items: list[Any]) -> ast.BinOp:
+        return ast.BinOp(op, items[0], items[1], span=self._sp(meta))
+
+    @v_args(meta=True)
+    def add(self, meta: Any, items: list[Any]) -> ast.BinOp:
+        return self._binop("+", meta, items)
+
+    @v_args(meta=True)
+    def sub(self, meta: Any, items: list[Any]) -> ast.BinOp:
+        return self._binop("-", meta, items)
+
+    @v_args(meta=True)
+    def mul(self, meta: Any, items: list[Any]) -> ast.BinOp:
+        return self._binop("*", meta, items)
+
+    @v_args(meta=True)
+    def div(self, meta: Any, items: list[Any]) -> ast.BinOp:
+        return self._binop("/", meta, items)
+
+    @v_args(meta=True)
+    def neg(self, meta: Any, items: list[Any]) -> ast.Neg:
+        return ast.Neg(items[0], span=self._sp(meta))
+
+    @v_args(meta=True)
+    def abs(self, meta: Any, items: list[Any]) -> ast.Abs:
+        return ast.Abs(items[0], span=self._sp(meta))
+
+
+def _expected_words(expected: set[str]) -> str:
+    names = set(expected)
+    words: list[str] = []
+    if _FORMULA_START & names and len(_FORMULA_START & names) >= 6:
+        words.append("a formula" if names & {"ALWAYS", "NOT", "TRUE"} else "an expression")
+        names -= _FORMULA_START
+    elif len(_EXPR_START & names) >= 4:
+        words.append("an expression")
+        names -= _EXPR_START
+    # Keyword aliases say the same thing twice: keep the long spelling only.
+    for short, long in (("G", "ALWAYS"), ("F", "EVENTUALLY"), ("U", "UNTIL"), ("BANG", "NOT")):
+        if short in names and long in names:
+            names.discard(short)
+    words.extend(sorted(describe_terminal(n) for n in names))
+    return ", ".join(words)
+
+
+def _syntax_error(src: Source, exc: UnexpectedInput) -> SpecError:
+    if isinstance(exc, UnexpectedToken):
+        tok = exc.token
+        if tok.type == "$END":
+            end = len(src.text.rstrip())
+            span = src.span_at(end, end)
+            got = "unexpected end of spec"
+        else:
+            span = src.span_at(tok.start_pos, tok.end_pos)  # type: ignore[arg-type]
+            got = f"unexpected '{tok}'"
+        expected = set(exc.expected)
+        if str(tok) in ("=", "=="):
+            message = f"{got}; comparisons are <, <=, > and >= (params are set with `param NAME = value`)"
+        elif "CMP" in expected and not expected & {"SEMICOLON", "$END", "RPAR"}:
+            message = f"{got}; a predicate needs a comparison (<, <=, >, >=) here"
+        else:
+            message = f"{got}; expected {_expected_words(expected)}"
+    elif isinstance(exc, UnexpectedCharacters):
+        pos = exc.pos_in_stream
+        span = src.span_at(pos, pos + 1)
+        char = src.text[pos] if pos < len(src.text) else ""
+        message = f"unexpected character {char!r}"
+        if char == "=":
+            message += "; comparisons are <, <=, > and >= (there is no ==)"
+    else:  # pragma: no cover - lark raises only the two kinds above for LALR
+        span = src.span_at(0)
+        message = str(exc).splitlines()[0]
+    return SpecError([Diagnostic(Severity.ERROR, "E001", message, span, src.path)], src)
+
+
+def parse_spec(text: str, *, path: str = "<string>") -> ast.SpecFile:
+    """Parse spec text; raises SpecError (and only SpecError) on any problem."""
+    src = Source(text, path)
+    comments: list[ast.Comment] = []
+
+    def keep(tok: Token) -> None:
+        comments.append(ast.Comment(str(tok), tok.line or 0, tok.column or 0))
+
+    comment_sinks.append(keep)
+    try:
+        statements = _Builder(src).transform(parser().parse(text))
+    except UnexpectedInput as exc:
+        raise _syntax_error(src, exc) from None
+    except VisitError as exc:
+        raise SpecError([Diagnostic(Severity.ERROR, "E001", str(exc.orig_exc), src.span_at(0), path)], src) from None
+    except (LarkError, RecursionError) as exc:
+        raise SpecError([Diagnostic(Severity.ERROR, "E001", f"cannot parse: {type(exc).__name__}", src.span_at(0), path)], src) from None
+    finally:
+        comment_sinks.pop()
+    for stmt in statements:
+        if isinstance(stmt, ast.ParamDef) and "." in stmt.name:
+            raise SpecError(
+                [Diagnostic(Severity.ERROR, "E002", f"param name '{stmt.name}' may not contain '.'", stmt.name_span, path)], src
+            )
+    return ast.SpecFile(tuple(statements), path, tuple(comments))

@@ -1,0 +1,157 @@
+"""Surface AST -> canonical text, with the fewest parentheses that keep the same AST.
+
+One precedence table drives both formulas and expressions; it mirrors grammar/stl.lark:
+a child is parenthesised when its level is lower than the level its position requires.
+"""
+
+from __future__ import annotations
+
+from stlc.dsl import ast
+
+# Formula levels, lowest binding first (grammar rules formula, iff, or_, and_, until_, unary, primary).
+_IMPLIES, _IFF, _OR, _AND, _UNTIL, _UNARY, _PRIMARY = range(1, 8)
+# Expression levels (sum, product, factor, value).
+_SUM, _PRODUCT, _FACTOR, _VALUE = range(1, 5)
+
+
+def format_number(value: float) -> str:
+    if value == int(value) and abs(value) < 1e15:
+        return str(int(value))
+    text = repr(value)
+    return text
+
+
+def format_num(num: ast.Num) -> str:
+    text = format_number(num.value)
+    return f"{text} {num.unit}" if num.unit else text
+
+
+def _interval(iv: ast.Interval | None) -> str:
+    if iv is None:
+        return ""
+    return f"[{format_expr(iv.lo)}, {format_expr(iv.hi)}]"
+
+
+def _expr_level(e: ast.Expr) -> int:
+    match e:
+        case ast.BinOp(op="+" | "-"):
+            return _SUM
+        case ast.BinOp():
+            return _PRODUCT
+        case ast.Neg():
+            return _FACTOR
+        case _:
+            return _VALUE
+
+
+def format_expr(e: ast.Expr, level: int = _SUM, in_abs: bool = False) -> str:
+    text = _expr(e, in_abs)
+    return f"({text})" if _expr_level(e) < level else text
+
+
+def _expr(e: ast.Expr, in_abs: bool) -> str:
+    match e:
+        case ast.Num():
+            return format_num(e)
+        case ast.Ref(name):
+            return name
+        case ast.Neg(arg):
+            return "-" + format_expr(arg, _FACTOR, in_abs)
+        case ast.BinOp(op, left, right):
+            right_level = _PRODUCT if op in "+-" else _FACTOR
+            left_level = _SUM if op in "+-" else _PRODUCT
+            return f"{format_expr(left, left_level, in_abs)} {op} {format_expr(right, right_level, in_abs)}"
+        case ast.Abs(arg):
+            # `|a - |b||` would lex its end as the `||` operator: nested absolutes use abs().
+            return f"abs({format_expr(arg)})" if in_abs else f"|{format_expr(arg, in_abs=True)}|"
+    raise TypeError(e)
+
+
+def _level(f: ast.Formula) -> int:
+    match f:
+        case ast.Binary(op="->"):
+            return _IMPLIES
+        case ast.Binary(op="<->"):
+            return _IFF
+        case ast.Binary(op="or"):
+            return _OR
+        case ast.Binary(op="and"):
+            return _AND
+        case ast.TemporalBinary():
+            return _UNTIL
+        case ast.Not() | ast.Temporal():
+            return _UNARY
+        case _:
+            return _PRIMARY
+
+
+def format_formula(f: ast.Formula, level: int = _IMPLIES) -> str:
+    text = _formula(f)
+    return f"({text})" if _level(f) < level else text
+
+
+def _formula(f: ast.Formula) -> str:
+    match f:
+        case ast.Compare(left, op, right):
+            return f"{format_expr(left)} {op} {format_expr(right)}"
+        case ast.BoolConst(value):
+            return "true" if value else "false"
+        case ast.Not(arg):
+            return f"not {format_formula(arg, _UNARY)}"
+        case ast.Temporal(op, iv, arg):
+            return f"{op}{_interval(iv)} {format_formula(arg, _UNARY)}"
+        case ast.TemporalBinary(op, iv, left, right):
+            return f"{format_formula(left, _UNARY)} {op}{_interval(iv)} {format_formula(right, _UNTIL)}"
+        case ast.Binary("->", left, right):
+            return f"{format_formula(left, _IFF)} -> {format_formula(right, _IMPLIES)}"
+        case ast.Binary("<->", left, right):
+            return f"{format_formula(left, _OR)} <-> {format_formula(right, _OR)}"
+        case ast.Binary("or", left, right):
+            return f"{format_formula(left, _OR)} or {format_formula(right, _AND)}"
+        case ast.Binary("and", left, right):
+            return f"{format_formula(left, _AND)} and {format_formula(right, _UNTIL)}"
+    raise TypeError(f)
+
+
+def format_statement(s: ast.Statement) -> str:
+    match s:
+        case ast.ParamDef(name, value):
+            return f"param {name} = {format_expr(value)}"
+        case ast.RequirementDef(name, formula):
+            return f"requirement {name}: {format_formula(formula)}"
+        case ast.BareFormula(formula):
+            return format_formula(formula)
+    raise TypeError(s)
+
+
+def format_spec(spec: ast.SpecFile) -> str:
+    """The canonical text of a spec: one statement a line; comments and paragraph breaks kept.
+
+    A comment inside a multi-line statement moves to the line above it; a comment after the
+    end of a statement stays at the end of its line.
+    """
+    # Items in source order: (first line, last line, text). Trailing comments join their statement.
+    items: list[tuple[int, int, str]] = []
+    comments = sorted(spec.comments, key=lambda c: (c.line, c.col))
+    used: set[int] = set()
+    for stmt in spec.statements:
+        start, end = stmt.span.line, stmt.span.end_line
+        text = format_statement(stmt)
+        for i, c in enumerate(comments):
+            if c.line == end and c.col >= stmt.span.end_col:
+                text += "  " + c.text.rstrip()
+                used.add(i)
+            elif start <= c.line <= end:
+                items.append((start, start, c.text.rstrip()))
+                used.add(i)
+        items.append((start, end, text))
+    items.extend((c.line, c.line, c.text.rstrip()) for i, c in enumerate(comments) if i not in used)
+    items.sort(key=lambda it: it[0])
+    lines: list[str] = []
+    prev_end = None
+    for start, end, text in items:
+        if prev_end is not None and start > prev_end + 1:
+            lines.append("")
+        lines.append(text)
+        prev_end = max(end, prev_end or 0)
+    return "\n".join(lines) + "\n" if lines else ""

@@ -1,0 +1,23 @@
+"""Units a spec may write, and how they convert: each unit is a scale to its base unit."""
+
+from __future__ import annotations
+
+# unit -> (scale to the base unit, dimension); base units: s, Hz, MW, pu.
+UNITS: dict[str, tuple[float, str]] = {
+    "s": (1.0, "time"),
+    "ms": (1e-3, "time"),
+    "Hz": (1.0, "frequency"),
+    "mHz": (1e-3, "frequency"),
+    "MW": (1.0, "power"),
+    "kW": (1e-3, "power"),
+    "pu": (1.0, "per-unit"),
+}
+
+
+def unit_scale(unit: str | None) -> float:
+    return UNITS[unit][0] if unit in UNITS else 1.0
+
+
+def unit_dim(unit: str | None) -> str | None:
+    """The dimension of a unit; None for a plain number or a unit stlc does not know."""
+    return UNITS[unit][1] if unit in UNITS else None
