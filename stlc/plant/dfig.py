@@ -123,8 +123,6 @@ def parse_dfig(table: Any, *, base_mva: float | None = None, f_nominal: float = 
     if (radius is None) != (gear is None):
         missing = "gear_ratio" if gear is None else "radius"
         raise tur.error(missing, "give both radius and gear_ratio, or neither (then both are calibrated)")
-    if radius is not None and base_mva is None:
-        raise tur.error("radius", "a given blade radius needs the WTG base (MVA) to convert power to pu")
     params = DfigParams(
         R_s=t.float("R_s", nonneg=True),
         L_ls=t.float("L_ls", positive=True),
@@ -439,7 +437,9 @@ def _calibrate(p: DfigParams, w_r: float, P_m: float) -> Turbine:
             radius = math.sqrt(k_p * p.base_mva * 1e6 / (0.5 * p.rho * math.pi * p.v_wind**3))
             gear = p.omega_base / p.pole_pairs * radius / (p.v_wind * k_lambda)
         return Turbine(k_p, k_lambda, tsr, cp, radius, gear)
-    assert p.base_mva is not None and p.gear_ratio is not None
+    if p.base_mva is None or p.gear_ratio is None:
+        raise PlantError("a given blade radius needs the WTG base (MVA) to convert power to pu",
+                         path=p.path, key=f"{p.key}.turbine.radius")
     k_p = 0.5 * p.rho * math.pi * p.radius**2 * p.v_wind**3 / (p.base_mva * 1e6)
     k_lambda = p.omega_base / p.pole_pairs * p.radius / (p.gear_ratio * p.v_wind)
     tsr = k_lambda * w_r
