@@ -16,3 +16,4 @@ def main() -> None:
 # Each command lives in its own module and registers itself on `main`.
 
 from stlc.cli import lang as _lang  # noqa: E402,F401
+from stlc.cli import plant as _plant  # noqa: E402,F401

@@ -56,7 +56,9 @@ def parse_reduced(t: Table) -> tuple[float, float, float, float]:
     return (t.float("A"), t.float("B"), t.float("C"), t.float("D"))
 
 
-def _reduced_from_dfig(t: Table, *, needed: bool) -> tuple[float, float, float, float] | None:
+def _reduced_from_dfig(
+    t: Table, *, needed: bool, base_mva: float, f_nominal: float
+) -> tuple[float, float, float, float] | None:
     """Validate ``[wtg.dfig]`` and, if `needed`, reduce it to (A_rd, B_rd, C_rd, D_rd)."""
     dfig = _optional_module("stlc.plant.dfig")
     if dfig is None:
@@ -65,14 +67,14 @@ def _reduced_from_dfig(t: Table, *, needed: bool) -> tuple[float, float, float, 
         for k in t.keys():  # accepted as is, for the nonlinear model
             t.raw(k)
         return None
-    params = dfig.parse_dfig(t)
+    params = dfig.parse_dfig(t, base_mva=base_mva, f_nominal=f_nominal)
     if not needed:
         return None
     red = dfig.reduce_dfig(params)
     return (float(red.A), float(red.B), float(red.C), float(red.D))
 
 
-def parse_wtg(t: Table, index: int) -> tuple[ReducedWtg, bool]:
+def parse_wtg(t: Table, index: int, *, f_nominal: float) -> tuple[ReducedWtg, bool]:
     name = t.str("name", default=f"wtg{index + 1}")
     if not _NAME.match(name):
         raise t.error("name", f"a WTG name must be an identifier (letters, digits, _), got {name!r}")
@@ -85,7 +87,7 @@ def parse_wtg(t: Table, index: int) -> tuple[ReducedWtg, bool]:
     model = parse_reduced(reduced) if reduced is not None else None
     derived = None
     if dfig is not None:
-        derived = _reduced_from_dfig(dfig, needed=model is None)
+        derived = _reduced_from_dfig(dfig, needed=model is None, base_mva=base, f_nominal=f_nominal)
     coeffs = model if model is not None else derived
     assert coeffs is not None
     A, B, C, D = coeffs
@@ -116,7 +118,7 @@ def parse_microgrid(root: Table) -> MicrogridParams:
     derived: list[bool] = []
     seen: dict[str, int] = {}
     for i, t in enumerate(wtg_tables):
-        w, from_dfig = parse_wtg(t, i)
+        w, from_dfig = parse_wtg(t, i, f_nominal=f_nominal)
         if w.name in seen:
             raise t.error("name", f"duplicate WTG name {w.name!r} (also wtg[{seen[w.name]}])")
         seen[w.name] = i

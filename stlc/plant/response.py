@@ -36,6 +36,20 @@ def has_continuous_model(plant: LinearPlant) -> bool:
     return plant.A.size > 0
 
 
+def initial_state(plant: LinearPlant) -> Array:
+    """The state at the disturbance instant: x0, or, if the plant is trigger-aligned, the state before.
+
+    With a trigger, `plant.x0` is the state at the trigger instant; the state at the disturbance
+    is the file's (``[[state]] initial`` for linear plants, zero for the microgrid).
+    """
+    if plant.trigger_time is None:
+        return plant.x0
+    states = plant.config.get("state", [])
+    if plant.config.get("kind") == "linear" and isinstance(states, list):
+        return np.array([float(s.get("initial", 0.0)) for s in states])
+    return np.zeros(len(plant.states))
+
+
 def steady_state(plant: LinearPlant) -> Array | None:
     """x with 0 = A x + E d (continuous) or x = Ad x + Ed d (discrete); None if singular."""
     n = len(plant.states)

@@ -1,0 +1,246 @@
+"""`stlc plant show` and `stlc plant reduce`: look inside a plant file."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import click
+import numpy as np
+from rich.markup import escape
+from rich.table import Table as RichTable
+
+from stlc.cli import main
+from stlc.cli.common import err, guarded, out, set_option, split_sets
+from stlc.errors import PlantError
+from stlc.plant.load import load_plant
+from stlc.plant.model import LinearPlant
+from stlc.plant.response import Extremum, has_continuous_model, initial_state, unsupported_extrema
+
+PAPER_REDUCED = {"A": -0.2771, "B": 2.5741, "C": 0.2550, "D": -2.3343}  # paper Sec. IV-B
+
+
+def _overrides(sets: tuple[str, ...]) -> dict[str, str]:
+    """Every `--set` is a plant key here (top-level keys have no dot)."""
+    params, keys = split_sets(sets)
+    return {**params, **keys}
+
+
+@main.group()
+def plant() -> None:
+    """Inspect plant files (TOML): matrices, signals, responses, model reduction."""
+
+
+# -- show ------------------------------------------------------------------------------------
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.6g}" if x != 0 else "0"
+
+
+def _matrix(title: str, M: np.ndarray, rows: tuple[str, ...], cols: tuple[str, ...]) -> RichTable:
+    t = RichTable(title=title, title_justify="left", show_edge=False, pad_edge=False)
+    t.add_column("", style="bold")
+    for c in cols:
+        t.add_column(c, justify="right")
+    for name, row in zip(rows, M):
+        t.add_row(name, *(_fmt(float(v)) for v in row))
+    return t
+
+
+def _eigen_table(title: str, eig: np.ndarray, discrete: bool) -> RichTable:
+    t = RichTable(title=title, title_justify="left", show_edge=False, pad_edge=False)
+    for c in ("#", "real", "imag", "|λ|" if discrete else "time constant (s)"):
+        t.add_column(c, justify="right")
+    for i, lam in enumerate(sorted(eig, key=lambda z: (-z.real, z.imag))):
+        if discrete:
+            extra = _fmt(abs(lam))
+        else:
+            extra = _fmt(-1.0 / lam.real) if lam.real < 0 else ("∞" if lam.real == 0 else "unstable")
+        t.add_row(str(i + 1), _fmt(lam.real), _fmt(lam.imag), extra)
+    return t
+
+
+def _signal_formula(p: LinearPlant, name: str) -> str:
+    s = p.signals[name]
+    terms = [(float(v), x) for v, x in zip(s.c, p.states) if v != 0]
+    terms += [(float(v), f"u({u.name})") for v, u in zip(s.d, p.inputs) if v != 0]
+    text = ""
+    for v, x in terms:
+        coef = "" if abs(v) == 1 else f"{_fmt(abs(v))}·"
+        text += (" - " if v < 0 else " + ") if text else ("-" if v < 0 else "")
+        text += f"{coef}{x}"
+    if s.offset:
+        text += f" {'-' if s.offset < 0 else '+'} {_fmt(abs(s.offset))}" if text else _fmt(s.offset)
+    return text or "0"
+
+
+def _show_rich(p: LinearPlant, extrema: list[Extremum]) -> None:
+    trig = (
+        f"|{p.config.get('trigger', {}).get('signal', 'df')}| ≥ {p.trigger_threshold:g} at t = {p.trigger_time:.6g} s"
+        if p.trigger_threshold is not None and p.trigger_time is not None
+        else "none (x0 as given)"
+    )
+    out.print(f"[bold]{p.name}[/bold]  ({p.config.get('kind')}, {p.path}, sha256 {p.sha256[:12]})")
+    out.print(f"ts = {p.ts:g} s, T = {p.steps} steps, horizon = {p.horizon:g} s; trigger: {trig}")
+    out.print(f"objective weights: effort {p.effort_weight:g}, startup {p.startup_weight:g}")
+
+    st = RichTable(title="States", title_justify="left")
+    for c in ("#", "state", "unit", "x0"):
+        st.add_column(c)
+    for i, (s, u) in enumerate(zip(p.states, p.state_units)):
+        st.add_row(str(i), s, u, _fmt(float(p.x0[i])))
+    out.print(st)
+
+    it = RichTable(title="Inputs", title_justify="left")
+    for c in ("#", "input", "kind", "value when on / range", "owner"):
+        it.add_column(c)
+    for i, u in enumerate(p.inputs):
+        rng = _fmt(u.magnitude) if u.boolean else f"[{_fmt(u.lo)}, {_fmt(u.hi)}]"
+        it.add_row(str(i), u.name, "boolean" if u.boolean else "continuous", rng, u.owner)
+    out.print(it)
+    if p.identical_groups:
+        groups = "; ".join(", ".join(p.inputs[i].name for i in g) for g in p.identical_groups)
+        out.print(f"identical inputs (interchangeable): {groups}")
+
+    sg = RichTable(title="Signals", title_justify="left")
+    for c in ("signal", "unit", "definition", "meaning"):
+        sg.add_column(c)
+    for name, s in p.signals.items():
+        sg.add_row(escape(name), escape(s.unit), escape(_signal_formula(p, name)), escape(s.description))
+    out.print(sg)
+
+    dist = ", ".join(_fmt(float(v)) for v in p.d) or "none"
+    inputs = tuple(u.name for u in p.inputs)
+    dcols = tuple(f"d{j}" for j in range(len(p.d)))
+    if has_continuous_model(p):
+        out.print(_matrix("A (continuous)", p.A, p.states, p.states))
+        out.print(_matrix("B (continuous)", p.B, p.states, inputs))
+        out.print(_matrix("E (continuous)", p.E, p.states, dcols))
+        out.print(f"disturbance d = [{dist}] (ẋ = A x + B u + E d)")
+        out.print(_eigen_table("Eigenvalues of A", np.linalg.eigvals(p.A), False))
+    else:
+        out.print(f"(given in discrete time only; disturbance d = [{dist}])")
+        out.print("x(k+1) = Ad x(k) + Bd u(k) + Ed d")
+    out.print(_matrix(f"Ad (zero-order hold, ts = {p.ts:g} s)", p.Ad, p.states, p.states))
+    out.print(_matrix("Bd", p.Bd, p.states, inputs))
+    out.print(_matrix("Ed", p.Ed, p.states, dcols))
+    out.print(_eigen_table("Eigenvalues of Ad", np.linalg.eigvals(p.Ad), True))
+
+    rt = RichTable(title="Unsupported response (all inputs off, from the disturbance)", title_justify="left")
+    for c in ("signal", "unit", "extreme value", "at t (s)", "settling value (DC gain)"):
+        rt.add_column(c, justify="left" if c in ("signal", "unit") else "right")
+    for e in extrema:
+        rt.add_row(e.signal, e.unit, _fmt(e.value), _fmt(e.time), "-" if e.settling is None else _fmt(e.settling))
+    out.print(rt)
+    if "df" in p.signals:
+        df = next(e for e in extrema if e.signal == "df")
+        out.print(f"nadir of df: {df.value:.6f} Hz at t = {df.time:.4f} s; settles to {df.settling if df.settling is None else round(df.settling, 6)} Hz")
+
+
+def _plant_json(p: LinearPlant, extrema: list[Extremum]) -> dict[str, Any]:
+    cont = has_continuous_model(p)
+
+    def mat(M: np.ndarray) -> list[list[float]] | None:
+        return M.tolist() if cont else None
+
+    eig = np.linalg.eigvals(p.A) if cont else None
+    return {
+        "name": p.name,
+        "kind": p.config.get("kind"),
+        "path": p.path,
+        "sha256": p.sha256,
+        "ts": p.ts,
+        "steps": p.steps,
+        "horizon": p.horizon,
+        "states": list(p.states),
+        "state_units": list(p.state_units),
+        "inputs": [u.name for u in p.inputs],
+        "input_details": [
+            {"name": u.name, "boolean": u.boolean, "magnitude": u.magnitude, "lo": u.lo, "hi": u.hi, "owner": u.owner}
+            for u in p.inputs
+        ],
+        "signals": {
+            n: {"unit": s.unit, "c": s.c.tolist(), "d": s.d.tolist(), "offset": s.offset} for n, s in p.signals.items()
+        },
+        "A": mat(p.A),
+        "B": mat(p.B),
+        "E": mat(p.E),
+        "d": p.d.tolist(),
+        "Ad": p.Ad.tolist(),
+        "Bd": p.Bd.tolist(),
+        "Ed": p.Ed.tolist(),
+        "x0": p.x0.tolist(),
+        "eigenvalues": None if eig is None else [[float(z.real), float(z.imag)] for z in eig],
+        "trigger": {"threshold": p.trigger_threshold, "time": p.trigger_time},
+        "identical_groups": [list(g) for g in p.identical_groups],
+        "weights": {"effort": p.effort_weight, "startup": p.startup_weight},
+        "unsupported": {
+            e.signal: {"extreme": e.value, "time": e.time, "settling": e.settling, "unit": e.unit} for e in extrema
+        },
+    }
+
+
+@plant.command("show")
+@click.argument("plant_file", metavar="PLANT", type=click.Path(dir_okay=False))
+@set_option
+@click.option("--json", "as_json", is_flag=True, help="Print the matrices and metadata as JSON.")
+@guarded
+def show(plant_file: str, sets: tuple[str, ...], as_json: bool) -> None:
+    """States, inputs, signals, matrices, eigenvalues and the unsupported response of PLANT."""
+    p = load_plant(plant_file, overrides=_overrides(sets))
+    extrema = unsupported_extrema(p, x0=initial_state(p))
+    if as_json:
+        click.echo(json.dumps(_plant_json(p, extrema), indent=2))
+    else:
+        _show_rich(p, extrema)
+
+
+# -- reduce ----------------------------------------------------------------------------------
+
+
+@plant.command("reduce")
+@click.argument("plant_file", metavar="PLANT", type=click.Path(dir_okay=False))
+@set_option
+@guarded
+def reduce(plant_file: str, sets: tuple[str, ...]) -> None:
+    """The SMA first-order model of every [wtg.dfig] in PLANT, beside the paper's coefficients."""
+    from stlc.plant.dfig import parse_dfig, reduce_dfig
+    from stlc.plant.schema import Table
+
+    p = load_plant(plant_file, overrides=_overrides(sets))
+    root = Table(p.config, path=p.path)
+    if p.config.get("kind") != "microgrid":
+        raise PlantError("nothing to reduce: only kind = \"microgrid\" plants have WTGs", path=p.path)
+    f_nominal = float(p.config["f_nominal"])
+    todo = [
+        (i, w) for i, w in enumerate(root.tables("wtg")) if isinstance(w.data.get("dfig"), dict)
+    ]
+    if not todo:
+        raise PlantError("nothing to reduce: no WTG has a [wtg.dfig] table (only [wtg.reduced])", path=p.path)
+    for i, w in todo:
+        name = str(w.data.get("name", f"wtg{i + 1}"))
+        dfig = w.table("dfig")
+        assert dfig is not None
+        err.print(f"reducing {name} ...")
+        red = reduce_dfig(parse_dfig(dfig, base_mva=float(w.data["base"]), f_nominal=f_nominal))
+        used = "[wtg.reduced] (given)" if isinstance(w.data.get("reduced"), dict) else "the SMA model below"
+        ct = RichTable(title=f"{name}: SMA first-order model (the AFR uses {used})", title_justify="left")
+        for c in ("coefficient", "SMA", "paper", "difference"):
+            ct.add_column(c, justify="right")
+        for key, val in zip("ABCD", red.coefficients):
+            ref = PAPER_REDUCED[key]
+            ct.add_row(f"{key}_rd", f"{val:.5f}", f"{ref:.4f}", f"{100 * (val - ref) / abs(ref):+.2f} %")
+        bc, ref_bc = red.B * red.C, PAPER_REDUCED["B"] * PAPER_REDUCED["C"]
+        ct.add_row("B_rd·C_rd", f"{bc:.5f}", f"{ref_bc:.4f}", f"{100 * (bc - ref_bc) / abs(ref_bc):+.2f} %")
+        out.print(ct)
+        et = RichTable(title=f"{name}: modes of the linearised DFIG (ω_r participation)", title_justify="left")
+        for c in ("#", "real", "imag", "ω_r share", ""):
+            et.add_column(c, justify="right")
+        order = sorted(range(len(red.eigenvalues)), key=lambda k: -red.eigenvalues[k].real)
+        for rank, k in enumerate(order):
+            lam = red.eigenvalues[k]
+            mark = "selected λ_r" if k == red.selected else ""
+            et.add_row(str(rank + 1), _fmt(lam.real), _fmt(lam.imag), f"{red.participation[k]:.3f}", mark)
+        out.print(et)
+        out.print(f"λ_r = {red.lambda_r.real:.5f} s⁻¹; equilibrium residual {red.residual:.2e}")
