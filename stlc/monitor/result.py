@@ -28,7 +28,7 @@ from stlc.monitor.robustness import Progress, check_signals, robustness_signals
 
 @dataclass(frozen=True, eq=False)
 class RequirementResult:
-    """One requirement's verdict; times are seconds (sample index * ts)."""
+    """One requirement's verdict; times are seconds (t0 + sample index * ts)."""
 
     robustness: float
     satisfied: bool
@@ -43,8 +43,8 @@ class RequirementResult:
         return {
             "robustness": _json_float(self.robustness),
             "satisfied": self.satisfied,
-            "worst_time": self.worst_time,
-            "first_violation": list(self.first_violation) if self.first_violation else None,
+            "worst_time": _json_time(self.worst_time),
+            "first_violation": [_json_time(t) for t in self.first_violation] if self.first_violation else None,
         }
 
 
@@ -53,10 +53,16 @@ class MonitorResult:
     requirements: dict[str, RequirementResult]
     ts: float
     samples: int
+    t0: float = 0.0
 
     @property
     def satisfied(self) -> bool:
         return all(r.satisfied for r in self.requirements.values())
+
+
+def _json_time(x: float | None) -> float | None:
+    # k * ts carries binary noise (0.30000000000000004); 12 digits are far below any ts.
+    return None if x is None else float(f"{x:.12g}")
 
 
 def _json_float(x: float) -> float | str:
@@ -95,7 +101,7 @@ def _first_run(negative: np.ndarray) -> tuple[int, int] | None:
     return start, end
 
 
-def judge(phi: Formula, rho: Mapping[Formula, np.ndarray], n: int, ts: float) -> RequirementResult:
+def judge(phi: Formula, rho: Mapping[Formula, np.ndarray], n: int, ts: float, t0: float = 0.0) -> RequirementResult:
     """The verdict of one requirement from the signals of its subformulas."""
     top = rho[phi]
     value = float(top[0])
@@ -114,8 +120,8 @@ def judge(phi: Formula, rho: Mapping[Formula, np.ndarray], n: int, ts: float) ->
     return RequirementResult(
         robustness=value,
         satisfied=bool(value >= 0),
-        worst_time=None if worst is None else worst * ts,
-        first_violation=None if run is None else (run[0] * ts, run[1] * ts),
+        worst_time=None if worst is None else t0 + worst * ts,
+        first_violation=None if run is None else (t0 + run[0] * ts, t0 + run[1] * ts),
         signal=top,
         worst_index=worst,
         first_violation_index=run,
@@ -127,12 +133,14 @@ def evaluate(
     signals: Mapping[str, np.ndarray],
     *,
     ts: float | None = None,
+    t0: float = 0.0,
     progress: Progress | None = None,
 ) -> MonitorResult:
     """Monitor every requirement of ``spec`` on one trace.
 
     ``ts`` (seconds per sample) only converts sample indices to times; it defaults to
-    ``spec.ts``, the step the spec's intervals were lowered with.
+    ``spec.ts``, the step the spec's intervals were lowered with; ``t0`` is the time of
+    sample 0 (times reported are t0 + k * ts).
     """
     step = spec.ts if ts is None else ts
     names: set[str] = set().union(*(signals_of(r.formula) for r in spec.requirements))
@@ -142,8 +150,8 @@ def evaluate(
     for i, req in enumerate(spec.requirements):
         sub = None if progress is None else _scaled(progress, i, total)
         rho = robustness_signals(req.formula, signals, keep=decisive_nodes(req.formula), progress=sub)
-        results[req.name] = judge(req.formula, rho, n, step)
-    return MonitorResult(requirements=results, ts=step, samples=n)
+        results[req.name] = judge(req.formula, rho, n, step, t0)
+    return MonitorResult(requirements=results, ts=step, samples=n, t0=t0)
 
 
 def _scaled(progress: Progress, i: int, total: int) -> Progress:

@@ -1,0 +1,87 @@
+"""`stlc monitor SPEC TRACE`: robustness of every requirement on a recorded trace."""
+
+from __future__ import annotations
+
+import json
+import sys
+from typing import Callable
+
+import click
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from stlc.cli import main
+from stlc.cli.common import err, guarded, out, set_option, split_sets
+from stlc.logic.formula import CoreSpec, signals_of
+from stlc.monitor import MonitorResult, evaluate
+from stlc.monitor.trace import Trace, read_trace, require_signals
+
+# From this many samples on, a progress bar (stderr) shows the subformulas being computed.
+PROGRESS_SAMPLES = 500_000
+
+
+@main.command()
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.argument("trace", type=click.Path(dir_okay=False))
+@set_option
+@click.option("--json", "as_json", is_flag=True, help="Print {requirement: {robustness, satisfied, worst_time, first_violation}}.")
+@click.option("--time-column", default="t", show_default=True, metavar="NAME", help="The trace's time column.")
+@click.option("--resample", is_flag=True, help="Resample a non-uniform trace linearly onto its median step.")
+@guarded
+def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_column: str, resample: bool) -> None:
+    """Check every requirement of SPEC on TRACE (.csv with a header, or .npz).
+
+    Exit 0 when all requirements hold, 1 when one fails, 2 on bad input.
+    """
+    from stlc.dsl import load_spec  # the DSL is only needed once the trace has been read
+
+    params, keys = split_sets(sets)
+    if keys:
+        raise click.BadParameter(f"{', '.join(keys)}: monitor takes spec params only (no plant keys)", param_hint="--set")
+    data = read_trace(trace, time_column=time_column, resample=resample)
+    if data.resampled:
+        err.print(f"{trace}: resampled linearly onto a step of {data.ts:g} s ({data.samples} samples)")
+    core = load_spec(spec, ts=data.ts, params=params)
+    require_signals(data, _users(core))
+    result = _evaluate(core, data)
+    if as_json:
+        click.echo(json.dumps({name: r.as_dict() for name, r in result.requirements.items()}, indent=2))
+    else:
+        out.print(_table(result, data, spec))
+    sys.exit(0 if result.satisfied else 1)
+
+
+def _users(core: CoreSpec) -> dict[str, str]:
+    users: dict[str, str] = {}
+    for req in core.requirements:
+        where = f" at {core.path}:{req.span.line}:{req.span.col}" if req.span is not None and req.span.line else ""
+        for name in signals_of(req.formula):
+            users.setdefault(name, f"used by requirement {req.name}{where}")
+    return users
+
+
+def _evaluate(core: CoreSpec, data: Trace) -> MonitorResult:
+    if data.samples < PROGRESS_SAMPLES or not core.requirements:
+        return evaluate(core, data.signals, ts=data.ts, t0=data.t0)
+    columns = (TextColumn("monitoring"), BarColumn(), TextColumn("{task.completed}/{task.total} subformulas"), TimeElapsedColumn())
+    with Progress(*columns, console=err, transient=True) as bar:
+        task = bar.add_task("monitor", total=None)
+        update: Callable[[int, int], None] = lambda done, total: bar.update(task, completed=done, total=total)
+        return evaluate(core, data.signals, ts=data.ts, t0=data.t0, progress=update)
+
+
+def _seconds(x: float | None) -> str:
+    return "-" if x is None else f"{x:.6g}"
+
+
+def _table(result: MonitorResult, data: Trace, spec: str) -> Table:
+    table = Table(title=f"{spec} on {data.path}: {data.samples} samples, ts = {data.ts:g} s")
+    for col, justify in (("requirement", "left"), ("robustness", "right"), ("verdict", "center"),
+                         ("worst time (s)", "right"), ("first violation (s)", "right")):
+        table.add_column(col, justify=justify)  # type: ignore[arg-type]
+    for name, r in result.requirements.items():
+        verdict = "[green]pass[/green]" if r.satisfied else "[red]FAIL[/red]"
+        fv = "-" if r.first_violation is None else f"{_seconds(r.first_violation[0])} .. {_seconds(r.first_violation[1])}"
+        table.add_row(name, f"{r.robustness:.6g}", verdict, _seconds(r.worst_time), fv)
+    return table
+

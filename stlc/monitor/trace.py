@@ -1,0 +1,230 @@
+"""Recorded traces from CSV or .npz files: parsed, checked for uniform sampling, resampled.
+
+A CSV trace has a header row naming its columns, one of which is the time column (``t``
+unless renamed), and one row per sample. An .npz trace holds one 1-D array per column, or,
+instead of a time column, a scalar ``ts`` (and optionally ``t0``). Errors are TraceErrors
+that name the file and, for CSV, the line (1-based, the header is line 1).
+"""
+
+from __future__ import annotations
+
+import csv
+import difflib
+import io
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from stlc.errors import TraceError
+
+# A step may differ from the median step by this fraction (CSV exports round times).
+UNIFORM_RTOL = 1e-3
+
+
+@dataclass(frozen=True, eq=False)
+class Trace:
+    """Uniformly sampled signals: sample k is at time t0 + k * ts."""
+
+    signals: dict[str, np.ndarray]
+    ts: float
+    t0: float
+    path: str
+    resampled: bool = False
+
+    @property
+    def samples(self) -> int:
+        return next(iter(self.signals.values())).shape[0] if self.signals else 0
+
+
+def read_trace(path: str | Path, *, time_column: str = "t", resample: bool = False) -> Trace:
+    """Read a .csv or .npz trace; ``resample`` interpolates a non-uniform one linearly."""
+    p = Path(path)
+    suffix = p.suffix.lower()
+    if suffix == ".csv":
+        t, columns, lines = _read_csv(p, time_column)
+    elif suffix == ".npz":
+        npz = _read_npz(p, time_column)
+        if isinstance(npz, Trace):
+            return npz
+        t, columns = npz
+        lines = None
+    else:
+        raise TraceError(f"{p}: error: unknown trace format {p.suffix or '(no extension)'!r}; expected .csv or .npz")
+    return _uniform(t, columns, str(p), lines, resample)
+
+
+# ---- CSV -------------------------------------------------------------------------------
+
+
+def _read_csv(path: Path, time_column: str) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
+    text = path.read_text(encoding="utf-8-sig")
+    if not text.strip():
+        raise TraceError(f"{path}: error: the file is empty; expected a header row such as 't,df'")
+    header_line, _, body = text.partition("\n")
+    names = [c.strip() for c in next(csv.reader([header_line]))]
+    _check_header(path, names, time_column)
+    data, lines = _fast_rows(body, len(names))
+    if data is None:
+        data, lines = _slow_rows(path, body, names)
+    if data.shape[0] == 0:
+        raise TraceError(f"{path}:1: error: the trace has a header but no samples")
+    columns = {name: np.ascontiguousarray(data[:, i]) for i, name in enumerate(names)}
+    bad = ~np.isfinite(data)
+    if bad.any():
+        row, col = np.argwhere(bad)[0]
+        raise TraceError(f"{path}:{lines[row]}: error: column {names[col]!r} is {data[row, col]}; expected a finite number")
+    t = columns.pop(time_column)
+    return t, columns, lines
+
+
+def _check_header(path: Path, names: list[str], time_column: str) -> None:
+    for i, name in enumerate(names):
+        if not name:
+            raise TraceError(f"{path}:1:{_col_of(names, i)}: error: column {i + 1} of the header has no name")
+        if name in names[:i]:
+            raise TraceError(f"{path}:1:{_col_of(names, i)}: error: column {name!r} appears twice in the header")
+        try:
+            float(name)
+        except ValueError:
+            continue
+        raise TraceError(f"{path}:1: error: the first row {','.join(names)!r} looks like data; expected a header row of column names")
+    if time_column not in names:
+        raise TraceError(f"{path}:1: error: no time column {time_column!r}{_did_you_mean(time_column, names)}; "
+                         f"the header has {', '.join(names)} (use --time-column to name another)")
+
+
+def _col_of(names: list[str], i: int) -> int:
+    return sum(len(n) + 1 for n in names[:i]) + 1
+
+
+def _fast_rows(body: str, width: int) -> tuple[np.ndarray | None, np.ndarray]:
+    """np.loadtxt when every line is a well-formed row (then row i is line i + 2)."""
+    expected = body.count("\n") + (0 if body.endswith("\n") or not body else 1)
+    try:
+        data = np.loadtxt(io.StringIO(body), delimiter=",", comments=None, ndmin=2, dtype=np.float64)
+    except ValueError:
+        return None, np.empty(0, dtype=np.int64)
+    if data.shape[0] != expected or (data.size and data.shape[1] != width):
+        return None, np.empty(0, dtype=np.int64)
+    return data.reshape(-1, width), np.arange(2, data.shape[0] + 2)
+
+
+def _slow_rows(path: Path, body: str, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """Row by row, for the first malformed line's exact position (blank lines are skipped)."""
+    rows: list[list[float]] = []
+    lines: list[int] = []
+    for lineno, line in enumerate(body.splitlines(), 2):
+        if not line.strip():
+            continue
+        fields = next(csv.reader([line]))
+        if len(fields) != len(names):
+            raise TraceError(f"{path}:{lineno}: error: {len(fields)} fields, expected {len(names)} ({', '.join(names)})")
+        row: list[float] = []
+        col = 1
+        for name, field in zip(names, fields):
+            try:
+                row.append(float(field))
+            except ValueError:
+                raise TraceError(f"{path}:{lineno}:{col}: error: {field.strip()!r} in column {name!r} is not a number") from None
+            col += len(field) + 1
+        rows.append(row)
+        lines.append(lineno)
+    return np.array(rows, dtype=np.float64).reshape(-1, len(names)), np.array(lines, dtype=np.int64)
+
+
+# ---- npz -------------------------------------------------------------------------------
+
+
+def _read_npz(path: Path, time_column: str) -> Trace | tuple[np.ndarray, dict[str, np.ndarray]]:
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            arrays = {name: np.asarray(npz[name]) for name in npz.files}
+    except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
+        raise TraceError(f"{path}: error: not a readable .npz file ({exc})") from None
+    if not arrays:
+        raise TraceError(f"{path}: error: the file holds no arrays")
+    scalar_ts = arrays.get("ts")
+    if time_column not in arrays and scalar_ts is not None and scalar_ts.ndim == 0:
+        t0 = arrays.pop("t0", np.float64(0.0))
+        arrays.pop("ts")
+        columns = _npz_columns(path, arrays)
+        ts = float(scalar_ts)
+        if not ts > 0 or not np.isfinite(ts):
+            raise TraceError(f"{path}: error: 'ts' is {ts}; expected a positive step in seconds")
+        return Trace(columns, ts, float(t0), str(path))
+    if time_column not in arrays:
+        raise TraceError(f"{path}: error: no time array {time_column!r}{_did_you_mean(time_column, list(arrays))}; "
+                         f"the file has {', '.join(arrays)} (use --time-column, or store a scalar 'ts')")
+    columns = _npz_columns(path, arrays)
+    return columns.pop(time_column), columns
+
+
+def _npz_columns(path: Path, arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    out: dict[str, np.ndarray] = {}
+    length = None
+    for name, arr in arrays.items():
+        if arr.ndim != 1:
+            raise TraceError(f"{path}: error: array {name!r} has shape {arr.shape}; expected one dimension")
+        if not np.issubdtype(arr.dtype, np.number) and arr.dtype != bool:
+            raise TraceError(f"{path}: error: array {name!r} has dtype {arr.dtype}; expected numbers")
+        col = np.ascontiguousarray(arr, dtype=np.float64)
+        if length is None:
+            length = col.shape[0]
+        elif col.shape[0] != length:
+            raise TraceError(f"{path}: error: array {name!r} has {col.shape[0]} samples, expected {length}")
+        bad = np.flatnonzero(~np.isfinite(col))
+        if bad.size:
+            raise TraceError(f"{path}: error: array {name!r} is {col[bad[0]]} at sample {bad[0]}; expected finite numbers")
+        out[name] = col
+    if not length:
+        raise TraceError(f"{path}: error: the trace has no samples")
+    return out
+
+
+# ---- sampling --------------------------------------------------------------------------
+
+
+def _where(path: str, lines: np.ndarray | None, row: int) -> str:
+    return f"{path}:{lines[row]}" if lines is not None else f"{path}: sample {row}"
+
+
+def _uniform(t: np.ndarray, columns: dict[str, np.ndarray], path: str, lines: np.ndarray | None, resample: bool) -> Trace:
+    n = t.shape[0]
+    if n == 1:
+        raise TraceError(f"{path}: error: the trace has a single sample, so its step is unknown; expected two or more")
+    dt = np.diff(t)
+    back = np.flatnonzero(dt <= 0)
+    if back.size:
+        i = int(back[0]) + 1
+        raise TraceError(f"{_where(path, lines, i)}: error: time {t[i]:g} does not increase (previous sample: {t[i - 1]:g})")
+    h = float(np.median(dt))
+    off = np.flatnonzero(np.abs(dt - h) > UNIFORM_RTOL * h)
+    if off.size == 0:
+        return Trace(columns, (float(t[-1]) - float(t[0])) / (n - 1), float(t[0]), path)
+    if not resample:
+        i = int(off[0]) + 1
+        raise TraceError(f"{_where(path, lines, i)}: error: non-uniform sampling: step {dt[i - 1]:g} s from t = {t[i - 1]:g} "
+                         f"to t = {t[i]:g}, but the median step is {h:g} s (use --resample to interpolate linearly)")
+    count = int(np.floor((float(t[-1]) - float(t[0])) / h * (1 + 1e-12))) + 1
+    grid = float(t[0]) + h * np.arange(count)
+    grid[-1] = min(grid[-1], float(t[-1]))
+    return Trace({name: np.interp(grid, t, y) for name, y in columns.items()}, h, float(t[0]), path, resampled=True)
+
+
+def _did_you_mean(name: str, options: list[str]) -> str:
+    close = difflib.get_close_matches(name, options, n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def require_signals(trace: Trace, needed: dict[str, str]) -> None:
+    """Every signal a requirement names must be a column; ``needed`` maps signal -> user.
+
+    The user is whatever helps find the reference (e.g. "requirement nadir at spec:3:1").
+    """
+    names = sorted(trace.signals)
+    for signal in sorted(needed):
+        if signal not in trace.signals:
+            raise TraceError(f"{trace.path}: error: signal {signal!r} ({needed[signal]}) is not in the trace"
+                             f"{_did_you_mean(signal, names)}; the trace has {', '.join(names) or 'no signals'}")
