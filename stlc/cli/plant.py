@@ -81,7 +81,7 @@ def _show_rich(p: LinearPlant, extrema: list[Extremum]) -> None:
         if p.trigger_threshold is not None and p.trigger_time is not None
         else "none (x0 as given)"
     )
-    out.print(f"[bold]{p.name}[/bold]  ({p.config.get('kind')}, {p.path}, sha256 {p.sha256[:12]})")
+    out.print(f"[bold]{escape(p.name)}[/bold]  " + escape(f"({p.config.get('kind')}, {p.path}, sha256 {p.sha256[:12]})"))
     out.print(f"ts = {p.ts:g} s, T = {p.steps} steps, horizon = {p.horizon:g} s; trigger: {trig}")
     out.print(f"objective weights: effort {p.effort_weight:g}, startup {p.startup_weight:g}")
 
@@ -209,38 +209,62 @@ def reduce(plant_file: str, sets: tuple[str, ...]) -> None:
     from stlc.plant.schema import Table
 
     p = load_plant(plant_file, overrides=_overrides(sets))
-    root = Table(p.config, path=p.path)
     if p.config.get("kind") != "microgrid":
-        raise PlantError("nothing to reduce: only kind = \"microgrid\" plants have WTGs", path=p.path)
+        raise PlantError('nothing to reduce: only kind = "microgrid" plants have WTGs', path=p.path)
     f_nominal = float(p.config["f_nominal"])
-    todo = [
-        (i, w) for i, w in enumerate(root.tables("wtg")) if isinstance(w.data.get("dfig"), dict)
-    ]
-    if not todo:
-        raise PlantError("nothing to reduce: no WTG has a [wtg.dfig] table (only [wtg.reduced])", path=p.path)
-    for i, w in todo:
+    for label, table, base, used in _reduction_jobs(Table(p.config, path=p.path)):
+        err.print(escape(f"reducing {label} ..."))
+        red = reduce_dfig(parse_dfig(table, base_mva=base, f_nominal=f_nominal))
+        _print_reduction(label, red, used)
+
+
+def _reduction_jobs(root: Any) -> list[tuple[str, Any, float, str]]:
+    """(label, DFIG Table, WTG base, what the AFR uses) per distinct DFIG model in the file.
+
+    A WTG's own [wtg.dfig] comes first; WTGs without one share [nonlinear.dfig] if present
+    (that is the DFIG the nonlinear model gives them), reduced once per WTG base.
+    """
+    jobs: list[tuple[str, Any, float, str]] = []
+    shared: dict[float, list[str]] = {}
+    for i, w in enumerate(root.tables("wtg")):
         name = str(w.data.get("name", f"wtg{i + 1}"))
-        dfig = w.table("dfig")
-        assert dfig is not None
-        err.print(f"reducing {name} ...")
-        red = reduce_dfig(parse_dfig(dfig, base_mva=float(w.data["base"]), f_nominal=f_nominal))
-        used = "[wtg.reduced] (given)" if isinstance(w.data.get("reduced"), dict) else "the SMA model below"
-        ct = RichTable(title=f"{name}: SMA first-order model (the AFR uses {used})", title_justify="left")
-        for c in ("coefficient", "SMA", "paper", "difference"):
-            ct.add_column(c, justify="right")
-        for key, val in zip("ABCD", red.coefficients):
-            ref = PAPER_REDUCED[key]
-            ct.add_row(f"{key}_rd", f"{val:.5f}", f"{ref:.4f}", f"{100 * (val - ref) / abs(ref):+.2f} %")
-        bc, ref_bc = red.B * red.C, PAPER_REDUCED["B"] * PAPER_REDUCED["C"]
-        ct.add_row("B_rd·C_rd", f"{bc:.5f}", f"{ref_bc:.4f}", f"{100 * (bc - ref_bc) / abs(ref_bc):+.2f} %")
-        out.print(ct)
-        et = RichTable(title=f"{name}: modes of the linearised DFIG (ω_r participation)", title_justify="left")
-        for c in ("#", "real", "imag", "ω_r share", ""):
-            et.add_column(c, justify="right")
-        order = sorted(range(len(red.eigenvalues)), key=lambda k: -red.eigenvalues[k].real)
-        for rank, k in enumerate(order):
-            lam = red.eigenvalues[k]
-            mark = "selected λ_r" if k == red.selected else ""
-            et.add_row(str(rank + 1), _fmt(lam.real), _fmt(lam.imag), f"{red.participation[k]:.3f}", mark)
-        out.print(et)
-        out.print(f"λ_r = {red.lambda_r.real:.5f} s⁻¹; equilibrium residual {red.residual:.2e}")
+        base = float(w.data["base"])
+        has_reduced = isinstance(w.data.get("reduced"), dict)
+        if isinstance(w.data.get("dfig"), dict):
+            used = "its [wtg.reduced]" if has_reduced else "this SMA model"
+            jobs.append((name, w.table("dfig"), base, used))
+        else:
+            shared.setdefault(base, []).append(name)
+    nl = root.data.get("nonlinear")
+    if shared and isinstance(nl, dict) and isinstance(nl.get("dfig"), dict):
+        nl_t = root.table("nonlinear")
+        for base, names in shared.items():
+            jobs.append((", ".join(names) + " ([nonlinear.dfig])", nl_t.table("dfig"), base, "their [wtg.reduced]"))
+    if not jobs:
+        raise PlantError(
+            "nothing to reduce: no [wtg.dfig] or [nonlinear.dfig] table (the WTGs give only [wtg.reduced])",
+            path=root.path,
+        )
+    return jobs
+
+
+def _print_reduction(label: str, red: Any, used: str) -> None:
+    ct = RichTable(title=escape(f"{label}: SMA first-order model (the AFR uses {used})"), title_justify="left")
+    for c in ("coefficient", "SMA", "paper", "difference"):
+        ct.add_column(c, justify="right")
+    for key, val in zip("ABCD", red.coefficients):
+        ref = PAPER_REDUCED[key]
+        ct.add_row(f"{key}_rd", f"{val:.5f}", f"{ref:.4f}", f"{100 * (val - ref) / abs(ref):+.2f} %")
+    bc, ref_bc = red.B * red.C, PAPER_REDUCED["B"] * PAPER_REDUCED["C"]
+    ct.add_row("B_rd·C_rd", f"{bc:.5f}", f"{ref_bc:.4f}", f"{100 * (bc - ref_bc) / abs(ref_bc):+.2f} %")
+    out.print(ct)
+    et = RichTable(title="modes of the linearised DFIG and the rotor-speed participation", title_justify="left")
+    for c in ("#", "real", "imag", "ω_r share", ""):
+        et.add_column(c, justify="right")
+    order = sorted(range(len(red.eigenvalues)), key=lambda k: -red.eigenvalues[k].real)
+    for rank, k in enumerate(order):
+        lam = red.eigenvalues[k]
+        mark = "selected λ_r" if k == red.selected else ""
+        et.add_row(str(rank + 1), _fmt(lam.real), _fmt(lam.imag), f"{red.participation[k]:.3f}", mark)
+    out.print(et)
+    out.print(f"λ_r = {red.lambda_r.real:.5f} 1/s; equilibrium residual {red.residual:.2e}")

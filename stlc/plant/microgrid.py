@@ -94,7 +94,7 @@ def parse_wtg(t: Table, index: int, *, f_nominal: float) -> tuple[ReducedWtg, bo
     return ReducedWtg(name=name, base=base, support=support, A=A, B=B, C=C, D=D), model is None
 
 
-def parse_nonlinear(root: Table) -> None:
+def parse_nonlinear(root: Table, *, f_nominal: float) -> None:
     """Validate a top-level ``[nonlinear]`` table if its validator exists, else accept it."""
     t = root.table("nonlinear", optional=True)
     if t is None:
@@ -104,7 +104,7 @@ def parse_nonlinear(root: Table) -> None:
         for k in t.keys():
             t.raw(k)
         return
-    mod.parse_nonlinear(t)
+    mod.parse_nonlinear(t, f_nominal=f_nominal)
 
 
 def parse_microgrid(root: Table) -> MicrogridParams:
@@ -127,7 +127,7 @@ def parse_microgrid(root: Table) -> MicrogridParams:
     cont = root.table("contingency")
     assert cont is not None
     load_step = cont.float("load_step")
-    parse_nonlinear(root)
+    parse_nonlinear(root, f_nominal=f_nominal)
     return MicrogridParams(
         f_nominal=f_nominal,
         dg=dg,
@@ -137,16 +137,4 @@ def parse_microgrid(root: Table) -> MicrogridParams:
     )
 
 
-def dfig_tables(root: Table) -> list[tuple[str, Table]]:
-    """(WTG name, its ``[wtg.dfig]`` Table) for every WTG that has one; for `stlc plant reduce`."""
-    out: list[tuple[str, Table]] = []
-    for i, t in enumerate(root.tables("wtg", optional=True)):
-        name = t.data.get("name", f"wtg{i + 1}")
-        if isinstance(t.data.get("dfig"), dict):
-            sub = t.table("dfig")
-            assert sub is not None
-            out.append((str(name), sub))
-    return out
-
-
-__all__ = ["MicrogridParams", "dfig_tables", "parse_dg", "parse_microgrid", "parse_wtg"]
+__all__ = ["MicrogridParams", "parse_dg", "parse_microgrid", "parse_wtg"]

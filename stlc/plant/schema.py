@@ -75,8 +75,10 @@ def describe(value: Any) -> str:
 
 def did_you_mean(name: str, candidates: Iterable[str]) -> str:
     """``"; did you mean 'x'?"`` for the closest candidate, or ``""``."""
-    close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
-    return f"; did you mean {close[0]!r}?" if close else ""
+    cands = list(candidates)
+    folded = {c.lower(): c for c in cands}  # case slips ("dF", "Tau_d") are the commonest typo
+    close = difflib.get_close_matches(name.lower(), list(folded), n=1, cutoff=0.6)
+    return f"; did you mean {folded[close[0]]!r}?" if close else ""
 
 
 def _is_number(value: Any) -> bool:
