@@ -40,14 +40,15 @@ def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_co
         raise click.BadParameter(f"{', '.join(keys)}: monitor takes spec params only (no plant keys)", param_hint="--set")
     data = read_trace(trace, time_column=time_column, resample=resample)
     if data.resampled:
-        err.print(f"{trace}: resampled linearly onto a step of {data.ts:g} s ({data.samples} samples)")
+        err.print(f"{trace}: resampled linearly onto a step of {data.ts:g} s ({data.samples} samples)", soft_wrap=True, markup=False)
     core = load_spec(spec, ts=data.ts, params=params)
     require_signals(data, _users(core))
     result = _evaluate(core, data)
     if as_json:
         click.echo(json.dumps({name: r.as_dict() for name, r in result.requirements.items()}, indent=2))
     else:
-        out.print(_table(result, data, spec))
+        out.print(f"{spec} on {data.path}: {data.samples} samples, ts = {data.ts:g} s", soft_wrap=True, markup=False)
+        out.print(_table(result))
     sys.exit(0 if result.satisfied else 1)
 
 
@@ -74,14 +75,14 @@ def _seconds(x: float | None) -> str:
     return "-" if x is None else f"{x:.6g}"
 
 
-def _table(result: MonitorResult, data: Trace, spec: str) -> Table:
-    table = Table(title=f"{spec} on {data.path}: {data.samples} samples, ts = {data.ts:g} s")
+def _table(result: MonitorResult) -> Table:
+    table = Table()
     for col, justify in (("requirement", "left"), ("robustness", "right"), ("verdict", "center"),
-                         ("worst time (s)", "right"), ("first violation (s)", "right")):
+                         ("worst time (s)", "right"), ("first violation from (s)", "right"), ("to (s)", "right")):
         table.add_column(col, justify=justify)  # type: ignore[arg-type]
     for name, r in result.requirements.items():
         verdict = "[green]pass[/green]" if r.satisfied else "[red]FAIL[/red]"
-        fv = "-" if r.first_violation is None else f"{_seconds(r.first_violation[0])} .. {_seconds(r.first_violation[1])}"
-        table.add_row(name, f"{r.robustness:.6g}", verdict, _seconds(r.worst_time), fv)
+        start, end = r.first_violation or (None, None)
+        table.add_row(name, f"{r.robustness:.6g}", verdict, _seconds(r.worst_time), _seconds(start), _seconds(end))
     return table
 

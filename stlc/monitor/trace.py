@@ -101,6 +101,8 @@ def _col_of(names: list[str], i: int) -> int:
 
 def _fast_rows(body: str, width: int) -> tuple[np.ndarray | None, np.ndarray]:
     """np.loadtxt when every line is a well-formed row (then row i is line i + 2)."""
+    if not body.strip():
+        return np.empty((0, width)), np.empty(0, dtype=np.int64)
     expected = body.count("\n") + (0 if body.endswith("\n") or not body else 1)
     try:
         data = np.loadtxt(io.StringIO(body), delimiter=",", comments=None, ndmin=2, dtype=np.float64)

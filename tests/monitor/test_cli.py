@@ -1,0 +1,190 @@
+"""`stlc monitor`: good traces, failing traces, and every kind of bad input (exit 2)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from stlc.cli import main
+
+SPEC = """
+param fc = 0.45 Hz
+requirement nadir: always |df| <= 0.5 Hz
+requirement recovery: always (|df| >= fc -> eventually[0, 1 s] always |df| <= fc)
+"""
+
+
+@pytest.fixture
+def spec(tmp_path: Path) -> Path:
+    p = tmp_path / "paper.stl"
+    p.write_text(SPEC, encoding="utf-8")
+    return p
+
+
+def simulated(peak: float = 0.48, n: int = 300, ts: float = 0.02) -> tuple[np.ndarray, np.ndarray]:
+    t = np.arange(n) * ts
+    return t, -peak * np.exp(-t / 1.2) * np.sin(2.5 * t + 0.6) / np.sin(0.6 + 0.45)
+
+
+def write_csv(path: Path, t: np.ndarray, df: np.ndarray, header: str = "t,df,wtg1.on") -> Path:
+    rows = [header] + [f"{a:.6g},{b:.9g},1" for a, b in zip(t, df)]
+    path.write_text("\n".join(rows) + "\n", encoding="utf-8")
+    return path
+
+
+def run(*args: str | Path):
+    return CliRunner().invoke(main, ["monitor", *map(str, args)])
+
+
+def test_good_csv_passes(spec, tmp_path):
+    t, df = simulated(peak=0.3)
+    res = run(spec, write_csv(tmp_path / "ok.csv", t, df))
+    assert res.exit_code == 0, res.output
+    assert "nadir" in res.stdout and "recovery" in res.stdout and "pass" in res.stdout
+    assert "300 samples" in res.stdout
+
+
+def test_failing_csv_exits_1_with_the_violation(spec, tmp_path):
+    t, df = simulated(peak=0.7)
+    res = run(spec, write_csv(tmp_path / "bad.csv", t, df), "--json")
+    assert res.exit_code == 1
+    payload = json.loads(res.stdout)
+    assert set(payload) == {"nadir", "recovery"}
+    nadir = payload["nadir"]
+    assert nadir["satisfied"] is False and nadir["robustness"] < 0
+    start, end = nadir["first_violation"]
+    k = np.flatnonzero(np.abs(df) > 0.5)
+    assert (start, end) == pytest.approx((t[k[0]], t[k[k == k[0] + np.arange(k.size)][-1]]))
+    assert nadir["worst_time"] == pytest.approx(t[np.argmax(np.abs(df))])
+
+
+def test_set_changes_a_param(spec, tmp_path):
+    t, df = simulated(peak=0.48)
+    path = write_csv(tmp_path / "ok.csv", t, df)
+    low = json.loads(run(spec, path, "--json", "--set", "fc=0.2").stdout)["recovery"]["robustness"]
+    high = json.loads(run(spec, path, "--json").stdout)["recovery"]["robustness"]
+    assert low != high
+
+
+def test_npz_and_time_column(spec, tmp_path):
+    t, df = simulated(peak=0.3)
+    np.savez(tmp_path / "a.npz", time=t, df=df)
+    assert run(spec, tmp_path / "a.npz").exit_code == 2
+    res = run(spec, tmp_path / "a.npz", "--time-column", "time", "--json")
+    assert res.exit_code == 0, res.output
+    np.savez(tmp_path / "b.npz", ts=0.02, df=df)
+    assert json.loads(run(spec, tmp_path / "b.npz", "--json").stdout) == json.loads(res.stdout)
+
+
+def test_csv_and_npz_agree(spec, tmp_path):
+    t, df = simulated(peak=0.6)
+    np.savez(tmp_path / "a.npz", t=t, df=np.round(df, 9))
+    a = run(spec, tmp_path / "a.npz", "--json")
+    b = run(spec, write_csv(tmp_path / "a.csv", t, df), "--json")
+    assert a.exit_code == b.exit_code == 1
+    assert json.loads(a.stdout) == json.loads(b.stdout)
+
+
+def bad(res, *needles: str) -> None:
+    assert res.exit_code == 2, res.output
+    assert "Traceback" not in res.output
+    for needle in needles:
+        assert needle in res.stderr, res.stderr
+
+
+def test_non_uniform_time_names_the_row(spec, tmp_path):
+    t, df = simulated()
+    t = t.copy()
+    t[57:] += 0.01  # a dropped-and-shifted sample: rows 0..56 are lines 2..58
+    path = write_csv(tmp_path / "jitter.csv", t, df)
+    bad(run(spec, path), f"{path}:59: error: non-uniform sampling", "--resample")
+
+
+def test_resample_fixes_non_uniform_time(spec, tmp_path):
+    t, df = simulated(peak=0.3)
+    keep = np.ones(t.size, dtype=bool)
+    keep[[40, 41, 120]] = False  # missing rows, as in a lossy PMU export
+    res = run(spec, write_csv(tmp_path / "gaps.csv", t[keep], df[keep]), "--resample")
+    assert res.exit_code == 0, res.output
+    assert "resampled" in res.stderr and "300 samples" in res.stdout
+
+
+def test_time_going_backwards_is_an_error_even_with_resample(spec, tmp_path):
+    t, df = simulated()
+    t = t.copy()
+    t[10] = t[8]
+    bad(run(spec, write_csv(tmp_path / "back.csv", t, df), "--resample"), ":12: error: time", "does not increase")
+
+
+def test_missing_signal_suggests_a_name(spec, tmp_path):
+    t, df = simulated()
+    path = write_csv(tmp_path / "dff.csv", t, df, header="t,dff,wtg1.on")
+    bad(run(spec, path), f"{path}: error: signal 'df'", "did you mean 'dff'?", "requirement nadir")
+
+
+def test_missing_time_column(spec, tmp_path):
+    t, df = simulated()
+    path = write_csv(tmp_path / "time.csv", t, df, header="time,df,wtg1.on")
+    bad(run(spec, path), f"{path}:1: error: no time column 't'", "--time-column")
+
+
+def test_malformed_rows_name_file_line_and_column(spec, tmp_path):
+    t, df = simulated()
+    path = write_csv(tmp_path / "m.csv", t, df)
+    lines = path.read_text().splitlines()
+    lines[5] = "0.08,abc,1"
+    path.write_text("\n".join(lines) + "\n")
+    bad(run(spec, path), f"{path}:6:6: error: 'abc' in column 'df' is not a number")
+    lines[5] = "0.08,0.1"
+    path.write_text("\n".join(lines) + "\n")
+    bad(run(spec, path), f"{path}:6: error: 2 fields, expected 3")
+    lines[5] = "0.08,nan,1"
+    path.write_text("\n".join(lines) + "\n")
+    bad(run(spec, path), f"{path}:6: error: column 'df' is nan")
+
+
+def test_blank_lines_keep_line_numbers_right(spec, tmp_path):
+    t, df = simulated(peak=0.3)
+    path = write_csv(tmp_path / "blank.csv", t, df)
+    lines = path.read_text().splitlines()
+    lines.insert(3, "")
+    lines[10] = "0.16,x,1"
+    path.write_text("\n".join(lines) + "\n")
+    bad(run(spec, path), f"{path}:11:6: error: 'x' in column 'df'")
+
+
+def test_empty_and_header_only_files(spec, tmp_path):
+    (tmp_path / "empty.csv").write_text("")
+    bad(run(spec, tmp_path / "empty.csv"), "empty.csv: error: the file is empty")
+    (tmp_path / "head.csv").write_text("t,df\n")
+    bad(run(spec, tmp_path / "head.csv"), "head.csv:1: error: the trace has a header but no samples")
+    (tmp_path / "nohead.csv").write_text("0,0.1\n0.02,0.2\n")
+    bad(run(spec, tmp_path / "nohead.csv"), "nohead.csv:1: error: the first row", "header")
+    (tmp_path / "dup.csv").write_text("t,df,df\n0,1,2\n")
+    bad(run(spec, tmp_path / "dup.csv"), "dup.csv:1:6: error: column 'df' appears twice")
+
+
+def test_unknown_extension_missing_file_and_broken_npz(spec, tmp_path):
+    (tmp_path / "trace.txt").write_text("t,df\n0,0\n")
+    bad(run(spec, tmp_path / "trace.txt"), "unknown trace format '.txt'", "expected .csv or .npz")
+    bad(run(spec, tmp_path / "nope.csv"), "nope.csv: error: No such file")
+    (tmp_path / "broken.npz").write_bytes(b"not a zip")
+    bad(run(spec, tmp_path / "broken.npz"), "broken.npz: error: not a readable .npz file")
+    np.savez(tmp_path / "ragged.npz", t=np.arange(3.0), df=np.zeros(4))
+    bad(run(spec, tmp_path / "ragged.npz"), "array 'df' has 4 samples, expected 3")
+
+
+def test_single_sample_and_bad_spec(spec, tmp_path):
+    (tmp_path / "one.csv").write_text("t,df\n0,0.1\n")
+    bad(run(spec, tmp_path / "one.csv"), "single sample")
+    t, df = simulated()
+    path = write_csv(tmp_path / "ok.csv", t, df)
+    broken = tmp_path / "broken.stl"
+    broken.write_text("requirement r: always |df| <=\n")
+    bad(run(broken, path), f"{broken}:")
+    res = run(spec, path, "--set", "wtg1.k=3")
+    assert res.exit_code == 2 and "spec params only" in res.output
