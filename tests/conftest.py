@@ -1,6 +1,6 @@
 """Shared test set-up: Hypothesis profiles and the golden-file helper.
 
-HYPOTHESIS_PROFILE=ci (what .ci/run sets) is derandomised, so CI runs the same examples
+HYPOTHESIS_PROFILE=ci (the default when CI is set) is derandomised, so CI runs the same examples
 every time; `dev` is Hypothesis's default; `thorough` is for runs by hand.
 """
 
@@ -17,7 +17,8 @@ settings.register_profile(
 )
 settings.register_profile("dev", deadline=None)
 settings.register_profile("thorough", max_examples=2000, deadline=None)
-settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev"))
+# CI (which sets CI=true) gets the derandomised profile without being told.
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -335,7 +335,7 @@ class _Lowerer:
                 unbounded = iv is None and op in ast.FUTURE_OPS
                 if unbounded and unbounded_above:
                     self.warn("W205", f"'{op}' without an interval inside an unbounded operator ranges to the end "
-                              "of the horizon", sp, "note: on a finite horizon this only constrains the last samples")
+                              "of the horizon", sp, "note: the verdict then depends on where the horizon ends")
                 inner = self._formula(arg, unbounded_above=unbounded if op in ast.FUTURE_OPS else unbounded_above)
                 if inner is None or lo is None:
                     return None

@@ -217,7 +217,10 @@ def _syntax_error(src: Source, exc: UnexpectedInput) -> SpecError:
     else:  # pragma: no cover - lark raises only the two kinds above for LALR
         span = src.span_at(0)
         message = str(exc).splitlines()[0]
-    return SpecError([Diagnostic(Severity.ERROR, "E001", message, span, src.path)], src)
+    notes: tuple[str, ...] = ()
+    if span.line > 1 and src.line_text(span.line).lstrip()[:1] in ("-", "+"):
+        notes = ("help: a line break does not end a statement; put ';' before a statement that starts with a sign",)
+    return SpecError([Diagnostic(Severity.ERROR, "E001", message, span, src.path, notes=notes)], src)
 
 
 def parse_spec(text: str, *, path: str = "<string>") -> ast.SpecFile:

@@ -6,6 +6,8 @@ a child is parenthesised when its level is lower than the level its position req
 
 from __future__ import annotations
 
+import math
+
 from stlc.dsl import ast
 
 # Formula levels, lowest binding first (grammar rules formula, iff, or_, and_, until_, unary, primary).
@@ -15,7 +17,7 @@ _SUM, _PRODUCT, _FACTOR, _VALUE = range(1, 5)
 
 
 def format_number(value: float) -> str:
-    if value == int(value) and abs(value) < 1e15:
+    if math.isfinite(value) and value == int(value) and abs(value) < 1e15:
         return str(int(value))
     text = repr(value)
     return text
@@ -134,16 +136,19 @@ def format_spec(spec: ast.SpecFile) -> str:
     items: list[tuple[int, int, str]] = []
     comments = sorted(spec.comments, key=lambda c: (c.line, c.col))
     used: set[int] = set()
-    for stmt in spec.statements:
+    texts = [format_statement(stmt) for stmt in spec.statements]
+    for i, stmt in enumerate(spec.statements):
         start, end = stmt.span.line, stmt.span.end_line
-        text = format_statement(stmt)
-        for i, c in enumerate(comments):
+        # Newlines are not separators: a statement followed by one starting with a sign
+        # would read as a subtraction, so it gets an explicit ';'.
+        text = texts[i] + (";" if i + 1 < len(texts) and texts[i + 1][:1] in "+-" else "")
+        for j, c in enumerate(comments):
             if c.line == end and c.col >= stmt.span.end_col:
                 text += "  " + c.text.rstrip()
-                used.add(i)
+                used.add(j)
             elif start <= c.line <= end:
                 items.append((start, start, c.text.rstrip()))
-                used.add(i)
+                used.add(j)
         items.append((start, end, text))
     items.extend((c.line, c.line, c.text.rstrip()) for i, c in enumerate(comments) if i not in used)
     items.sort(key=lambda it: it[0])

@@ -16,6 +16,7 @@ from stlc.logic.formula import (
     Requirement,
     Since,
     Trigger,
+    Until,
     children,
     horizon,
     negate,
@@ -26,5 +27,5 @@ from stlc.logic.formula import (
 __all__ = [
     "Always", "And", "Const", "CoreSpec", "Eventually", "Formula", "Historically", "Once", "Or",
     "Pred", "Release", "Requirement", "Since", "Trigger", "children", "horizon", "negate",
-    "signals_of", "subformulas",
+    "signals_of", "subformulas", "Until",
 ]

@@ -1,0 +1,64 @@
+"""Hypothesis strategies for surface ASTs and spec text."""
+
+from __future__ import annotations
+
+from hypothesis import strategies as st
+
+from stlc.dsl import ast
+
+NAMES = ["df", "x", "y1", "wtg1.dwr", "wtg2.dPg", "p_a"]
+PARAMS = ["eps", "ta", "fc"]
+UNITS = [None, None, None, "Hz", "mHz", "pu", "MW", "kW", "s", "ms"]
+
+numbers = st.builds(
+    ast.Num,
+    st.one_of(st.integers(0, 1000).map(float), st.floats(0, 1e6, allow_nan=False, allow_infinity=False)),
+    st.sampled_from(UNITS),
+)
+refs = st.sampled_from(NAMES + PARAMS).map(ast.Ref)
+
+
+def exprs() -> st.SearchStrategy[ast.Expr]:
+    def extend(sub: st.SearchStrategy[ast.Expr]) -> st.SearchStrategy[ast.Expr]:
+        return st.one_of(
+            st.builds(ast.Neg, sub),
+            st.builds(ast.BinOp, st.sampled_from("+-*/"), sub, sub),
+            st.builds(ast.Abs, sub),
+        )
+
+    return st.recursive(st.one_of(numbers, refs), extend, max_leaves=5)
+
+
+bounds = st.one_of(
+    st.builds(ast.Num, st.integers(0, 50).map(lambda k: k * 0.02), st.sampled_from([None, "s"])),
+    st.sampled_from(PARAMS).map(ast.Ref),
+)
+intervals = st.one_of(st.none(), st.builds(ast.Interval, bounds, bounds))
+
+
+def formulas() -> st.SearchStrategy[ast.Formula]:
+    compare = st.builds(ast.Compare, exprs(), st.sampled_from(["<", "<=", ">", ">="]), exprs())
+    leaves = st.one_of(compare, compare, st.builds(ast.BoolConst, st.booleans()))
+
+    def extend(sub: st.SearchStrategy[ast.Formula]) -> st.SearchStrategy[ast.Formula]:
+        return st.one_of(
+            st.builds(ast.Not, sub),
+            st.builds(ast.Binary, st.sampled_from(["and", "or", "->", "<->"]), sub, sub),
+            st.builds(ast.Temporal, st.sampled_from(["always", "eventually", "historically", "once"]), intervals, sub),
+            st.builds(ast.TemporalBinary, st.sampled_from(["until", "since"]), intervals, sub, sub),
+        )
+
+    return st.recursive(leaves, extend, max_leaves=6)
+
+
+statements = st.one_of(
+    st.builds(ast.ParamDef, st.sampled_from(PARAMS), exprs()),
+    st.builds(ast.RequirementDef, st.sampled_from(["r1", "nadir", "rec"]), formulas()),
+    st.builds(ast.BareFormula, formulas()),
+)
+spec_files = st.lists(statements, min_size=1, max_size=4).map(lambda xs: ast.SpecFile(tuple(xs)))
+
+# Characters of the language, for random and mutated text.
+ALPHABET = "abcdfxyz_.0123456789 \n\t()[]|,:;+-*/<>=!&#eE" + "GFU"
+TOKENS = ["always", "eventually", "until", "since", "not", "and", "or", "->", "<->", "param", "requirement",
+          "historically", "once", "abs", "true", "false", "Hz", "ms", "s", "[0, 1]", "|df|", ">=", "<="]

@@ -1,0 +1,82 @@
+"""`stlc lint` and `stlc fmt` from the command line: exit codes, output, and nothing lost."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from click.testing import CliRunner
+
+from stlc.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def run(*args: str):
+    return CliRunner().invoke(main, list(args))
+
+
+def test_lint_clean_spec() -> None:
+    r = run("lint", str(ROOT / "specs" / "paper.stl"))
+    assert r.exit_code == 0, r.output
+    assert "ok" in r.output
+
+
+def test_lint_with_plant_checks_signals(tmp_path: Path) -> None:
+    spec = tmp_path / "s.stl"
+    spec.write_text("always |dff| <= 0.5\n")
+    r = run("lint", str(spec), "--plant", str(ROOT / "plants" / "microgrid.toml"))
+    assert r.exit_code == 1
+    assert f"{spec}:1:9: error: unknown signal 'dff'" in r.output
+    assert "did you mean 'df'" in r.output
+    assert "Traceback" not in r.output
+
+
+def test_lint_json(tmp_path: Path) -> None:
+    spec = tmp_path / "s.stl"
+    spec.write_text("param unused = 1\nalways[0, 0.03] df <= 1\n")
+    r = run("lint", str(spec), "--format", "json", "--plant", str(ROOT / "plants" / "microgrid.toml"))
+    assert r.exit_code == 1
+    payload = json.loads(r.output)
+    assert payload["errors"] == 1 and payload["warnings"] == 1
+    assert {d["code"] for d in payload["diagnostics"]} == {"E104", "W201"}
+    e104 = next(d for d in payload["diagnostics"] if d["code"] == "E104")
+    assert (e104["line"], e104["col"]) == (2, 11)
+
+
+def test_lint_syntax_error_has_caret_and_no_traceback(tmp_path: Path) -> None:
+    spec = tmp_path / "bad.stl"
+    spec.write_text("always (|df| >= 0.45 -> eventually[0,1] always |df| <= )\n")
+    r = run("lint", str(spec))
+    assert r.exit_code == 1
+    assert f"{spec}:1:56: error:" in r.output
+    assert "^" in r.output and "Traceback" not in r.output
+
+
+def test_missing_file_is_exit_2() -> None:
+    r = run("lint", "no/such/file.stl")
+    assert r.exit_code == 2
+    assert "Traceback" not in r.output
+
+
+def test_fmt_prints_check_and_write(tmp_path: Path) -> None:
+    spec = tmp_path / "s.stl"
+    messy = "param eps=0 # keep me\nG(|df|>=0.45+eps->F[0,1]G|df|<=0.45+eps)\n"
+    spec.write_text(messy)
+    r = run("fmt", str(spec))
+    assert r.exit_code == 0
+    assert r.output == "param eps = 0  # keep me\nalways (|df| >= 0.45 + eps -> eventually[0, 1] always |df| <= 0.45 + eps)\n"
+    assert run("fmt", "--check", str(spec)).exit_code == 1
+    assert spec.read_text() == messy  # --check never writes
+    assert run("fmt", "--write", str(spec)).exit_code == 0
+    assert spec.read_text() == r.output
+    assert run("fmt", "--check", str(spec)).exit_code == 0
+
+
+def test_fmt_on_bad_spec_leaves_file_alone(tmp_path: Path) -> None:
+    spec = tmp_path / "s.stl"
+    spec.write_text("always (df >= \n")
+    r = run("fmt", "--write", str(spec))
+    assert r.exit_code == 2
+    assert spec.read_text() == "always (df >= \n"
+    assert list(tmp_path.iterdir()) == [spec]  # no temporary file left behind
