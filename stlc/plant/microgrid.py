@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from types import ModuleType
 
 from stlc.plant.afr import DieselGenerator, ReducedWtg
-from stlc.plant.schema import Table
+from stlc.plant.schema import Table, did_you_mean
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
@@ -83,7 +83,9 @@ def parse_wtg(t: Table, index: int, *, f_nominal: float) -> tuple[ReducedWtg, bo
     reduced = t.table("reduced", optional=True)
     dfig = t.table("dfig", optional=True)
     if reduced is None and dfig is None:
-        raise t.error("", "a WTG needs [wtg.reduced] (A, B, C, D) or [wtg.dfig] (the full machine)")
+        others = [k for k in t.keys() if k not in ("name", "base", "support")]
+        hint = f"{did_you_mean(others[0], ['reduced', 'dfig'])}" if others else ""
+        raise t.error("", f"a WTG needs [wtg.reduced] (A, B, C, D) or [wtg.dfig] (the full machine){hint}")
     model = parse_reduced(reduced) if reduced is not None else None
     derived = None
     if dfig is not None:
