@@ -1,0 +1,194 @@
+"""`NonlinearMicrogrid`: the verifier's nonlinear model (DG + DFIG WTGs + one bus), see docs/nonlinear.md.
+
+Integration: scipy's Radau (implicit Runge-Kutta, order 5, stiff) with the exact Jacobian of
+`stlc.simulate.ode`, restarted at every instant where the schedule switches (the right-hand
+side is discontinuous there, so no step straddles a switch). With a trigger threshold the
+run starts with the unsupported system and an event locates the first instant |df| reaches
+the threshold; the schedule's clock starts there.
+
+Tolerances: rtol = 1e-4, atol = 1e-6 (`DEFAULT_RTOL`, `DEFAULT_ATOL`). The tolerance study in
+docs/nonlinear.md (bench/verify.py measures it) shows that tightening them to 1e-9 / 1e-11
+changes df by far less than 1e-4 Hz.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from scipy.integrate import solve_ivp
+
+from stlc.errors import SimulationError
+from stlc.plant.model import LinearPlant
+from stlc.simulate.base import SimResult, check_schedule, fine_grid, sample_grid
+from stlc.simulate.build import Microgrid, build_microgrid
+from stlc.simulate.ode import Counter, Segment
+
+Array = npt.NDArray[np.float64]
+
+DEFAULT_RTOL = 1e-4
+DEFAULT_ATOL = 1e-6
+PLOT_STEP = 0.005  # s, fine-grid spacing (at most; sample times are always included)
+
+
+@dataclass
+class _Piece:
+    t0: float
+    t1: float
+    seg: Segment
+    sol: Any  # OdeSolution (dense output on [t0, t1])
+    y0: Array
+    y1: Array
+
+
+class NonlinearMicrogrid:
+    """The nonlinear microgrid of a ``kind = "microgrid"`` plant with a [nonlinear] table.
+
+    Parameters
+    ----------
+    plant
+        The loaded plant; its `config` (the validated TOML tree) is re-read for the nonlinear data.
+    rtol, atol
+        Radau tolerances (defaults: `DEFAULT_RTOL`, `DEFAULT_ATOL`).
+    plot_step
+        Spacing of the fine output grid, s.
+    """
+
+    name = "nonlinear"
+
+    def __init__(self, plant: LinearPlant, *, rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
+                 plot_step: float = PLOT_STEP):
+        self.plant = plant
+        self.mg: Microgrid = build_microgrid(plant.config, path=plant.path)
+        self.rtol, self.atol, self.plot_step = rtol, atol, plot_step
+        self.dwr_scale = _dwr_scale(plant, self.mg)
+        names = [w.name for w in self.mg.wtgs]
+        plant_names = [u.owner or u.name.split(".")[0] for u in plant.inputs]
+        if names != plant_names:
+            raise SimulationError(f"the plant's inputs {plant_names} do not match its WTGs {names}")
+        self.support = np.array([w.support for w in self.mg.wtgs])
+
+    @property
+    def equilibrium_residual(self) -> float:
+        seg = Segment(self.mg.system, np.zeros(self.mg.n), self.mg.system.P_load, self.mg.V0, Counter())
+        return float(np.max(np.abs(seg.rhs(0.0, self.mg.y0))))
+
+    def signal_names(self) -> tuple[str, ...]:
+        per = [f"{w.name}.{s}" for w in self.mg.wtgs for s in ("dPg", "dwr")]
+        return ("df", "dPm", "dPv", *per, "vbus")
+
+    def units(self) -> dict[str, str]:
+        u = {"df": "Hz", "dPm": "pu", "dPv": "pu", "vbus": "pu"}
+        for w in self.mg.wtgs:
+            u[f"{w.name}.dPg"] = "pu"
+            u[f"{w.name}.dwr"] = self.plant.signals.get(f"{w.name}.dwr").unit if f"{w.name}.dwr" in self.plant.signals else "pu"  # type: ignore[union-attr]
+        return u
+
+    # -- running -------------------------------------------------------------------------
+
+    def run(self, inputs: Array, *, ts: float, trigger: float | None = None, disturbance: bool = True) -> SimResult:
+        """Simulate the schedule (m, T) of 0/1; `disturbance=False` leaves the load unchanged."""
+        mg, s = self.mg, self.mg.system
+        b = check_schedule(inputs, mg.n)
+        T = b.shape[1]
+        start = time.perf_counter()
+        count = Counter()
+        P_L = s.P_load + (mg.load_step if disturbance else 0.0)
+        pieces: list[_Piece] = []
+        y, V = mg.y0.copy(), mg.V0
+        t_trig = 0.0
+        if trigger is not None:
+            t_trig, y, V = self._until_trigger(trigger, P_L, T * ts, count, pieces)
+        bounds = [0] + [k for k in range(1, T) if np.any(b[:, k] != b[:, k - 1])] + [T]
+        for ka, kb in zip(bounds[:-1], bounds[1:]):
+            seg = Segment(s, b[:, ka] * self.support, P_L, V, count)
+            t0, t1 = t_trig + ka * ts, t_trig + kb * ts
+            sol = self._integrate(seg, t0, t1, y)
+            y1 = sol.y[:, -1].copy()
+            pieces.append(_Piece(t0, t1, seg, sol.sol, y, y1))
+            y, V = y1, seg.V
+        wall = time.perf_counter() - start
+        t_end = t_trig + T * ts
+        st = sample_grid(t_trig, ts, T)
+        grid = fine_grid(t_end, self.plot_step, st)
+        signals = self._evaluate(pieces, grid)
+        samples = self._evaluate(pieces, st)
+        diag = dict(equilibrium_residual=self.equilibrium_residual, rhs_evals=count.rhs, jac_evals=count.jac,
+                    newton_iterations=count.newton, segments=len(pieces), wall_time=wall,
+                    wall_time_with_output=time.perf_counter() - start, rtol=self.rtol, atol=self.atol,
+                    min_vbus=float(np.min(signals["vbus"])), max_P_v=float(np.max(signals["dPv"]) + mg.y0[4]))
+        return SimResult(model=self.name, t_trigger=t_trig, ts=ts, t=grid, signals=signals, sample_times=st,
+                         samples=samples, units=self.units(), diagnostics=diag)
+
+    def _integrate(self, seg: Segment, t0: float, t1: float, y0: Array, events: Any = None) -> Any:
+        sol = solve_ivp(seg.rhs, (t0, t1), y0, method="Radau", jac=seg.jac, rtol=self.rtol, atol=self.atol,
+                        dense_output=True, events=events)
+        if sol.status < 0:
+            raise SimulationError(f"integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
+        return sol
+
+    def _until_trigger(self, threshold: float, P_L: float, t_max: float, count: Counter,
+                       pieces: list[_Piece]) -> tuple[float, Array, tuple[float, float]]:
+        f_nom, mg = self.mg.f_nominal, self.mg
+        if threshold <= 0:
+            return 0.0, mg.y0.copy(), mg.V0
+
+        def crossing(t: float, y: Array) -> float:
+            return abs(f_nom * (y[2] - 1.0)) - threshold
+
+        crossing.terminal = True  # type: ignore[attr-defined]
+        crossing.direction = 1  # type: ignore[attr-defined]
+        seg = Segment(mg.system, np.zeros(mg.n), P_L, mg.V0, count)
+        sol = self._integrate(seg, 0.0, t_max, mg.y0, events=crossing)
+        if sol.status != 1 or not len(sol.t_events[0]):
+            raise SimulationError(f"the unsupported |df| never reaches the trigger threshold {threshold} Hz "
+                                  f"within {t_max:g} s")
+        t_hit = float(sol.t_events[0][0])
+        y_hit = sol.y_events[0][0].copy()
+        pieces.append(_Piece(0.0, t_hit, seg, sol.sol, mg.y0.copy(), y_hit))
+        return t_hit, y_hit, seg.V
+
+    def _evaluate(self, pieces: list[_Piece], times: Array) -> dict[str, Array]:
+        """Signals at `times`, each from the piece that holds it (right limit at a switch)."""
+        mg = self.mg
+        out: dict[str, Array] = {name: np.empty(len(times)) for name in self.signal_names()}
+        P_g0 = np.array([w.params.P_g for w in mg.wtgs])
+        w_r0 = mg.y0[7 + 4 * mg.n: 7 + 5 * mg.n]
+        for i, pc in enumerate(pieces):
+            last = i == len(pieces) - 1
+            sel = (times >= pc.t0) & ((times < pc.t1) | (last & (times <= pc.t1 + 1e-12)))
+            if not np.any(sel):
+                continue
+            tt = np.clip(times[sel], pc.t0, pc.t1)
+            Y = pc.sol(tt)
+            Y[:, tt == pc.t0] = pc.y0[:, None]  # exact, not interpolated, at the start
+            alg = pc.seg.algebraic(Y)
+            out["df"][sel] = mg.f_nominal * (Y[2] - 1.0)
+            out["dPm"][sel] = Y[3] - mg.y0[3]
+            out["dPv"][sel] = Y[4] - mg.y0[4]
+            out["vbus"][sel] = np.hypot(alg["Vd"], alg["Vq"])
+            for k, w in enumerate(mg.wtgs):
+                out[f"{w.name}.dPg"][sel] = alg["P_g"][k] - P_g0[k]
+                out[f"{w.name}.dwr"][sel] = self.dwr_scale[k] * (alg["w_r"][k] - w_r0[k])
+        return out
+
+
+def _dwr_scale(plant: LinearPlant, mg: Microgrid) -> Array:
+    """Factor from Δω_r (pu) to the AFR's reduced-state unit, per WTG.
+
+    A first-order model's state is defined up to a scale: x̃ = σ x turns (A, B, C, D) into
+    (A, σB, C/σ, D). σ = B_plant / B_SMA of this WTG's DFIG makes the nonlinear Δω_r comparable
+    with the plant's state (σ = 1 when the plant's reduced model is this DFIG's SMA; ≈ 9.07 for
+    the paper's printed coefficients against Variant R).
+    """
+    out = np.ones(mg.n)
+    for k, w in enumerate(mg.wtgs):
+        name = f"{w.name}.dwr"
+        if name in plant.states and f"{w.name}.on" in [u.name for u in plant.inputs] and plant.B.size:
+            i = plant.states.index(name)
+            j = [u.name for u in plant.inputs].index(f"{w.name}.on")
+            out[k] = plant.B[i, j] / w.sma[1]
+    return out
