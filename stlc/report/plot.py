@@ -1,0 +1,121 @@
+"""Plot files: the verified frequency with the spec's thresholds, violations, schedules and WTG power."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from stlc import logic
+from stlc.fileio import atomic_write_bytes
+from stlc.monitor import robustness_signal
+from stlc.verify import Verification
+
+_COLORS = {"afr": "#1f77b4", "nonlinear": "#d62728"}
+
+
+def thresholds(spec: logic.CoreSpec, signal: str = "df") -> list[float]:
+    """Levels of the predicates that bound `signal` alone (`|df| <= 0.5` gives -0.5 and 0.5)."""
+    levels: set[float] = set()
+    for req in spec.requirements:
+        for f in logic.subformulas(req.formula):
+            if isinstance(f, logic.Pred) and len(f.terms) == 1 and f.terms[0][0] == signal and f.terms[0][1] != 0:
+                levels.add(round(-f.const / f.terms[0][1], 12))
+    return sorted(levels)
+
+
+def violation_runs(req: logic.Requirement, samples: dict[str, np.ndarray]) -> list[tuple[int, int]]:
+    """Sample ranges [i, j] where the requirement's body fails (the body of a top-level always)."""
+    f = req.formula
+    body = f.arg if isinstance(f, logic.Always) else f
+    lo = f.lo if isinstance(f, logic.Always) else 0
+    rho = robustness_signal(body, samples)
+    if not isinstance(f, logic.Always):
+        return [(0, 0)] if rho[0] < 0 else []
+    hi = len(rho) - 1 if f.hi is None else min(f.hi, len(rho) - 1)
+    bad = np.zeros(len(rho), dtype=bool)
+    bad[lo : hi + 1] = rho[lo : hi + 1] < 0
+    runs, k = [], 0
+    while k < len(bad):
+        if bad[k]:
+            j = k
+            while j + 1 < len(bad) and bad[j + 1]:
+                j += 1
+            runs.append((k, j))
+            k = j + 1
+        else:
+            k += 1
+    return runs
+
+
+def plot_verification(
+    path: str | Path,
+    spec: logic.CoreSpec,
+    ver: Verification,
+    inputs: np.ndarray,
+    input_names: Sequence[str],
+    *,
+    title: str = "",
+) -> None:
+    """Write the verification figure (png, svg or pdf by the file's extension) atomically."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    m = len(input_names)
+    fig, axes = plt.subplots(3, 1, figsize=(9, 8.5), sharex=True, gridspec_kw={"height_ratios": [3, 0.35 * m + 0.4, 2]})
+    ax_f, ax_u, ax_p = axes
+    first = next(iter(ver.verdicts.values())).sim
+    ts, t0, T = first.ts, first.t_trigger, first.steps
+    for name, verdict in ver.verdicts.items():
+        sim = verdict.sim
+        color = _COLORS.get(name, None)
+        ax_f.plot(sim.t, sim.signals["df"], color=color, lw=1.4, label=f"{name} df")
+        for req in spec.requirements:
+            for i, j in violation_runs(req, sim.samples):
+                ax_f.axvspan(sim.sample_times[i] - ts / 2, sim.sample_times[j] + ts / 2, color=color, alpha=0.12, lw=0)
+        for k, wtg in enumerate(n.split(".")[0] for n in input_names):
+            key = f"{wtg}.dPg"
+            if key in sim.signals:
+                ax_p.plot(sim.t, sim.signals[key], color=color, lw=1.0, ls=["-", "--", ":", "-."][k % 4],
+                          label=f"{name} {key}")
+    for level in thresholds(spec):
+        ax_f.axhline(level, color="0.35", ls="--", lw=0.8)
+        ax_f.annotate(f"{level:g} Hz", (first.t[-1], level), fontsize=7, ha="right", va="bottom", color="0.3")
+    if t0 > 0:
+        for ax in axes:
+            ax.axvline(t0, color="0.5", lw=0.8, ls=":")
+        ax_f.annotate("trigger", (t0, ax_f.get_ylim()[1]), fontsize=7, va="top", color="0.4")
+    ax_f.set_ylabel("frequency deviation df [Hz]")
+    ax_f.legend(loc="lower right", fontsize=8)
+    ax_f.grid(alpha=0.3)
+    if title:
+        ax_f.set_title(title, fontsize=10)
+    edges = t0 + ts * np.arange(T + 1)
+    for i, name in enumerate(input_names):
+        on = np.asarray(inputs[i], dtype=float)
+        ax_u.fill_between(edges, i + 0.1, i + 0.1 + 0.8 * np.append(on, on[-1:]), step="post", color="#2ca02c", lw=0)
+    ax_u.set_yticks([i + 0.5 for i in range(m)], list(input_names), fontsize=8)
+    ax_u.set_ylim(0, m)
+    ax_u.set_ylabel("support on")
+    ax_p.set_ylabel("WTG power change dPg [pu]")
+    ax_p.set_xlabel("time after the disturbance [s]")
+    ax_p.grid(alpha=0.3)
+    if ax_p.lines:
+        ax_p.legend(loc="upper right", fontsize=7, ncol=2)
+    fig.tight_layout()
+    save_figure(fig, path)
+    plt.close(fig)
+
+
+def save_figure(fig: object, path: str | Path) -> None:
+    """Render to memory first, so a failure never leaves half a file."""
+    fmt = Path(path).suffix.lstrip(".").lower() or "png"
+    if fmt not in ("png", "svg", "pdf"):
+        raise ValueError(f"cannot write a plot as .{fmt}: use .png, .svg or .pdf")
+    buf = io.BytesIO()
+    fig.savefig(buf, format=fmt, dpi=130)  # type: ignore[attr-defined]
+    atomic_write_bytes(path, buf.getvalue())
