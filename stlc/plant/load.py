@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -81,7 +82,7 @@ def loads_plant(
     try:
         tree = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise PlantError(f"invalid TOML: {exc}", path=path) from None
+        raise _syntax_error(exc, path) from None
     overrides = dict(overrides or {})
     tree = apply_overrides(tree, overrides, path=path)
     digest = sha256 if sha256 is not None else hashlib.sha256(text.encode("utf-8")).hexdigest()
@@ -91,6 +92,15 @@ def loads_plant(
         if exc.key in overrides:
             raise PlantError(f"{exc.detail} (from --set {exc.key}={overrides[exc.key]})", path=exc.path, key=exc.key) from None
         raise
+
+
+def _syntax_error(exc: tomllib.TOMLDecodeError, path: str) -> PlantError:
+    """tomllib's message, located as ``file:line:col`` when tomllib says where."""
+    msg = str(exc)
+    m = re.search(r"\s*\(at line (\d+), column (\d+)\)$", msg)
+    if m:
+        return PlantError(f"invalid TOML: {msg[: m.start()]}", path=f"{path}:{m.group(1)}:{m.group(2)}")
+    return PlantError(f"invalid TOML: {msg}", path=path)
 
 
 def build_plant(tree: dict[str, Any], *, path: str = "<plant>", sha256: str = "") -> LinearPlant:

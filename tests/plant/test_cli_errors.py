@@ -69,7 +69,7 @@ CASES = [
     ("duplicate-wtg-name", lambda t: _replace_first(t, 'name = "wtg2"', 'name = "wtg1"'),
      "wtg[1].name", ["duplicate WTG name 'wtg1'"]),
     ("bad-toml-syntax", lambda t: _replace_first(t, "H = 4.0", "H = "),
-     None, ["invalid TOML", "line"]),
+     None, ["invalid TOML"]),
 ]
 
 
@@ -137,3 +137,11 @@ def test_reduce_without_dfig_is_exit_2(tmp_path: Path) -> None:
     assert result.exit_code == 2 and "nothing to reduce" in text and "Traceback" not in text
     result, text = _run(["plant", "reduce", str(LINEAR)])
     assert result.exit_code == 2 and "nothing to reduce" in text
+
+
+def test_toml_syntax_error_is_located(tmp_path: Path) -> None:
+    f = tmp_path / "syntax.toml"
+    f.write_text('kind = "linear"\nname = \n', encoding="utf-8")
+    result, text = _run(["plant", "show", str(f)])
+    assert result.exit_code == 2 and "Traceback" not in text
+    assert text.startswith(f"{f}:2:8: error: invalid TOML: ")
