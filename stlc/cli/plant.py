@@ -11,11 +11,19 @@ from rich.markup import escape
 from rich.table import Table as RichTable
 
 from stlc.cli import main
-from stlc.cli.common import err, guarded, out, set_option, split_sets
+from stlc.cli.common import err, guarded, out, split_sets
 from stlc.errors import PlantError
 from stlc.plant.load import load_plant
 from stlc.plant.model import LinearPlant
 from stlc.plant.response import Extremum, has_continuous_model, initial_state, unsupported_extrema
+
+plant_set_option = click.option(
+    "--set",
+    "sets",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="Override a plant key, e.g. contingency.load_step=0.8 or 'wtg[1].support=-0.04'. Repeatable.",
+)
 
 PAPER_REDUCED = {"A": -0.2771, "B": 2.5741, "C": 0.2550, "D": -2.3343}  # paper Sec. IV-B
 
@@ -183,7 +191,7 @@ def _plant_json(p: LinearPlant, extrema: list[Extremum]) -> dict[str, Any]:
 
 @plant.command("show")
 @click.argument("plant_file", metavar="PLANT", type=click.Path(dir_okay=False))
-@set_option
+@plant_set_option
 @click.option("--json", "as_json", is_flag=True, help="Print the matrices and metadata as JSON.")
 @guarded
 def show(plant_file: str, sets: tuple[str, ...], as_json: bool) -> None:
@@ -201,7 +209,7 @@ def show(plant_file: str, sets: tuple[str, ...], as_json: bool) -> None:
 
 @plant.command("reduce")
 @click.argument("plant_file", metavar="PLANT", type=click.Path(dir_okay=False))
-@set_option
+@plant_set_option
 @guarded
 def reduce(plant_file: str, sets: tuple[str, ...]) -> None:
     """The SMA first-order model of every [wtg.dfig] in PLANT, beside the paper's coefficients."""

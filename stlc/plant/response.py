@@ -57,7 +57,7 @@ def steady_state(plant: LinearPlant) -> Array | None:
         M, rhs = plant.A, -(plant.E @ plant.d)
     else:
         M, rhs = np.eye(n) - plant.Ad, plant.Ed @ plant.d
-    if n == 0 or abs(np.linalg.det(M)) < 1e-12 * max(1.0, np.abs(M).max() ** n):
+    if n == 0 or not np.linalg.cond(M) < 1e12:  # singular (an integrator): no finite steady state
         return None
     return np.linalg.solve(M, rhs)
 

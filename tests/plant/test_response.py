@@ -35,3 +35,15 @@ def test_linear_monotone_response_peaks_at_the_end() -> None:
     y = next(e for e in unsupported_extrema(p) if e.signal == "y")
     assert y.time == pytest.approx(2.0) and y.value == pytest.approx(-0.3 * (1 - np.exp(-2.0)))
     assert steady_state(p)[0] == pytest.approx(-0.3)
+
+
+def test_integrator_has_no_settling_value() -> None:
+    from stlc.plant import loads_plant
+
+    p = loads_plant(
+        'kind = "linear"\n[[state]]\nname = "x"\n[matrices]\nA = 0.0\nE = [[1.0]]\ndisturbance = 2.0\n'
+        "[schedule]\nts = 0.1\nhorizon = 1.0\n"
+    )
+    (x,) = unsupported_extrema(p)
+    assert x.settling is None and steady_state(p) is None
+    assert x.value == pytest.approx(2.0) and x.time == pytest.approx(1.0)  # x(t) = 2 t
