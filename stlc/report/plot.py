@@ -74,9 +74,12 @@ def plot_verification(
         sim = verdict.sim
         color = _COLORS.get(name, None)
         ax_f.plot(sim.t, sim.signals["df"], color=color, lw=1.4, label=f"{name} df")
+        label = f"{name}: a requirement fails"
         for req in spec.requirements:
             for i, j in violation_runs(req, sim.samples):
-                ax_f.axvspan(sim.sample_times[i] - ts / 2, sim.sample_times[j] + ts / 2, color=color, alpha=0.12, lw=0)
+                ax_f.axvspan(sim.sample_times[i] - ts / 2, sim.sample_times[j] + ts / 2, color=color, alpha=0.12, lw=0,
+                             label=label)
+                label = None
         for k, wtg in enumerate(n.split(".")[0] for n in input_names):
             key = f"{wtg}.dPg"
             if key in sim.signals:
@@ -84,13 +87,13 @@ def plot_verification(
                           label=f"{name} {key}")
     for level in thresholds(spec):
         ax_f.axhline(level, color="0.35", ls="--", lw=0.8)
-        ax_f.annotate(f"{level:g} Hz", (first.t[-1], level), fontsize=7, ha="right", va="bottom", color="0.3")
+        ax_f.annotate(f"{level:g} Hz", (first.t[0], level), fontsize=7, ha="left", va="bottom", color="0.3")
     if t0 > 0:
         for ax in axes:
             ax.axvline(t0, color="0.5", lw=0.8, ls=":")
         ax_f.annotate("trigger", (t0, ax_f.get_ylim()[1]), fontsize=7, va="top", color="0.4")
     ax_f.set_ylabel("frequency deviation df [Hz]")
-    ax_f.legend(loc="lower right", fontsize=8)
+    ax_f.legend(loc="upper right", fontsize=8)
     ax_f.grid(alpha=0.3)
     if title:
         ax_f.set_title(title, fontsize=10)
