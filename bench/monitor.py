@@ -87,12 +87,15 @@ def rtamt_monitor(name: str) -> Callable[[np.ndarray], np.ndarray] | None:
 
 
 def peak_rss_mb(name: str, n: int) -> float:
-    """Peak RSS of a fresh process that builds the trace and monitors it (MB)."""
+    """Peak RSS (VmHWM) of a fresh process that builds the trace and monitors it (MB).
+
+    VmHWM rather than ru_maxrss: Linux carries ru_maxrss over from the forked parent.
+    """
     code = (
-        "import resource, sys; sys.path.insert(0, 'bench'); import monitor as b; "
+        "import sys; sys.path.insert(0, 'bench'); import monitor as b; "
         f"from stlc.monitor import robustness_signal; df = b.trace({n}); "
         f"robustness_signal(b.formula({name!r}), {{'df': df}}); "
-        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
+        "print([l.split()[1] for l in open('/proc/self/status') if l.startswith('VmHWM')][0])"
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=_root())
     return int(res.stdout.strip()) / 1024
@@ -131,7 +134,8 @@ def main() -> None:
 
     print(f"# stlc monitor benchmark, {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC")
     print(f"# {platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
-          f"numpy {np.__version__}, {platform.system()} {platform.release()}")
+          f"numpy {np.__version__}, {platform.system()} {platform.release()}, "
+          f"load average {os.getloadavg()[0]:.2f} (the machine is shared: compare columns of one run)")
     rt_ok = rtamt_monitor("nadir") is not None
     if not rt_ok:
         print("# rtamt is not importable: measuring stlc and the loop reference only")
@@ -172,7 +176,8 @@ def main() -> None:
         cli, startup = bench_cli(10**6, 3)
         print(f"\n`python -m stlc monitor` (both specs, --json) on a 1e6-sample .npz: median {cli:.3f} s "
               f"(of which `stlc --help` start-up: {startup:.3f} s)")
-    print(f"# peak RSS of this process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
+    print(f"# peak RSS of this process (trace, RTAMT lists and all): "
+          f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB; load average {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":

@@ -6,7 +6,7 @@ signals)`` gives each requirement's verdict. docs/semantics.md is the definition
 """
 
 from stlc.monitor.result import MonitorResult, RequirementResult, evaluate
-from stlc.monitor.robustness import check_signals, robustness, robustness_signal, robustness_signals
+from stlc.monitor.semantics import check_signals, robustness, robustness_signal, robustness_signals
 
 __all__ = [
     "MonitorResult", "RequirementResult", "check_signals", "evaluate", "robustness",

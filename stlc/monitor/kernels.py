@@ -58,17 +58,21 @@ def _forward_sliding(x: np.ndarray, width: int, op: np.ufunc, fill: float) -> np
     blocks = -(-(n + width - 1) // width)
     padded = np.full(blocks * width, fill)
     padded[:n] = x
+    # Reversing the whole padded array reverses each block in place of another, so a
+    # prefix accumulation of the reversed array, written through a reversed view, is the
+    # per-block suffix accumulation in forward order. The prefix one then goes in place.
+    suffix = np.empty_like(padded)
+    op.accumulate(padded[::-1].reshape(blocks, width), axis=1, out=suffix[::-1].reshape(blocks, width))
     grid = padded.reshape(blocks, width)
-    prefix = op.accumulate(grid, axis=1).reshape(-1)
-    suffix = op.accumulate(grid[:, ::-1], axis=1)[:, ::-1].reshape(-1)
+    op.accumulate(grid, axis=1, out=grid)
     out = suffix[:n]
-    op(out, prefix[width - 1 : width - 1 + n], out=out)
-    return out
+    return op(out, padded[width - 1 : width - 1 + n], out=out)
 
 
 def _window(x: np.ndarray, lo: int, hi: int | None, op: np.ufunc, fill: float) -> np.ndarray:
     if hi is None:
-        acc = op.accumulate(x[::-1])[::-1]  # suffix op: k .. N-1
+        acc = np.empty_like(x)
+        op.accumulate(x[::-1], out=acc[::-1])  # suffix op over k .. N-1, stored forward
     else:
         acc = _forward_sliding(x, hi - lo + 1, op, fill)
     return _shift_left(acc, lo, fill)

@@ -23,7 +23,7 @@ from typing import Mapping
 import numpy as np
 
 from stlc.logic.formula import Always, And, CoreSpec, Eventually, Formula, Or, signals_of
-from stlc.monitor.robustness import Progress, check_signals, robustness_signals
+from stlc.monitor.semantics import Progress, check_signals, robustness_signals
 
 
 @dataclass(frozen=True, eq=False)

@@ -77,13 +77,21 @@ def _common_length(signals: Mapping[str, np.ndarray]) -> int:
 
 
 def _pred(phi: Pred, ys: Mapping[str, np.ndarray], n: int) -> np.ndarray:
-    # Summed left to right, then the constant, like the reference (same rounding).
+    # Summed left to right, then the constant, like the reference (same rounding). The
+    # common one-term forms y + c and c - y take one pass; both are exact rewrites of
+    # 1*y + c and -1*y + c.
+    match phi.terms:
+        case ():
+            return np.full(n, phi.const)
+        case ((name, 1.0),):
+            return np.add(ys[name], phi.const)
+        case ((name, -1.0),):
+            return np.subtract(phi.const, ys[name])
     acc: np.ndarray | None = None
     for name, c in phi.terms:
         term = ys[name] * c
         acc = term if acc is None else np.add(acc, term, out=acc)
-    if acc is None:
-        return np.full(n, phi.const)
+    assert acc is not None
     acc += phi.const
     return acc
 
@@ -120,8 +128,10 @@ def _node(phi: Formula, ys: Mapping[str, np.ndarray], n: int, rho: Mapping[Formu
 def _fold(op: np.ufunc, arrays: list[np.ndarray], identity: float, n: int) -> np.ndarray:
     if not arrays:
         return np.full(n, identity)
-    out = arrays[0].copy()
-    for arr in arrays[1:]:
+    if len(arrays) == 1:
+        return arrays[0].copy()
+    out = op(arrays[0], arrays[1])
+    for arr in arrays[2:]:
         op(out, arr, out=out)
     return out
 
