@@ -78,7 +78,7 @@ def _seconds(x: float | None) -> str:
 def _table(result: MonitorResult) -> Table:
     table = Table()
     for col, justify in (("requirement", "left"), ("robustness", "right"), ("verdict", "center"),
-                         ("worst time (s)", "right"), ("first violation from (s)", "right"), ("to (s)", "right")):
+                         ("worst t (s)", "right"), ("fails from (s)", "right"), ("to (s)", "right")):
         table.add_column(col, justify=justify)  # type: ignore[arg-type]
     for name, r in result.requirements.items():
         verdict = "[green]pass[/green]" if r.satisfied else "[red]FAIL[/red]"
