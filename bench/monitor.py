@@ -105,8 +105,9 @@ def _root() -> Path:
     return Path(__file__).resolve().parents[1]
 
 
-def bench_cli(n: int, repeats: int) -> tuple[float, float]:
-    """(median wall time of `python -m stlc monitor` on an n-sample .npz, of `--help`)."""
+def bench_cli(n: int, repeats: int) -> tuple[float, float, float]:
+    """Median wall times on an n-sample .npz: `python -m stlc monitor`, `python -m stlc
+    --help` (interpreter and import start-up), and the command in-process (CliRunner)."""
     with tempfile.TemporaryDirectory() as tmp:
         spec = Path(tmp) / "paper.stl"
         spec.write_text("".join(f"requirement {k}: {v[0]}\n" for k, v in SPECS.items()))
@@ -118,7 +119,13 @@ def bench_cli(n: int, repeats: int) -> tuple[float, float]:
         if res.returncode not in (0, 1):  # type: ignore[union-attr]
             raise SystemExit(f"stlc monitor failed: {res.stderr}")  # type: ignore[union-attr]
         startup, _ = median_time(lambda: subprocess.run([sys.executable, "-m", "stlc", "--help"], capture_output=True), repeats)
-    return elapsed, startup
+        from click.testing import CliRunner
+
+        from stlc.cli import main as cli
+
+        args = ["monitor", str(spec), str(npz), "--json"]
+        inproc, _ = median_time(lambda: CliRunner().invoke(cli, args), repeats)
+    return elapsed, startup, inproc
 
 
 def main() -> None:
@@ -173,9 +180,9 @@ def main() -> None:
             cells += [f"{traced:.1f}", "-" if args.no_rss else f"{peak_rss_mb(name, n):.0f}"]
             print("| " + " | ".join(cells) + " |", flush=True)
     if not args.no_cli:
-        cli, startup = bench_cli(10**6, 3)
-        print(f"\n`python -m stlc monitor` (both specs, --json) on a 1e6-sample .npz: median {cli:.3f} s "
-              f"(of which `stlc --help` start-up: {startup:.3f} s)")
+        cli, startup, inproc = bench_cli(10**6, 3)
+        print(f"\n`python -m stlc monitor` (both specs, --json) on a 1e6-sample .npz: median {cli:.3f} s; "
+              f"`python -m stlc --help` (start-up and imports): {startup:.3f} s; the command in-process: {inproc:.3f} s")
     print(f"# peak RSS of this process (trace, RTAMT lists and all): "
           f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB; load average {os.getloadavg()[0]:.2f}")
 

@@ -22,7 +22,7 @@ from typing import Mapping
 
 import numpy as np
 
-from stlc.logic.formula import Always, And, CoreSpec, Eventually, Formula, Or, signals_of
+from stlc.logic.formula import Always, And, CoreSpec, Eventually, Formula, Or, signals_of, subformulas
 from stlc.monitor.semantics import Progress, check_signals, robustness_signals
 
 
@@ -145,18 +145,21 @@ def evaluate(
     step = spec.ts if ts is None else ts
     names: set[str] = set().union(*(signals_of(r.formula) for r in spec.requirements))
     _, n = check_signals(signals, names)
-    total = max(1, len(spec.requirements))
+    sizes = [sum(1 for _ in subformulas(r.formula)) for r in spec.requirements]
+    total = sum(sizes)
     results: dict[str, RequirementResult] = {}
     for i, req in enumerate(spec.requirements):
-        sub = None if progress is None else _scaled(progress, i, total)
+        sub = None if progress is None else _offset(progress, sum(sizes[:i]), total)
         rho = robustness_signals(req.formula, signals, keep=decisive_nodes(req.formula), progress=sub)
         results[req.name] = judge(req.formula, rho, n, step, t0)
     return MonitorResult(requirements=results, ts=step, samples=n, t0=t0)
 
 
-def _scaled(progress: Progress, i: int, total: int) -> Progress:
+def _offset(progress: Progress, before: int, total: int) -> Progress:
+    """Progress of one requirement's subformulas as part of the whole spec's."""
+
     def report(done: int, count: int) -> None:
-        progress(i * count + done, total * count)
+        progress(before + done, total)
 
     return report
 

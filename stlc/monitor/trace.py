@@ -147,10 +147,10 @@ def _read_npz(path: Path, time_column: str) -> Trace | tuple[np.ndarray, dict[st
         raise TraceError(f"{path}: error: not a readable .npz file ({exc})") from None
     if not arrays:
         raise TraceError(f"{path}: error: the file holds no arrays")
-    scalar_ts = arrays.get("ts")
-    if time_column not in arrays and scalar_ts is not None and scalar_ts.ndim == 0:
-        t0 = arrays.pop("t0", np.float64(0.0))
-        arrays.pop("ts")
+    scalars = {name: arrays.pop(name) for name in ("ts", "t0") if name in arrays and arrays[name].ndim == 0}
+    if time_column not in arrays and "ts" in scalars:
+        t0 = scalars.get("t0", np.float64(0.0))
+        scalar_ts = scalars["ts"]
         columns = _npz_columns(path, arrays)
         ts = float(scalar_ts)
         if not ts > 0 or not np.isfinite(ts):

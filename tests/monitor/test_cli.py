@@ -188,3 +188,13 @@ def test_single_sample_and_bad_spec(spec, tmp_path):
     bad(run(broken, path), f"{broken}:")
     res = run(spec, path, "--set", "wtg1.k=3")
     assert res.exit_code == 2 and "spec params only" in res.output
+
+
+def test_npz_scalars_beside_a_time_array_are_ignored(spec, tmp_path):
+    t, df = simulated(peak=0.3)
+    np.savez(tmp_path / "c.npz", t=t, df=df, ts=0.5, t0=3.0)
+    res = run(spec, tmp_path / "c.npz", "--json")
+    assert res.exit_code == 0, res.output
+    np.savez(tmp_path / "d.npz", ts=0.02, t0=3.0, df=df)
+    late = json.loads(run(spec, tmp_path / "d.npz", "--json").stdout)
+    assert late["nadir"]["worst_time"] == pytest.approx(json.loads(res.stdout)["nadir"]["worst_time"] + 3.0)

@@ -114,3 +114,10 @@ def test_empty_windows_have_no_worst_time():
 def test_default_ts_is_the_specs():
     r = evaluate(spec_of(a=Always(0, None, X)), {"x": np.array([1.0, 0.0, -1.0])})
     assert r.ts == 0.5 and r.requirements["a"].worst_time == 1.0 and r.samples == 3
+
+
+def test_progress_counts_every_subformula_of_the_spec_once():
+    calls: list[tuple[int, int]] = []
+    spec = spec_of(a=Always(0, None, X), b=Eventually(0, 2, And((X, Pred((("x", -1.0),), 2.0)))))
+    evaluate(spec, {"x": np.arange(4.0)}, progress=lambda done, total: calls.append((done, total)))
+    assert calls == [(1, 6), (2, 6), (3, 6), (4, 6), (5, 6), (6, 6)]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 
 from stlc.errors import TraceError
 from stlc.logic.formula import (
@@ -39,6 +39,13 @@ def assert_same(fast: np.ndarray, ref: list[float]) -> None:
 
 @given(formulas, traces())
 def test_fast_equals_reference(phi, trace):
+    assert_same(robustness_signal(phi, trace), reference.robustness_trace(phi, trace))
+
+
+@settings(max_examples=30)
+@given(formulas, traces(max_len=150))
+def test_fast_equals_reference_on_longer_traces(phi, trace):
+    # windows of up to 33 samples span several kernel blocks here
     assert_same(robustness_signal(phi, trace), reference.robustness_trace(phi, trace))
 
 
