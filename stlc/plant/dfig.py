@@ -214,7 +214,11 @@ class Turbine:
 
 @dataclass(frozen=True)
 class Coeffs:
-    """The parameters of n DFIGs as arrays of shape (n,), for vectorised evaluation."""
+    """The parameters of n DFIGs as arrays of shape (n,), for vectorised evaluation.
+
+    Besides the parameters it holds the constant combinations the equations use, so that an
+    evaluation is as few array operations as possible (it runs thousands of times per simulation).
+    """
 
     R_s: Array
     R_r: Array
@@ -222,7 +226,6 @@ class Coeffs:
     L_r: Array
     L_m: Array
     sLr: Array
-    det: Array  # L_s L_r − L_m²
     H_T: Array
     KP_T: Array
     KI_T: Array
@@ -241,7 +244,26 @@ class Coeffs:
     k_lambda: Array
     beta: Array
     cp: tuple[Array, ...]
-    omega_base: float = field(default=2 * math.pi * 60)
+    omega_base: float
+    # derived constants
+    ia: Array  # L_r/det: i_s = ia ψ_s − ib ψ_r
+    ib: Array  # L_m/det
+    ic: Array  # L_s/det: i_r = ic ψ_r − ib ψ_s
+    kT: Array  # −L_s/(L_m Ψ_s): i_qr* per unit of torque reference
+    kPT: Array  # kT KP_T
+    kF: Array  # Ψ_s L_m/L_s
+    kCQ: Array  # KP_C KP_Q
+    aQ: Array  # KP_C KP_Q Q*
+    kTe: Array  # L_m/L_s
+    inv2H: Array  # 1/(2 H_T)
+    wRs: Array  # ω̄ R_s
+    wRr: Array  # ω̄ R_r
+    m2e: Array  # m2 η², m1 η: the MPPT polynomial in P_g
+    m1e: Array
+    cp_a: Array  # c_p = cp_a·inv − cp_b, times e^(−c5 inv), + c6 λ, with inv = 1/λ_i
+    cp_b: Array
+    cp_s: Array  # 0.08 β
+    cp_t: Array  # 0.035/(β³ + 1)
 
 
 def coeffs(items: list[tuple[DfigParams, Turbine]]) -> Coeffs:
@@ -252,18 +274,34 @@ def coeffs(items: list[tuple[DfigParams, Turbine]]) -> Coeffs:
     def arr(vals: list[float]) -> Array:
         return np.array(vals, dtype=float)
 
+    L_s = arr([p.L_s for p in ps])
+    L_r = arr([p.L_r for p in ps])
+    L_m = arr([p.L_m for p in ps])
+    det = L_s * L_r - L_m**2
+    Psi = arr([p.Psi_s for p in ps])
+    KP_T = arr([p.KP_T for p in ps])
+    KP_C = arr([p.KP_C for p in ps])
+    KP_Q = arr([p.KP_Q for p in ps])
+    Q_ref = arr([p.Q_g for p in ps])
+    H_T = arr([p.H_T for p in ps])
+    eta = arr([p.eta for p in ps])
+    m2, m1, m0 = (arr([p.mppt[i] for p in ps]) for i in range(3))
+    cp = tuple(arr([p.cp[i] for p in ps]) for i in range(6))
+    beta = arr([p.beta for p in ps])
+    R_s = arr([p.R_s for p in ps])
+    R_r = arr([p.R_r for p in ps])
+    wb = ps[0].omega_base
+    kT = -L_s / (L_m * Psi)
     return Coeffs(
-        R_s=arr([p.R_s for p in ps]), R_r=arr([p.R_r for p in ps]),
-        L_s=arr([p.L_s for p in ps]), L_r=arr([p.L_r for p in ps]), L_m=arr([p.L_m for p in ps]),
-        sLr=arr([p.sigma_L_r for p in ps]), det=arr([p.L_s * p.L_r - p.L_m**2 for p in ps]),
-        H_T=arr([p.H_T for p in ps]), KP_T=arr([p.KP_T for p in ps]), KI_T=arr([p.KI_T for p in ps]),
-        omega_c=arr([p.omega_c for p in ps]), KP_Q=arr([p.KP_Q for p in ps]), KI_Q=arr([p.KI_Q for p in ps]),
-        KP_C=arr([p.KP_C for p in ps]), KI_C=arr([p.KI_C for p in ps]), Psi_s=arr([p.Psi_s for p in ps]),
-        eta=arr([p.eta for p in ps]), m2=arr([p.mppt[0] for p in ps]), m1=arr([p.mppt[1] for p in ps]),
-        m0=arr([p.mppt[2] for p in ps]), Q_ref=arr([p.Q_g for p in ps]),
-        k_p=arr([t.k_p for t in tb]), k_lambda=arr([t.k_lambda for t in tb]), beta=arr([p.beta for p in ps]),
-        cp=tuple(arr([p.cp[i] for p in ps]) for i in range(6)),
-        omega_base=ps[0].omega_base,
+        R_s=R_s, R_r=R_r, L_s=L_s, L_r=L_r, L_m=L_m, sLr=L_r - L_m**2 / L_s, H_T=H_T, KP_T=KP_T,
+        KI_T=arr([p.KI_T for p in ps]), omega_c=arr([p.omega_c for p in ps]), KP_Q=KP_Q,
+        KI_Q=arr([p.KI_Q for p in ps]), KP_C=KP_C, KI_C=arr([p.KI_C for p in ps]), Psi_s=Psi, eta=eta,
+        m2=m2, m1=m1, m0=m0, Q_ref=Q_ref, k_p=arr([t.k_p for t in tb]), k_lambda=arr([t.k_lambda for t in tb]),
+        beta=beta, cp=cp, omega_base=wb,
+        ia=L_r / det, ib=L_m / det, ic=L_s / det, kT=kT, kPT=kT * KP_T, kF=Psi * L_m / L_s, kCQ=KP_C * KP_Q,
+        aQ=KP_C * KP_Q * Q_ref, kTe=L_m / L_s, inv2H=1.0 / (2.0 * H_T), wRs=wb * R_s, wRr=wb * R_r,
+        m2e=m2 * eta * eta, m1e=m1 * eta, cp_a=cp[0] * cp[1], cp_b=cp[0] * (cp[2] * beta + cp[3]),
+        cp_s=0.08 * beta, cp_t=0.035 / (beta**3 + 1.0),
     )
 
 
@@ -285,27 +323,31 @@ class RotorSide(NamedTuple):
     r0: Any
     rd: Any
     rq: Any
+    slip: Any
+    e_w: Any  # speed error ω_f* − ω_r + u_ie
 
 
 def rotor_side(c: Coeffs, x: Any, w_s: Any, u: Any) -> RotorSide:
     """Currents, RSC voltages and the Q_g/v_dr coefficients from the states (shape (10, n))."""
     psi_qs, psi_ds, psi_qr, psi_dr, w_r, w_f, x1, x2, x3, x4 = x
     # ψ_s = L_s i_s + L_m i_r, ψ_r = L_r i_r + L_m i_s, per axis
-    i_qs = (c.L_r * psi_qs - c.L_m * psi_qr) / c.det
-    i_qr = (c.L_s * psi_qr - c.L_m * psi_qs) / c.det
-    i_ds = (c.L_r * psi_ds - c.L_m * psi_dr) / c.det
-    i_dr = (c.L_s * psi_dr - c.L_m * psi_ds) / c.det
+    i_qs = c.ia * psi_qs - c.ib * psi_qr
+    i_qr = c.ic * psi_qr - c.ib * psi_qs
+    i_ds = c.ia * psi_ds - c.ib * psi_dr
+    i_dr = c.ic * psi_dr - c.ib * psi_ds
     slip = w_s - w_r
-    i_qr_ref = -c.L_s / (c.L_m * c.Psi_s) * (x1 + c.KP_T * (w_f - w_r + u))
-    v_qr = x3 + c.KP_C * (i_qr_ref - i_qr) + slip * (c.sLr * i_dr + c.Psi_s * c.L_m / c.L_s)
-    # v_dr = a + b Q_g with i_dr* = x2 + KP_Q (Q* − Q_g); Q_g = −(v_qs i_ds − v_ds i_qs) − v_qr i_dr + v_dr i_qr
-    a = x4 + c.KP_C * (x2 + c.KP_Q * c.Q_ref - i_dr) - slip * c.sLr * i_qr
-    b = -c.KP_C * c.KP_Q
-    den = 1.0 - b * i_qr
-    q0 = (-v_qr * i_dr + i_qr * a) / den
-    qd = i_qs / den
-    qq = -i_ds / den
-    return RotorSide(i_qs, i_ds, i_qr, i_dr, v_qr, i_qr_ref, q0, qd, qq, a + b * q0, b * qd, b * qq)
+    e_w = w_f - w_r + u
+    i_qr_ref = c.kT * x1 + c.kPT * e_w
+    v_qr = x3 + c.KP_C * (i_qr_ref - i_qr) + slip * (c.sLr * i_dr + c.kF)
+    # v_dr = a − KP_C KP_Q Q_g with i_dr* = x2 + KP_Q (Q* − Q_g), and
+    # Q_g = −(v_qs i_ds − v_ds i_qs) − v_qr i_dr + v_dr i_qr: solve the pair in closed form
+    a = x4 + c.KP_C * (x2 - i_dr) + c.aQ - slip * c.sLr * i_qr
+    inv = 1.0 / (1.0 + c.kCQ * i_qr)
+    q0 = (i_qr * a - v_qr * i_dr) * inv
+    qd = i_qs * inv
+    qq = -i_ds * inv
+    return RotorSide(i_qs, i_ds, i_qr, i_dr, v_qr, i_qr_ref, q0, qd, qq,
+                     a - c.kCQ * q0, -c.kCQ * qd, -c.kCQ * qq, slip, e_w)
 
 
 class Algebraic(NamedTuple):
@@ -327,30 +369,32 @@ def close(rs: RotorSide, v_ds: Any, v_qs: Any) -> Algebraic:
 
 
 def mech_torque(c: Coeffs, w_r: Any) -> Any:
-    P_m = c.k_p * cp_curve(c.cp, c.k_lambda * w_r, c.beta)
-    return P_m / w_r
+    lam = c.k_lambda * w_r
+    inv = 1.0 / (lam + c.cp_s) - c.cp_t
+    cp = (c.cp_a * inv - c.cp_b) * np.exp(-c.cp[4] * inv) + c.cp[5] * lam
+    return c.k_p * cp / w_r
 
 
 def derivatives(c: Coeffs, x: Any, rs: RotorSide, al: Algebraic, v_ds: Any, v_qs: Any, w_s: Any, u: Any) -> Any:
-    """dx/dt (shape (10, n)) given the algebraic solution."""
+    """dx/dt (a list of 10 arrays of shape (n,)) given the algebraic solution."""
     psi_qs, psi_ds, psi_qr, psi_dr, w_r, w_f, x1, x2, x3, x4 = x
     wb = c.omega_base
-    slip = w_s - w_r
-    T_e = c.L_m / c.L_s * (psi_ds * rs.i_qr - psi_qs * rs.i_dr)  # generator torque (correction 2)
-    i_dr_ref = x2 + c.KP_Q * (c.Q_ref - al.Q_g)
-    e_w = w_f - w_r + u
-    w_ref = c.m2 * (c.eta * al.P_g) ** 2 + c.m1 * (c.eta * al.P_g) + c.m0
+    wbs = wb * w_s
+    wsl = wb * rs.slip
+    T_e = c.kTe * (psi_ds * rs.i_qr - psi_qs * rs.i_dr)  # generator torque (correction 2)
+    dQ = c.Q_ref - al.Q_g
+    P = al.P_g
     return [
-        wb * (v_qs - c.R_s * rs.i_qs - w_s * psi_ds),
-        wb * (v_ds - c.R_s * rs.i_ds + w_s * psi_qs),
-        wb * (rs.v_qr - c.R_r * rs.i_qr - slip * psi_dr),
-        wb * (al.v_dr - c.R_r * rs.i_dr + slip * psi_qr),
-        (mech_torque(c, w_r) - T_e) / (2.0 * c.H_T),
-        c.omega_c * (w_ref - w_f),
-        c.KI_T * e_w,
-        c.KI_Q * (c.Q_ref - al.Q_g),
+        wb * v_qs - c.wRs * rs.i_qs - wbs * psi_ds,
+        wb * v_ds - c.wRs * rs.i_ds + wbs * psi_qs,
+        wb * rs.v_qr - c.wRr * rs.i_qr - wsl * psi_dr,
+        wb * al.v_dr - c.wRr * rs.i_dr + wsl * psi_qr,
+        (mech_torque(c, w_r) - T_e) * c.inv2H,
+        c.omega_c * ((c.m2e * P + c.m1e) * P + c.m0 - w_f),
+        c.KI_T * rs.e_w,
+        c.KI_Q * dQ,
         c.KI_C * (rs.i_qr_ref - rs.i_qr),
-        c.KI_C * (i_dr_ref - rs.i_dr),
+        c.KI_C * (x2 + c.KP_Q * dQ - rs.i_dr),
     ]
 
 

@@ -85,23 +85,23 @@ class Aggregate:
     __slots__ = ("Isd", "Isq", "a0", "bd", "bq")
 
     def __init__(self, s: System, rs: dfig.RotorSide):
-        sc = s.scale.reshape((-1,) + (1,) * (np.ndim(rs.i_ds) - 1))
         cs, sn = s.cos_phi, s.sin_phi
-        isd = np.sum(sc * rs.i_ds, axis=0)
-        isq = np.sum(sc * rs.i_qs, axis=0)
+        sc = s.scale  # (n,) @ (n[, N]) sums over the WTGs
+        isd = sc @ rs.i_ds
+        isq = sc @ rs.i_qs
         # rotate WTG frame -> DG frame: (d + jq) e^{-jφ}
         self.Isd = cs * isd + sn * isq
         self.Isq = -sn * isd + cs * isq
         alpha = -(rs.v_qr * rs.i_qr + rs.r0 * rs.i_dr)
-        self.a0 = np.sum(sc * alpha, axis=0)
-        bwd = np.sum(sc * (-rs.i_dr * rs.rd), axis=0)  # coefficient of v_ds (WTG frame)
-        bwq = np.sum(sc * (-rs.i_dr * rs.rq), axis=0)
+        self.a0 = sc @ alpha
+        bwd = -(sc @ (rs.i_dr * rs.rd))  # coefficient of v_ds (WTG frame)
+        bwq = -(sc @ (rs.i_dr * rs.rq))
         # b·v_w with v_w = R(φ) V  ->  (R(φ)^T b)·V
         self.bd = cs * bwd + sn * bwq
         self.bq = -sn * bwd + cs * bwq
-        if np.ndim(self.a0) == 0:
-            self.Isd, self.Isq, self.a0, self.bd, self.bq = (
-                complex(v) if np.iscomplexobj(v) else float(v) for v in (self.Isd, self.Isq, self.a0, self.bd, self.bq))
+        if np.ndim(self.a0) == 0:  # plain floats: the scalar Newton iteration is then cheap
+            self.Isd, self.Isq, self.a0 = float(self.Isd), float(self.Isq), float(self.a0)
+            self.bd, self.bq = float(self.bd), float(self.bq)
 
 
 def network_residual(s: System, ag: Aggregate, Eq: Any, Ed: Any, P_L: Any, Vd: Any, Vq: Any) -> tuple[Any, Any]:
@@ -136,7 +136,10 @@ def solve_network(s: System, ag: Aggregate, Eq: Any, Ed: Any, P_L: Any, Vd: Any,
         dVq = (-j21 * Fd + j11 * Fq) / dj
         Vd = Vd - dVd
         Vq = Vq - dVq
-        step = np.max(np.abs(dVd)) + np.max(np.abs(dVq))
+        if isinstance(dVd, np.ndarray):
+            step = float(np.max(np.abs(dVd)) + np.max(np.abs(dVq)))
+        else:
+            step = abs(dVd) + abs(dVq)
         if step < NEWTON_TOL:
             return Vd, Vq, it
         if not step < 10.0:  # diverging (or NaN): the bus has collapsed

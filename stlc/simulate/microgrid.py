@@ -6,9 +6,10 @@ side is discontinuous there, so no step straddles a switch). With a trigger thre
 run starts with the unsupported system and an event locates the first instant |df| reaches
 the threshold; the schedule's clock starts there.
 
-Tolerances: rtol = 1e-4, atol = 1e-6 (`DEFAULT_RTOL`, `DEFAULT_ATOL`). The tolerance study in
-docs/nonlinear.md (bench/verify.py measures it) shows that tightening them to 1e-9 / 1e-11
-changes df by far less than 1e-4 Hz.
+Tolerances: rtol = 1e-4, atol = 1e-6 and a largest step of 0.1 s (`DEFAULT_RTOL`,
+`DEFAULT_ATOL`, `DEFAULT_MAX_STEP`). The tolerance study in docs/nonlinear.md (bench/verify.py
+measures it, tests/simulate check it) shows that tightening them changes df by far less than
+1e-4 Hz.
 """
 
 from __future__ import annotations
@@ -31,6 +32,8 @@ Array = npt.NDArray[np.float64]
 
 DEFAULT_RTOL = 1e-4
 DEFAULT_ATOL = 1e-6
+DEFAULT_METHOD = "Radau"
+DEFAULT_MAX_STEP = 0.1  # s: Radau's error control would let steps grow to ~0.5 s on the slow tail
 PLOT_STEP = 0.005  # s, fine-grid spacing (at most; sample times are always included)
 
 
@@ -60,10 +63,11 @@ class NonlinearMicrogrid:
     name = "nonlinear"
 
     def __init__(self, plant: LinearPlant, *, rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
-                 plot_step: float = PLOT_STEP):
+                 method: str = DEFAULT_METHOD, max_step: float = DEFAULT_MAX_STEP, plot_step: float = PLOT_STEP):
         self.plant = plant
         self.mg: Microgrid = build_microgrid(plant.config, path=plant.path)
-        self.rtol, self.atol, self.plot_step = rtol, atol, plot_step
+        self.rtol, self.atol, self.method, self.plot_step = rtol, atol, method, plot_step
+        self.max_step = max_step
         self.dwr_scale = _dwr_scale(plant, self.mg)
         names = [w.name for w in self.mg.wtgs]
         plant_names = [u.owner or u.name.split(".")[0] for u in plant.inputs]
@@ -119,13 +123,13 @@ class NonlinearMicrogrid:
         diag = dict(equilibrium_residual=self.equilibrium_residual, rhs_evals=count.rhs, jac_evals=count.jac,
                     newton_iterations=count.newton, segments=len(pieces), wall_time=wall,
                     wall_time_with_output=time.perf_counter() - start, rtol=self.rtol, atol=self.atol,
-                    min_vbus=float(np.min(signals["vbus"])), max_P_v=float(np.max(signals["dPv"]) + mg.y0[4]))
+                    method=self.method, max_step=self.max_step, min_vbus=float(np.min(signals["vbus"])), max_P_v=float(np.max(signals["dPv"]) + mg.y0[4]))
         return SimResult(model=self.name, t_trigger=t_trig, ts=ts, t=grid, signals=signals, sample_times=st,
                          samples=samples, units=self.units(), diagnostics=diag)
 
     def _integrate(self, seg: Segment, t0: float, t1: float, y0: Array, events: Any = None) -> Any:
-        sol = solve_ivp(seg.rhs, (t0, t1), y0, method="Radau", jac=seg.jac, rtol=self.rtol, atol=self.atol,
-                        dense_output=True, events=events)
+        sol = solve_ivp(seg.rhs, (t0, t1), y0, method=self.method, jac=seg.jac, rtol=self.rtol, atol=self.atol,
+                        max_step=self.max_step, dense_output=True, events=events)
         if sol.status < 0:
             raise SimulationError(f"integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
         return sol
