@@ -198,3 +198,39 @@ def test_npz_scalars_beside_a_time_array_are_ignored(spec, tmp_path):
     np.savez(tmp_path / "d.npz", ts=0.02, t0=3.0, df=df)
     late = json.loads(run(spec, tmp_path / "d.npz", "--json").stdout)
     assert late["nadir"]["worst_time"] == pytest.approx(json.loads(res.stdout)["nadir"]["worst_time"] + 3.0)
+
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_a_simulation_export_with_and_without_a_mistake(tmp_path):
+    """The linear microgrid's response, written as a CSV the way an engineer would export it."""
+    from stlc.dsl import load_spec
+    from stlc.monitor import evaluate
+    from stlc.plant.load import load_plant
+    from stlc.plant.model import simulate
+
+    plant = load_plant(ROOT / "plants" / "microgrid.toml")
+    _, signals = simulate(plant, np.ones((len(plant.inputs), plant.steps)))
+    t = np.arange(plant.steps + 1) * plant.ts
+    names = sorted(signals)
+    rows = ["t," + ",".join(names)] + [
+        f"{t[k]:.6g}," + ",".join(f"{signals[s][k]:.17g}" for s in names) for k in range(t.size)
+    ]
+    good = tmp_path / "sim.csv"
+    good.write_text("\n".join(rows) + "\n")
+    spec = ROOT / "specs" / "paper.stl"
+    res = run(spec, good, "--json")
+    assert res.exit_code in (0, 1), res.output
+    direct = evaluate(load_spec(spec, ts=plant.ts), signals)
+    payload = json.loads(res.stdout)
+    assert set(payload) == set(direct.requirements)
+    for name, r in direct.requirements.items():
+        assert payload[name]["robustness"] == pytest.approx(r.robustness, abs=1e-12)
+        assert payload[name]["satisfied"] == r.satisfied
+    assert res.exit_code == (0 if direct.satisfied else 1)
+
+    mistake = tmp_path / "sim_dropped_row.csv"
+    mistake.write_text("\n".join(rows[:31] + rows[32:]) + "\n")  # sample 30 lost in the export
+    bad(run(spec, mistake), f"{mistake}:32: error: non-uniform sampling")
+    assert run(spec, mistake, "--resample").exit_code in (0, 1)
