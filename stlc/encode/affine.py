@@ -1,0 +1,134 @@
+"""Signals as affine functions of the schedule: y(k) = y_free(k) + sum_j h(k - j) . b(j).
+
+The plant is linear and time-invariant, so every predicate's value at step k is an affine
+function of the binaries b_i(j), j <= k (feed-through at j = k; at k = T the last input is
+held, see stlc.plant.model). Per predicate we keep the free response (all inputs off) and
+the impulse response h (T+1, m); the row at step k is a slice of h. The exact interval of
+the value over all 2^(mT) schedules is the free response plus the sums of the negative
+(resp. positive) coefficients, because every binary can be chosen independently.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from stlc.errors import EncodeError
+from stlc.logic.formula import Pred
+from stlc.plant.model import LinearPlant
+
+Array = npt.NDArray[np.float64]
+
+# Coefficients at most this fraction of a predicate's largest one are dropped from its rows
+# (round-off of structurally zero couplings); the encoder moves their worst-case mass to the
+# right-hand side, so a row only ever gets stricter.
+DROP_REL = 1e-12
+
+
+@dataclass(frozen=True)
+class PredRows:
+    """One predicate over the horizon: free response, impulse response, interval bounds."""
+
+    free: Array  # (T+1,) value under the all-off schedule
+    h: Array  # (T+1, m) response per unit of b_i at lag t; h[0] is the feed-through
+    lo: Array  # (T+1,) exact minimum over all schedules
+    hi: Array  # (T+1,) exact maximum over all schedules
+    dropped: Array  # (T+1,) largest total effect of the dropped coefficients
+
+
+class PlantAffine:
+    """Precomputed responses of a LinearPlant; `rows(pred)` is cached per predicate."""
+
+    def __init__(self, plant: LinearPlant):
+        self.plant = plant
+        self.T = T = int(plant.steps)
+        self.m = m = len(plant.inputs)
+        if T < 1:
+            raise EncodeError(f"{plant.path}: the horizon has {T} steps; need at least 1")
+        bad = [u.name for u in plant.inputs if not u.boolean]
+        if bad:
+            raise EncodeError(f"{plant.path}: the compiler schedules Boolean inputs only; continuous: {', '.join(bad)}")
+        n = len(plant.states)
+        self.mags = mags = np.array([u.magnitude for u in plant.inputs], dtype=float)
+        bd = np.asarray(plant.Bd, dtype=float).reshape(n, m) * mags[None, :]
+        ad = np.asarray(plant.Ad, dtype=float).reshape(n, n)
+        ed = np.asarray(plant.Ed, dtype=float).reshape(n, -1)
+        w = ed @ np.atleast_1d(np.asarray(plant.d, dtype=float)) if ed.size else np.zeros(n)
+        x = np.empty((T + 1, n))
+        x[0] = np.asarray(plant.x0, dtype=float).reshape(n)
+        for k in range(T):
+            x[k + 1] = ad @ x[k] + w
+        self.x_free = x
+        g = np.zeros((T + 1, n, m))  # g[t] = Ad^(t-1) Bd diag(mag), t >= 1
+        g[1] = bd
+        for t in range(2, T + 1):
+            g[t] = ad @ g[t - 1]
+        self.g = g
+        self._cache: dict[tuple, PredRows] = {}
+
+    def rows(self, pred: Pred) -> PredRows:
+        key = (pred.terms, pred.const)
+        hit = self._cache.get(key)
+        if hit is not None:
+            return hit
+        plant = self.plant
+        n, m, T = len(plant.states), self.m, self.T
+        cx = np.zeros(n)
+        du = np.zeros(m)
+        const = float(pred.const)
+        for name, c in pred.terms:
+            sig = plant.signals.get(name)
+            if sig is None:
+                known = ", ".join(sorted(plant.signals))
+                raise EncodeError(f"signal {name!r} is not an output of plant {plant.name!r} (it has: {known})")
+            cx += c * np.asarray(sig.c, dtype=float).reshape(n)
+            du += c * np.asarray(sig.d, dtype=float).reshape(m)
+            const += c * float(sig.offset)
+        h = np.einsum("n,tnm->tm", cx, self.g)
+        h[0] = du * self.mags
+        big = float(np.max(np.abs(h))) if h.size else 0.0
+        tiny = (np.abs(h) <= DROP_REL * big) & (h != 0.0)
+        dropped_lag = np.abs(np.where(tiny, h, 0.0)).sum(axis=1)
+        h = np.where(tiny, 0.0, h)
+        free = self.x_free @ cx + const
+        neg = np.minimum(h, 0.0).sum(axis=1)
+        pos = np.maximum(h, 0.0).sum(axis=1)
+        lo, hi, drop = free.copy(), free.copy(), np.empty(T + 1)
+        lo[:T] += np.cumsum(neg)[:T]
+        hi[:T] += np.cumsum(pos)[:T]
+        drop[:T] = np.cumsum(dropped_lag)[:T]
+        cT = _coefs_at_T(h, T)
+        lo[T] += np.minimum(cT, 0.0).sum()
+        hi[T] += np.maximum(cT, 0.0).sum()
+        drop[T] = dropped_lag.sum()
+        out = PredRows(free=free, h=h, lo=lo, hi=hi, dropped=drop)
+        self._cache[key] = out
+        return out
+
+    def row(self, pred: Pred, k: int) -> tuple[Array, Array, float]:
+        """(flat indices i*T + j, coefficients, constant) of the predicate's value at step k."""
+        pr = self.rows(pred)
+        c = pr.h[k::-1] if k < self.T else _coefs_at_T(pr.h, self.T)  # (steps, m), step j
+        steps, inputs = np.nonzero(c)
+        order = np.lexsort((steps, inputs))
+        steps, inputs = steps[order], inputs[order]
+        return inputs * self.T + steps, c[steps, inputs], float(pr.free[k])
+
+    def value(self, pred: Pred, schedule: Array) -> Array:
+        """The predicate's value at k = 0..T under a (m, T) 0/1 schedule (for checks)."""
+        b = np.asarray(schedule, dtype=float).reshape(self.m, self.T)
+        pr = self.rows(pred)
+        out = pr.free.copy()
+        for k in range(self.T + 1):
+            c = pr.h[k::-1] if k < self.T else _coefs_at_T(pr.h, self.T)
+            out[k] += float((c * b[:, : c.shape[0]].T).sum())
+        return out
+
+
+def _coefs_at_T(h: Array, T: int) -> Array:
+    """Coefficients (T, m) of b(j), j = 0..T-1, in the value at k = T (u(T-1) is held)."""
+    c = h[T:0:-1].copy()  # lag T - j for j = 0..T-1
+    c[T - 1] = c[T - 1] + h[0]
+    return c

@@ -1,0 +1,165 @@
+"""CoreSpec + LinearPlant -> MILP IR: binaries, requirement rows, symmetry, objective.
+
+Variables: b_i(j) for every Boolean input i and step j = 0..T-1 (named `<input>[j]`), the
+literals the STL encoder creates, start-up indicators s_i(j) >= b_i(j) - b_i(j-1) (continuous
+in [0, 1]: with a positive start-up weight the optimum puts s at max(0, .), an integer), and
+for --maximize-robustness one continuous r. No state variables: x(k) is affine in the b's.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from stlc.encode.affine import PlantAffine
+from stlc.encode.analysis import RobustnessBounds
+from stlc.encode.stl import StlEncoder, Target
+from stlc.encode.symmetry import exact_groups
+from stlc.errors import EncodeError
+from stlc.logic.formula import CoreSpec, Pred, subformulas
+from stlc.milp.ir import Model, Origin, VarKind
+from stlc.plant.model import LinearPlant
+
+# Every predicate is required to exceed its margin by GUARD in the MILP, so that a solver's
+# feasibility tolerance (set to 1e-9 in the backends) can never turn a schedule whose true
+# robustness is below the margin into a "feasible" one. Schedules with robustness in
+# [margin, margin + GUARD) are the only ones the MILP does not see.
+GUARD = 1e-6
+
+
+@dataclass
+class Encoding:
+    model: Model
+    affine: PlantAffine
+    b_vars: list[int]  # flat i*T + j -> variable index
+    s_vars: dict[tuple[int, int], int] = field(default_factory=dict)
+    rvar: int | None = None
+    r_bounds: tuple[float, float] = (0.0, 0.0)
+    groups: list[tuple[int, ...]] = field(default_factory=list)
+    margins: dict[str, float] = field(default_factory=dict)
+    build_time_s: float = 0.0
+
+    @property
+    def T(self) -> int:
+        return self.affine.T
+
+    @property
+    def m(self) -> int:
+        return self.affine.m
+
+    def schedule_from(self, values: np.ndarray) -> np.ndarray:
+        """The (m, T) 0/1 schedule in a solution vector (rounded)."""
+        b = np.asarray(values, dtype=float)[np.asarray(self.b_vars)]
+        return (b > 0.5).astype(int).reshape(self.m, self.T)
+
+
+def resolve_margins(spec: CoreSpec, margins: dict[str, float] | float) -> dict[str, float]:
+    names = [r.name for r in spec.requirements]
+    if isinstance(margins, (int, float)):
+        return {n: float(margins) for n in names}
+    unknown = sorted(set(margins) - set(names))
+    if unknown:
+        raise EncodeError(f"margin given for unknown requirement(s) {', '.join(unknown)}; the spec has: {', '.join(names)}")
+    return {n: float(margins.get(n, 0.0)) for n in names}
+
+
+def build_model(
+    spec: CoreSpec,
+    plant: LinearPlant,
+    *,
+    margins: dict[str, float] | float = 0.0,
+    maximize_robustness: bool = False,
+    cost_cap: float | None = None,
+    symmetry: bool = True,
+    only: set[str] | None = None,
+    steps: dict[str, set[int]] | None = None,
+    feasibility: bool = False,
+    affine: PlantAffine | None = None,
+) -> Encoding:
+    """Encode `spec` on `plant`. `only`/`steps` restrict requirements and their top-level steps
+    (the infeasibility explainer); `feasibility` drops the objective."""
+    import time
+
+    t0 = time.perf_counter()
+    if abs(spec.ts - plant.ts) > 1e-9 * max(1.0, plant.ts):
+        raise EncodeError(f"the spec counts steps of {spec.ts} s but the plant {plant.path} samples at {plant.ts} s")
+    affine = affine or PlantAffine(plant)
+    T, m = affine.T, affine.m
+    marg = resolve_margins(spec, margins)
+    reqs = [r for r in spec.requirements if only is None or r.name in only]
+    model = Model(name=plant.name or "stlc")
+    b_vars = [model.add_var(f"{plant.inputs[i].name}[{j}]") for i in range(m) for j in range(T)]
+    bounds = RobustnessBounds(affine)
+    for r in reqs:  # resolve every signal now, so a typo fails before any solve
+        for f in subformulas(r.formula):
+            if isinstance(f, Pred):
+                affine.rows(f)
+    enc = Encoding(model, affine, b_vars, margins=marg)
+
+    rvar = None
+    if maximize_robustness:
+        lo_q, hi_q = [], []
+        for r in reqs:
+            L, U = bounds.seq(r.formula)
+            lo_q.append(L[0] - marg[r.name])
+            hi_q.append(U[0] - marg[r.name])
+        finite = [abs(v) for r in reqs for f in subformulas(r.formula) if isinstance(f, Pred)
+                  for v in (bounds.seq(f)[0].min(), bounds.seq(f)[1].max())]
+        scale = (max(finite) if finite else 1.0) + 1.0
+        r_lo = max(min(lo_q, default=-scale), -scale)
+        r_hi = min(min(hi_q, default=scale), scale)
+        r_lo = min(r_lo, r_hi)
+        rvar = model.add_var("r", VarKind.CONTINUOUS, r_lo, r_hi)
+        enc.rvar, enc.r_bounds = rvar, (r_lo, r_hi)
+
+    encoder = StlEncoder(model, affine, bounds, b_vars)
+    for r in reqs:
+        target = Target(marg[r.name] + GUARD, rvar, *enc.r_bounds) if rvar is not None else Target(marg[r.name] + GUARD)
+        encoder.require(r.name, r.formula, target, r.span, None if steps is None else steps.get(r.name))
+
+    if symmetry:
+        enc.groups = exact_groups(spec, affine, marg) if only is None and steps is None else []
+        for g in enc.groups:
+            for a, c in zip(g, g[1:]):
+                idx = [b_vars[a * T + j] for j in range(T)] + [b_vars[c * T + j] for j in range(T)]
+                model.add_row(f"sym.{plant.inputs[a].name}>={plant.inputs[c].name}", idx, [1.0] * T + [-1.0] * T,
+                              0.0, math.inf, origin=Origin("symmetry"))
+
+    cost_idx: list[int] = []
+    cost_coef: list[float] = []
+    if plant.effort_weight:
+        cost_idx += b_vars
+        cost_coef += [float(plant.effort_weight)] * len(b_vars)
+    if plant.startup_weight:
+        for i in range(m):
+            for j in range(1, T):
+                s = model.add_var(f"start.{plant.inputs[i].name}[{j}]", VarKind.CONTINUOUS, 0.0, 1.0)
+                enc.s_vars[(i, j)] = s
+                model.add_row("startup", [s, b_vars[i * T + j], b_vars[i * T + j - 1]], [1.0, -1.0, 1.0], 0.0, math.inf,
+                              origin=Origin("startup", None, j))
+                cost_idx.append(s)
+                cost_coef.append(float(plant.startup_weight))
+    if feasibility:
+        pass
+    elif maximize_robustness:
+        model.maximize = True
+        model.add_objective(rvar, 1.0)  # type: ignore[arg-type]
+        if cost_cap is not None:
+            model.add_row("cost_cap", cost_idx, cost_coef, -math.inf, float(cost_cap), origin=Origin("cost-cap"))
+    else:
+        if cost_cap is not None:
+            model.add_row("cost_cap", cost_idx, cost_coef, -math.inf, float(cost_cap), origin=Origin("cost-cap"))
+        for i, c in zip(cost_idx, cost_coef):
+            model.add_objective(i, c)
+    enc.build_time_s = time.perf_counter() - t0
+    return enc
+
+
+def schedule_cost(plant: LinearPlant, schedule: np.ndarray) -> tuple[float, int, int]:
+    """(objective, effort, start-ups) of a 0/1 schedule (m, T); being on at k = 0 is free."""
+    b = np.asarray(schedule, dtype=int)
+    effort = int(b.sum())
+    startups = int(np.maximum(b[:, 1:] - b[:, :-1], 0).sum()) if b.shape[1] > 1 else 0
+    return plant.effort_weight * effort + plant.startup_weight * startups, effort, startups

@@ -1,0 +1,353 @@
+"""STL -> MILP rows, one direction only: a literal z (or a guard) *implies* the subformula.
+
+The spec is in negation normal form and every requirement must hold, so every subformula
+occurs in positive position: it suffices to add rows "guards => phi(k)". If the MILP is
+feasible the requirement holds; conversely, for any schedule meeting the spec, setting each
+literal to the truth value of its subformula satisfies every row. No reverse implications,
+no binaries for conjunctions, none for predicates the interval bounds decide.
+
+Main moves:
+* `imply(guards, phi, k)`: add rows so that (all guards true) => phi holds at k. A
+  conjunction distributes; a disjunction takes literals for all but one argument and implies
+  the last one under the extra guards "those literals are false".
+* `lit(phi, k)`: a memoised binary z with z => phi(k) (or True/False when decided).
+  Unbounded Always/Eventually/Historically/Once become chains ("settled from k on"),
+  O(1) rows per step; windows over monotone sequences are endpoint lookups.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from stlc.encode.affine import PlantAffine
+from stlc.encode.analysis import Mono, RobustnessBounds, future_window, monotonicity, past_window
+from stlc.logic.formula import (
+    Always, And, Const, Eventually, Formula, Historically, Once, Or, Pred, Release, Since, Trigger, Until,
+)
+from stlc.milp.ir import Lit, Model, Origin, VarKind
+from stlc.source import Span
+
+LitOrConst = Lit | bool
+
+
+@dataclass(frozen=True)
+class Target:
+    """Predicates must reach `margin` (+ the robustness variable r, when maximising it)."""
+
+    margin: float
+    rvar: int | None = None
+    r_lo: float = 0.0
+    r_hi: float = 0.0
+
+    @property
+    def lo(self) -> float:
+        return self.margin + (self.r_lo if self.rvar is not None else 0.0)
+
+    @property
+    def hi(self) -> float:
+        return self.margin + (self.r_hi if self.rvar is not None else 0.0)
+
+
+def _neg(lit: Lit) -> Lit:
+    return (lit[0], not lit[1])
+
+
+def expand_binary(phi: Formula, k: int, T: int) -> Formula:
+    """Until/Release/Since/Trigger at step k rewritten with unary operators (same robustness)."""
+    sp = phi.span
+    lo, hi, l, r = phi.lo, phi.hi, phi.left, phi.right  # type: ignore[union-attr]
+    if isinstance(phi, (Until, Release)):
+        ds = [kp - k for kp in future_window(k, lo, hi, T)]
+        at = lambda d: Eventually(d, d, r, span=sp)  # noqa: E731  (r at k + d)
+        if isinstance(phi, Until):
+            return Or(tuple(And((at(d), Always(0, d, l, span=sp)), span=sp) for d in ds), span=sp) if ds else Const(False, span=sp)
+        return And(tuple(Or((at(d), Eventually(0, d, l, span=sp)), span=sp) for d in ds), span=sp) if ds else Const(True, span=sp)
+    ds = [k - kp for kp in past_window(k, lo, hi)]
+    at = lambda d: Once(d, d, r, span=sp)  # noqa: E731  (r at k - d)
+    if isinstance(phi, Since):
+        return Or(tuple(And((at(d), Historically(0, d, l, span=sp)), span=sp) for d in ds), span=sp) if ds else Const(False, span=sp)
+    return And(tuple(Or((at(d), Once(0, d, l, span=sp)), span=sp) for d in ds), span=sp) if ds else Const(True, span=sp)
+
+
+class StlEncoder:
+    """Appends the rows of requirements to a Model whose first m*T variables are the b_i(j)."""
+
+    def __init__(self, model: Model, affine: PlantAffine, bounds: RobustnessBounds, b_vars: list[int]):
+        self.model = model
+        self.affine = affine
+        self.bounds = bounds
+        self.T = affine.T
+        self.b_vars = b_vars
+        self._mono: dict[Formula, Mono] = {}
+        self._lit: dict[tuple[Target, Formula, int], LitOrConst] = {}
+        self._done: set[tuple] = set()  # (target, guards, phi, k) already implied
+        self.requirement: str | None = None
+        self.req_span: Span | None = None
+        self.target = Target(0.0)
+        self._count = 0
+
+    # -- entry point -------------------------------------------------------------------
+    def require(self, name: str, phi: Formula, target: Target, span: Span | None = None, steps: set[int] | None = None) -> None:
+        """Requirement `name` must hold at k = 0; `steps` restricts a top-level Always (explain)."""
+        self.requirement, self.req_span, self.target = name, span, target
+        if steps is not None and isinstance(phi, Always):
+            for j in future_window(0, phi.lo, phi.hi, self.T):
+                if j in steps:
+                    self.imply((), phi.arg, j)
+            return
+        self.imply((), phi, 0)
+
+    # -- facts ---------------------------------------------------------------------------
+    def static(self, phi: Formula, k: int) -> bool | None:
+        L, U = self.bounds.seq(phi)
+        if L[k] >= self.target.hi:
+            return True
+        if U[k] < self.target.lo:
+            return False
+        return None
+
+    def mono(self, phi: Formula) -> Mono:
+        return monotonicity(phi, self._mono)
+
+    def _origin(self, rule: str, k: int, phi: Formula | None = None) -> Origin:
+        span = phi.span if phi is not None and phi.span is not None else self.req_span
+        return Origin(rule, self.requirement, k, span)
+
+    def _new_binary(self, phi: Formula, k: int) -> int:
+        self._count += 1
+        tag = type(phi).__name__.lower()
+        return self.model.add_var(f"z{self._count}.{tag}@{k}", VarKind.BINARY)
+
+    # -- rows ----------------------------------------------------------------------------
+    def forbid(self, guards: tuple[Lit, ...], k: int, phi: Formula) -> None:
+        """Not all guards may be true (phi is false at k for every schedule)."""
+        if not guards:
+            self.model.add_row("false", (), (), 1.0, math.inf, origin=self._origin("decided-false", k, phi))
+            return
+        idx = [v for v, _ in guards]
+        coef = [1.0 if pos else -1.0 for _, pos in guards]
+        negs = sum(1 for _, pos in guards if not pos)
+        self.model.add_row("forbid", idx, coef, -math.inf, len(guards) - 1 - negs, origin=self._origin("decided-false", k, phi))
+
+    def clause(self, guards: tuple[Lit, ...], lits: list[Lit], k: int, phi: Formula) -> None:
+        """guards => at least one of lits."""
+        idx = [v for v, _ in lits]
+        coef = [1.0 if pos else -1.0 for _, pos in lits]
+        negs = sum(1 for _, pos in lits if not pos)
+        self.model.add_row("or", idx, coef, 1.0 - negs, math.inf, origin=self._origin("clause", k, phi),
+                           enforce=guards, big_m=1.0 if guards else 0.0)
+
+    def pred_row(self, guards: tuple[Lit, ...], pred: Pred, k: int) -> None:
+        t = self.target
+        idx, coef, c0 = self.affine.row(pred, k)
+        pr = self.affine.rows(pred)
+        drop = float(pr.dropped[k])
+        index = [self.b_vars[i] for i in idx]
+        coefs = list(coef)
+        rhs = t.margin - c0 + drop
+        emin = float(pr.lo[k]) - c0
+        if t.rvar is not None:
+            index.append(t.rvar)
+            coefs.append(-1.0)
+            emin -= t.r_hi
+        big_m = max(0.0, rhs - emin) if guards else 0.0
+        self.model.add_row("pred", index, coefs, rhs, math.inf, origin=self._origin("pred", k, pred),
+                           enforce=guards, big_m=big_m)
+
+    # -- implication ---------------------------------------------------------------------
+    def imply(self, guards: tuple[Lit, ...], phi: Formula, k: int) -> None:
+        key = (self.target, guards, phi, k)
+        if key in self._done:
+            return
+        self._done.add(key)
+        st = self.static(phi, k)
+        if st is True:
+            return
+        if st is False:
+            self.forbid(guards, k, phi)
+            return
+        match phi:
+            case Pred():
+                self.pred_row(guards, phi, k)
+            case And(args):
+                for a in args:
+                    self.imply(guards, a, k)
+            case Or(args):
+                self.imply_any(guards, [(a, k) for a in args], k, phi)
+            case Always(lo, hi, a) | Historically(lo, hi, a):
+                win = future_window(k, lo, hi, self.T) if isinstance(phi, Always) else past_window(k, lo, hi)
+                end = self._endpoint(phi, a, win)
+                if end is not None:
+                    self.imply(guards, a, end)
+                elif guards and hi is None and len(win) > 1:
+                    self._guard_to(guards, phi, k)
+                else:
+                    for j in win:
+                        self.imply(guards, a, j)
+            case Eventually(lo, hi, a) | Once(lo, hi, a):
+                win = future_window(k, lo, hi, self.T) if isinstance(phi, Eventually) else past_window(k, lo, hi)
+                end = self._endpoint(phi, a, win)
+                if end is not None:
+                    self.imply(guards, a, end)
+                elif hi is None and len(win) > 1:
+                    self._guard_to(guards, phi, k)
+                else:
+                    self.imply_any(guards, [(a, j) for j in win], k, phi)
+            case Until() | Release() | Since() | Trigger():
+                self.imply(guards, expand_binary(phi, k, self.T), k)
+            case _:
+                raise TypeError(f"cannot encode {phi!r}")
+
+    def _guard_to(self, guards: tuple[Lit, ...], phi: Formula, k: int) -> None:
+        z = self.lit(phi, k)
+        if z is True:
+            return
+        if z is False:
+            self.forbid(guards, k, phi)
+            return
+        self.clause(guards, [z], k, phi)
+
+    def _endpoint(self, phi: Formula, a: Formula, win: range) -> int | None:
+        """The one window element that decides phi when a's truth sequence is monotone."""
+        if len(win) == 0:
+            return None
+        if len(win) == 1:
+            return win[0]
+        mono = self.mono(a)
+        if mono is Mono.NONE:
+            return None
+        use_min = isinstance(phi, (Always, Historically))
+        first = (mono is Mono.UP) == use_min or mono is Mono.CONST
+        return win[0] if first else win[-1]
+
+    def imply_any(self, guards: tuple[Lit, ...], items: list[tuple[Formula, int]], k: int, phi: Formula) -> None:
+        """guards => at least one of phi_i(k_i)."""
+        live = []
+        for a, j in items:
+            st = self.static(a, j)
+            if st is True:
+                return
+            if st is None:
+                live.append((a, j))
+        if not live:
+            self.forbid(guards, k, phi)
+            return
+        if len(live) == 1:
+            self.imply(guards, *live[0])
+            return
+        t = self.target
+        fresh = [it for it in live if (t, it[0], it[1]) not in self._lit]
+        if not fresh:
+            lits = [self.lit(a, j) for a, j in live]
+            self.clause(guards, [x for x in lits if not isinstance(x, bool)], k, phi)
+            return
+        cheap = [it for it in fresh if isinstance(it[0], (Pred, And))]
+        direct = (cheap or fresh)[0]
+        extra = []
+        for it in live:
+            if it is direct:
+                continue
+            z = self.lit(*it)
+            if z is True:
+                return
+            if z is not False:
+                extra.append(_neg(z))
+        self.imply(guards + tuple(extra), *direct)
+
+    # -- literals --------------------------------------------------------------------------
+    def lit(self, phi: Formula, k: int) -> LitOrConst:
+        key = (self.target, phi, k)
+        hit = self._lit.get(key)
+        if hit is not None:
+            return hit
+        st = self.static(phi, k)
+        if st is not None:
+            self._lit[key] = st
+            return st
+        out: LitOrConst
+        match phi:
+            case Always(lo, None, a) | Eventually(lo, None, a):
+                out = self._future_chain(phi, lo, a, k)
+            case Historically(lo, None, a) | Once(lo, None, a):
+                out = self._past_chain(phi, lo, a, k)
+            case Always(lo, hi, a) | Eventually(lo, hi, a) | Historically(lo, hi, a) | Once(lo, hi, a):
+                future = isinstance(phi, (Always, Eventually))
+                win = future_window(k, lo, hi, self.T) if future else past_window(k, lo, hi)
+                end = self._endpoint(phi, a, win)
+                out = self.lit(a, end) if end is not None else self._fresh(phi, k)
+            case Or(args) | And(args):
+                live = [a for a in args if self.static(a, k) is None]
+                out = self.lit(live[0], k) if len(live) == 1 else self._fresh(phi, k)
+            case Until() | Release() | Since() | Trigger():
+                out = self.lit(expand_binary(phi, k, self.T), k)
+            case _:
+                out = self._fresh(phi, k)
+        self._lit[key] = out
+        return out
+
+    def _fresh(self, phi: Formula, k: int) -> Lit:
+        z = (self._new_binary(phi, k), True)
+        self._lit[(self.target, phi, k)] = z
+        self.imply((z,), phi, k)
+        return z
+
+    def _future_chain(self, phi: Formula, lo: int, a: Formula, k: int) -> LitOrConst:
+        """z(k) => a(k+lo) and z(k+1) (Always), or a(k+lo) or z(k+1) (Eventually)."""
+        t = self.target
+        last = self.T - lo  # last step with a nonempty window
+        top = k
+        while top + 1 <= last and (t, phi, top + 1) not in self._lit:
+            top += 1
+        is_always = isinstance(phi, Always)
+        for kk in range(top, k - 1, -1):
+            key = (t, phi, kk)
+            st = self.static(phi, kk)
+            if st is not None:
+                self._lit[key] = st
+                continue
+            z = (self._new_binary(phi, kk), True)
+            self._lit[key] = z
+            nxt: LitOrConst = self._lit[(t, phi, kk + 1)] if kk + 1 <= last else is_always
+            if is_always:
+                self.imply((z,), a, kk + lo)
+                if nxt is False:
+                    self.forbid((z,), kk, phi)
+                elif nxt is not True:
+                    self.clause((z,), [nxt], kk, phi)
+            else:
+                if nxt is False:
+                    self.imply((z,), a, kk + lo)
+                elif nxt is not True:
+                    self.imply((z, _neg(nxt)), a, kk + lo)
+        return self._lit[(t, phi, k)]
+
+    def _past_chain(self, phi: Formula, lo: int, a: Formula, k: int) -> LitOrConst:
+        """z(k) => a(k-lo) and z(k-1) (Historically), or a(k-lo) or z(k-1) (Once)."""
+        t = self.target
+        first = lo  # first step with a nonempty window
+        bottom = k
+        while bottom - 1 >= first and (t, phi, bottom - 1) not in self._lit:
+            bottom -= 1
+        is_hist = isinstance(phi, Historically)
+        for kk in range(bottom, k + 1):
+            key = (t, phi, kk)
+            st = self.static(phi, kk)
+            if st is not None:
+                self._lit[key] = st
+                continue
+            z = (self._new_binary(phi, kk), True)
+            self._lit[key] = z
+            prv: LitOrConst = self._lit[(t, phi, kk - 1)] if kk - 1 >= first else is_hist
+            if is_hist:
+                self.imply((z,), a, kk - lo)
+                if prv is False:
+                    self.forbid((z,), kk, phi)
+                elif prv is not True:
+                    self.clause((z,), [prv], kk, phi)
+            else:
+                if prv is False:
+                    self.imply((z,), a, kk - lo)
+                elif prv is not True:
+                    self.imply((z, _neg(prv)), a, kk - lo)
+        return self._lit[(t, phi, k)]

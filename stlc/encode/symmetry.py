@@ -1,0 +1,118 @@
+"""Exact symmetry among identical WTGs: when may we order their schedules?
+
+Swapping two inputs i <-> j (and every signal they own, `wtgI.x` <-> `wtgJ.x`) is a symmetry
+of the MILP when (1) the plant's responses are invariant under the swap: every signal's
+free response and its impulse response to each input map onto the swapped signal's, and
+(2) the spec is invariant: the set of (margin, conjunct) pairs of all requirements, after
+renaming signals and putting And/Or in a canonical order, is the same. Costs are per input
+and equal (one effort and one start-up weight), so a swapped schedule is feasible with the
+same cost. Then every feasible schedule has a swapped copy in which the inputs of a group are
+sorted by effort (sum_k b_i(k) nonincreasing along the group), which is all we add: at
+least one optimal schedule survives, so the optimum is unchanged.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stlc.encode.affine import PlantAffine
+from stlc.logic.formula import (
+    Always, And, Const, CoreSpec, Eventually, Formula, Historically, Once, Or, Pred, Release, Since, Trigger, Until,
+)
+
+_UNARY = (Always, Eventually, Historically, Once)
+_BINARY = (Until, Release, Since, Trigger)
+
+
+def canonical(phi: Formula, rename: dict[str, str]) -> Formula:
+    """phi with signals renamed, And/Or flattened, deduplicated and sorted by text."""
+    match phi:
+        case Pred(terms, const):
+            return Pred(tuple(sorted((rename.get(s, s), c) for s, c in terms)), const)
+        case Const():
+            return Const(phi.value)
+        case And(args) | Or(args):
+            cls = type(phi)
+            flat: list[Formula] = []
+            for a in args:
+                ca = canonical(a, rename)
+                flat.extend(ca.args if isinstance(ca, cls) else (ca,))  # type: ignore[union-attr]
+            uniq = sorted(set(flat), key=repr)
+            return uniq[0] if len(uniq) == 1 else cls(tuple(uniq))
+        case _ if isinstance(phi, _UNARY):
+            return type(phi)(phi.lo, phi.hi, canonical(phi.arg, rename))  # type: ignore[union-attr]
+        case _ if isinstance(phi, _BINARY):
+            return type(phi)(phi.lo, phi.hi, canonical(phi.left, rename), canonical(phi.right, rename))  # type: ignore[union-attr]
+    raise TypeError(f"not a formula: {phi!r}")
+
+
+def _conjuncts(phi: Formula) -> list[Formula]:
+    """Top-level conjuncts; Always over an And is split (min distributes over min)."""
+    if isinstance(phi, And):
+        return [c for a in phi.args for c in _conjuncts(a)]
+    if isinstance(phi, Always) and isinstance(phi.arg, And):
+        return [c for a in phi.arg.args for c in _conjuncts(Always(phi.lo, phi.hi, a))]
+    return [phi]
+
+
+def spec_signature(spec: CoreSpec, margins: dict[str, float], rename: dict[str, str]) -> frozenset:
+    return frozenset(
+        (margins.get(req.name, 0.0), canonical(c, rename))
+        for req in spec.requirements
+        for c in _conjuncts(req.formula)
+    )
+
+
+def swap_renaming(affine: PlantAffine, i: int, j: int) -> dict[str, str]:
+    plant = affine.plant
+    oi, oj = plant.inputs[i].owner, plant.inputs[j].owner
+    if not oi or not oj or oi == oj:
+        return {}
+    rename = {}
+    for name in plant.signals:
+        owner, dot, rest = name.partition(".")
+        if dot and owner == oi:
+            rename[name] = f"{oj}.{rest}"
+        elif dot and owner == oj:
+            rename[name] = f"{oi}.{rest}"
+    return rename
+
+
+def plant_swap_exact(affine: PlantAffine, i: int, j: int, rename: dict[str, str], rtol: float = 1e-12) -> bool:
+    plant = affine.plant
+    if plant.inputs[i].magnitude != plant.inputs[j].magnitude:
+        return False
+    perm = list(range(affine.m))
+    perm[i], perm[j] = j, i
+    for name in plant.signals:
+        other = rename.get(name, name)
+        if other not in plant.signals:
+            return False
+        a = affine.rows(Pred(((name, 1.0),), 0.0))
+        b = affine.rows(Pred(((other, 1.0),), 0.0))
+        scale = max(1.0, float(np.max(np.abs(a.h))), float(np.max(np.abs(a.free))))
+        if not np.allclose(a.free, b.free, rtol=0, atol=rtol * scale):
+            return False
+        if not np.allclose(a.h, b.h[:, perm], rtol=0, atol=rtol * scale):
+            return False
+    return True
+
+
+def exact_groups(spec: CoreSpec, affine: PlantAffine, margins: dict[str, float]) -> list[tuple[int, ...]]:
+    """Maximal runs of plant.identical_groups whose adjacent swaps are exact symmetries."""
+    base = spec_signature(spec, margins, {})
+    out = []
+    for group in affine.plant.identical_groups:
+        run: list[int] = [group[0]] if group else []
+        for a, b in zip(group, group[1:]):
+            rename = swap_renaming(affine, a, b)
+            ok = bool(rename) and plant_swap_exact(affine, a, b, rename) and spec_signature(spec, margins, rename) == base
+            if ok:
+                run.append(b)
+            else:
+                if len(run) > 1:
+                    out.append(tuple(run))
+                run = [b]
+        if len(run) > 1:
+            out.append(tuple(run))
+    return out

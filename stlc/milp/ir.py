@@ -1,0 +1,127 @@
+"""The one solver-neutral MILP IR: bounded typed variables, named rows that remember their origin.
+
+Every backend (MathOpt/HiGHS, MathOpt/SCIP, CP-SAT) reads this and nothing else. A row is
+``lo <= sum(coef * var) <= hi``; an *enforced* row only has to hold when all of its
+literals are true (a literal is a binary variable or its negation). Enforced rows carry the
+big-M the encoder computed by interval arithmetic, so that a MILP backend can linearise them
+as ``sum(coef * var) + big_m * (number of false literals) >= lo`` and the row is vacuous
+whenever a literal is false, while CP-SAT can keep them as native enforcement literals.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+
+from stlc.source import Span
+
+
+class VarKind(enum.Enum):
+    BINARY = "bin"
+    INTEGER = "int"
+    CONTINUOUS = "cont"
+
+
+@dataclass(frozen=True, slots=True)
+class Var:
+    name: str
+    kind: VarKind
+    lo: float
+    hi: float
+
+
+@dataclass(frozen=True, slots=True)
+class Origin:
+    """Why a row exists: the encoding rule, and the requirement, step and source span behind it."""
+
+    rule: str
+    requirement: str | None = None
+    k: int | None = None
+    span: Span | None = field(default=None, compare=False)
+
+
+Lit = tuple[int, bool]  # (variable index, positive?)
+
+
+@dataclass(frozen=True, slots=True)
+class Row:
+    name: str
+    index: tuple[int, ...]
+    coef: tuple[float, ...]
+    lo: float
+    hi: float
+    origin: Origin
+    enforce: tuple[Lit, ...] = ()
+    big_m: float = 0.0  # only for enforced rows (hi = +inf): lo - (smallest value of the sum)
+
+
+@dataclass(frozen=True)
+class ModelStats:
+    variables: int
+    binaries: int
+    constraints: int
+    nonzeros: int
+
+    def as_dict(self) -> dict[str, int]:
+        return {"variables": self.variables, "binaries": self.binaries,
+                "constraints": self.constraints, "nonzeros": self.nonzeros}
+
+
+@dataclass
+class Model:
+    """A MILP under construction; the encoder appends, backends read."""
+
+    name: str = "stlc"
+    vars: list[Var] = field(default_factory=list)
+    rows: list[Row] = field(default_factory=list)
+    obj_index: list[int] = field(default_factory=list)
+    obj_coef: list[float] = field(default_factory=list)
+    obj_const: float = 0.0
+    maximize: bool = False
+
+    def add_var(self, name: str, kind: VarKind = VarKind.BINARY, lo: float = 0.0, hi: float = 1.0) -> int:
+        if kind is VarKind.BINARY:
+            lo, hi = 0.0, 1.0
+        if not lo <= hi:
+            raise ValueError(f"variable {name}: empty domain [{lo}, {hi}]")
+        self.vars.append(Var(name, kind, float(lo), float(hi)))
+        return len(self.vars) - 1
+
+    def add_row(self, name: str, index, coef, lo: float = -math.inf, hi: float = math.inf, *,
+                origin: Origin, enforce: tuple[Lit, ...] = (), big_m: float = 0.0) -> int:
+        index = tuple(int(i) for i in index)
+        coef = tuple(float(c) for c in coef)
+        if enforce and hi != math.inf:
+            raise ValueError("enforced rows are lower-bounded only")
+        if enforce and not big_m >= 0.0:
+            raise ValueError(f"row {name}: big-M must be >= 0, got {big_m}")
+        self.rows.append(Row(name, index, coef, float(lo), float(hi), origin, tuple(enforce), float(big_m)))
+        return len(self.rows) - 1
+
+    def add_objective(self, index: int, coef: float) -> None:
+        self.obj_index.append(index)
+        self.obj_coef.append(float(coef))
+
+    def stats(self) -> ModelStats:
+        return ModelStats(
+            variables=len(self.vars),
+            binaries=sum(1 for v in self.vars if v.kind is VarKind.BINARY),
+            constraints=len(self.rows),
+            nonzeros=sum(len(r.index) + len(r.enforce) for r in self.rows),
+        )
+
+    def linearised(self, row: Row) -> tuple[tuple[int, ...], tuple[float, ...], float, float]:
+        """The big-M form of a row: (index, coef, lo, hi) with the literals folded in."""
+        if not row.enforce:
+            return row.index, row.coef, row.lo, row.hi
+        acc = dict(zip(row.index, row.coef))
+        lo = row.lo
+        for var, positive in row.enforce:
+            # big_m * (1 - v) for a positive literal, big_m * v for a negated one
+            if positive:
+                acc[var] = acc.get(var, 0.0) - row.big_m
+                lo -= row.big_m
+            else:
+                acc[var] = acc.get(var, 0.0) + row.big_m
+        return tuple(acc), tuple(acc.values()), lo, row.hi

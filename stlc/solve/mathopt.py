@@ -1,0 +1,162 @@
+"""MathOpt backends (HiGHS, SCIP): the IR linearised with its big-Ms, sent as one ModelProto.
+
+The proto is built from flat lists (no per-term Python objects), which keeps model transfer
+well under the solve time. Progress comes from the solver log: HiGHS and SCIP print a row per
+improvement with the dual bound and the incumbent; we parse those rows.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import time
+from datetime import timedelta
+
+import numpy as np
+from ortools.math_opt import callback_pb2, model_parameters_pb2, model_pb2, parameters_pb2, result_pb2, solution_pb2
+from ortools.math_opt.core.python import solver as core_solver
+from ortools.math_opt.python import init_arguments
+
+from stlc.errors import SolverError
+from stlc.milp.ir import Model, VarKind
+from stlc.solve.base import Progress, ProgressFn, SolveResult, Status, register
+
+FEAS_TOL = 1e-9  # see stlc.encode.build.GUARD
+
+
+def to_proto(model: Model) -> model_pb2.ModelProto:
+    p = model_pb2.ModelProto(name=model.name)
+    n = len(model.vars)
+    v = p.variables
+    v.ids.extend(range(n))
+    v.lower_bounds.extend(x.lo for x in model.vars)
+    v.upper_bounds.extend(x.hi for x in model.vars)
+    v.integers.extend(x.kind is not VarKind.CONTINUOUS for x in model.vars)
+    v.names.extend(x.name for x in model.vars)
+    obj: dict[int, float] = {}
+    for i, c in zip(model.obj_index, model.obj_coef):
+        obj[i] = obj.get(i, 0.0) + c
+    p.objective.maximize = model.maximize
+    p.objective.offset = model.obj_const
+    keys = sorted(obj)
+    p.objective.linear_coefficients.ids.extend(keys)
+    p.objective.linear_coefficients.values.extend(obj[i] for i in keys)
+    rows_lo, rows_hi, r_ids, c_ids, vals = [], [], [], [], []
+    for rid, row in enumerate(model.rows):
+        idx, coef, lo, hi = model.linearised(row)
+        order = sorted(range(len(idx)), key=idx.__getitem__)
+        r_ids.extend([rid] * len(idx))
+        c_ids.extend(idx[o] for o in order)
+        vals.extend(coef[o] for o in order)
+        rows_lo.append(lo)
+        rows_hi.append(hi)
+    lc = p.linear_constraints
+    lc.ids.extend(range(len(model.rows)))
+    lc.lower_bounds.extend(rows_lo)
+    lc.upper_bounds.extend(rows_hi)
+    mat = p.linear_constraint_matrix
+    mat.row_ids.extend(r_ids)
+    mat.column_ids.extend(c_ids)
+    mat.coefficients.extend(vals)
+    return p
+
+
+_NUM = r"(-?inf|[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?)"
+_HIGHS_ROW = re.compile(rf"^\s*\S?\s+\d+\s+\d+\s+\d+\s+[\d.]+%\s+{_NUM}\s+{_NUM}\s+(?:[\d.]+%|Large|inf)\s+.*?([\d.]+)s\s*$")
+_SCIP_ROW = re.compile(r"^\s*\S?\s*([\d.]+)s\|.*\|\s*([-+\de.]+|--)\s*\|\s*([-+\de.]+|--)\s*\|\s*[\d.%Inf]+\s*\|")
+
+
+def _num(text: str) -> float | None:
+    try:
+        x = float(text)
+    except ValueError:
+        return None
+    return x if math.isfinite(x) else None
+
+
+class MathOptBackend:
+    def __init__(self, name: str, solver_type: int):
+        self.name = name
+        self.solver_type = solver_type
+
+    def params(self, time_limit_s: float | None, threads: int, log: bool) -> parameters_pb2.SolveParametersProto:
+        p = parameters_pb2.SolveParametersProto(enable_output=log, relative_gap_tolerance=1e-9, absolute_gap_tolerance=1e-7)
+        if time_limit_s is not None:
+            p.time_limit.FromTimedelta(timedelta(seconds=float(time_limit_s)))
+        if self.name == "highs":
+            opts = p.highs
+            opts.double_options["mip_feasibility_tolerance"] = FEAS_TOL
+            opts.double_options["primal_feasibility_tolerance"] = FEAS_TOL
+            opts.int_options["threads"] = max(1, threads)
+            opts.bool_options["output_flag"] = log
+        elif self.name == "scip":
+            p.threads = 1  # SCIP is single-threaded
+            g = p.gscip
+            g.real_params["numerics/feastol"] = FEAS_TOL
+            g.real_params["numerics/lpfeastolfactor"] = 1.0
+        return p
+
+    def solve(self, model: Model, *, time_limit_s: float | None = None, threads: int = 2,
+              progress: ProgressFn | None = None) -> SolveResult:
+        proto = to_proto(model)
+        t0 = time.perf_counter()
+        pattern = _HIGHS_ROW if self.name == "highs" else _SCIP_ROW
+
+        def on_log(lines: list[str]) -> None:
+            for line in lines:
+                mt = pattern.match(line)
+                if not mt:
+                    continue
+                if self.name == "highs":
+                    bound, inc, t = _num(mt.group(1)), _num(mt.group(2)), float(mt.group(3))
+                else:
+                    t, bound, inc = float(mt.group(1)), _num(mt.group(2)), _num(mt.group(3))
+                progress(Progress(t, inc, bound))  # type: ignore[misc]
+
+        params = self.params(time_limit_s, threads, log=progress is not None)
+        try:
+            res = core_solver.solve(
+                proto, self.solver_type, init_arguments.StreamableSolverInitArguments().to_proto(), params,
+                model_parameters_pb2.ModelSolveParametersProto(), on_log if progress is not None else None,
+                callback_pb2.CallbackRegistrationProto(), None, None,
+            )
+        except Exception as exc:  # the pybind layer raises its own status type
+            raise SolverError(f"{self.name} failed: {exc}") from None
+        return _parse(res, len(model.vars), self.name, time.perf_counter() - t0)
+
+
+_R = result_pb2.TerminationReasonProto
+
+
+def _parse(res: result_pb2.SolveResultProto, n: int, name: str, elapsed: float) -> SolveResult:
+    term = res.termination
+    values = None
+    objective = None
+    for sol in res.solutions:
+        if sol.HasField("primal_solution") and sol.primal_solution.feasibility_status == solution_pb2.SOLUTION_STATUS_FEASIBLE:
+            vv = sol.primal_solution.variable_values
+            values = np.zeros(n)
+            values[np.asarray(vv.ids, dtype=int)] = np.asarray(vv.values)
+            objective = sol.primal_solution.objective_value
+            break
+    bound = term.objective_bounds.dual_bound if term.HasField("objective_bounds") else None
+    if bound is not None and not math.isfinite(bound):
+        bound = None
+    reason = term.reason
+    if reason == _R.TERMINATION_REASON_OPTIMAL:
+        status = Status.OPTIMAL
+    elif reason in (_R.TERMINATION_REASON_INFEASIBLE,):
+        status = Status.INFEASIBLE
+    elif reason in (_R.TERMINATION_REASON_FEASIBLE, _R.TERMINATION_REASON_NO_SOLUTION_FOUND):
+        status = Status.TIMEOUT if term.limit == result_pb2.LIMIT_TIME else Status.FEASIBLE
+    elif reason == _R.TERMINATION_REASON_INFEASIBLE_OR_UNBOUNDED:
+        status = Status.INFEASIBLE  # every variable is bounded, so never unbounded
+    else:
+        raise SolverError(f"{name} stopped: {_R.Name(reason)} {term.detail}")
+    if status is Status.OPTIMAL and values is None:
+        raise SolverError(f"{name} reported optimal without a solution")
+    return SolveResult(status, name, values, objective, bound, elapsed, term.detail)
+
+
+register("highs", lambda: MathOptBackend("highs", parameters_pb2.SOLVER_TYPE_HIGHS))
+register("scip", lambda: MathOptBackend("scip", parameters_pb2.SOLVER_TYPE_GSCIP))
