@@ -3,7 +3,7 @@
     python bench/monitor.py                       # 1e3 .. 1e7 samples, RTAMT up to 1e6
     python bench/monitor.py --sizes 1e3,1e4 --rtamt-max 1e4 --no-cli --no-rss
 
-Both specs of the issue at ts = 0.02 s, on the same synthetic frequency traces (repeated
+Both specs of the issue (and a bounded until) at ts = 0.02 s, on the same synthetic frequency traces (repeated
 load-step responses with measurement noise). For each size: the median wall time of stlc
 and of RTAMT (when `import rtamt` works; `pip install rtamt`, the `bench` extra), a check
 that both give the same robustness (the whole signal up to 1e5 samples, rho at 0 above),
@@ -42,7 +42,15 @@ SPECS = {
         "always((abs(df) >= 0.45) -> (eventually[0:1](always(abs(df) <= 0.45))))",
     ),
     "nadir": ("always |df| <= 0.5", "always(abs(df) <= 0.5)"),
+    # RTAMT's until excludes the witness sample from the left operand (docs/semantics.md),
+    # so stlc's `l until r` is RTAMT's `l until (l and r)`.
+    "until": (
+        "|df| <= 0.5 until[0, 1 s] |df| <= 0.1",
+        "(abs(df) <= 0.5) until[0:1] ((abs(df) <= 0.5) and (abs(df) <= 0.1))",
+    ),
 }
+# RTAMT's bounded until is O(n * w^2) (w = 51 samples here): only on small traces.
+RTAMT_CAP = {"until": 10**4}
 
 
 def trace(n: int, seed: int = 0) -> np.ndarray:
@@ -110,7 +118,7 @@ def bench_cli(n: int, repeats: int) -> tuple[float, float, float]:
     --help` (interpreter and import start-up), and the command in-process (CliRunner)."""
     with tempfile.TemporaryDirectory() as tmp:
         spec = Path(tmp) / "paper.stl"
-        spec.write_text("".join(f"requirement {k}: {v[0]}\n" for k, v in SPECS.items()))
+        spec.write_text("".join(f"requirement {k}: {SPECS[k][0]}\n" for k in ("recovery", "nadir")))
         npz = Path(tmp) / "trace.npz"
         np.savez(npz, t=np.arange(n) * TS, df=trace(n))
         cmd = [sys.executable, "-m", "stlc", "monitor", str(spec), str(npz), "--json"]
@@ -161,7 +169,7 @@ def main() -> None:
             traced = tracemalloc.get_traced_memory()[1] / 2**20
             tracemalloc.stop()
             cells = [name, f"{n:.0e}", f"{t_stlc:.4f}", f"{n / t_stlc / 1e6:.1f}"]
-            run_rt = rtamt_monitor(name) if n <= args.rtamt_max else None
+            run_rt = rtamt_monitor(name) if n <= min(args.rtamt_max, RTAMT_CAP.get(name, n)) else None
             if run_rt is not None:
                 t_rt, rt_sig = median_time(lambda: run_rt(df), 1 if n >= 10**5 else 3)
                 same = (np.array_equal(rt_sig, sig) if n <= 10**5 else rt_sig[0] == sig[0])  # type: ignore[index]

@@ -88,6 +88,26 @@ def window_min(x: np.ndarray, lo: int, hi: int | None) -> np.ndarray:
     return _window(x, lo, hi, np.minimum, POS)
 
 
+def monotone_window(x: np.ndarray, lo: int, hi: int | None, *, take_max: bool, increasing: bool) -> np.ndarray:
+    """``window_max``/``window_min`` of a monotone x, in one pass.
+
+    On a non-decreasing x the max over k+lo .. e(k) is x[e(k)] and the min is x[k+lo]
+    (mirrored for non-increasing), exactly: no comparison is needed. Signals of unbounded
+    operators are monotone (a suffix min can only grow), so `eventually[0, ta] always ...`,
+    the grid codes' "settle and stay" pattern, costs a shift.
+    """
+    fill = NEG if take_max else POS
+    if take_max != increasing:  # the first sample of the window
+        return _shift_left(x, lo, fill) if lo else x.copy()
+    n = x.shape[0]
+    h = n - 1 if hi is None else min(hi, n - 1)
+    out = np.empty(n)
+    out[: n - h] = x[h:]
+    out[n - h :] = x[n - 1]
+    out[max(n - lo, 0) :] = fill  # empty windows
+    return out
+
+
 # ---- until -----------------------------------------------------------------------------
 #
 # The unbounded until obeys u[k] = min(l[k], max(r[k], u[k+1])), u[N] = -inf: each step
@@ -189,6 +209,6 @@ def release(l: np.ndarray, r: np.ndarray, lo: int, hi: int | None) -> np.ndarray
     return np.negative(until(np.negative(l), np.negative(r), lo, hi))
 
 
-def past(kernel, *arrays: np.ndarray, lo: int, hi: int | None) -> np.ndarray:  # type: ignore[no-untyped-def]
+def past(kernel, *arrays: np.ndarray, lo: int, hi: int | None, **options: bool) -> np.ndarray:  # type: ignore[no-untyped-def]
     """A past operator: the future ``kernel`` on the reversed trace, reversed back."""
-    return np.ascontiguousarray(kernel(*(a[::-1] for a in arrays), lo, hi)[::-1])
+    return np.ascontiguousarray(kernel(*(a[::-1] for a in arrays), lo, hi, **options)[::-1])

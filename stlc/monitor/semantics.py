@@ -96,24 +96,49 @@ def _pred(phi: Pred, ys: Mapping[str, np.ndarray], n: int) -> np.ndarray:
     return acc
 
 
-def _node(phi: Formula, ys: Mapping[str, np.ndarray], n: int, rho: Mapping[Formula, np.ndarray]) -> np.ndarray:
+def _direction(phi: Formula, mono: Mapping[Formula, int]) -> int:
+    """+1 if rho(phi, .) is non-decreasing in k by construction, -1 if non-increasing, else 0."""
+    match phi:
+        case Always(_, None) | Once(_, None):
+            return 1  # min over a shrinking window / max over a growing one
+        case Eventually(_, None) | Historically(_, None):
+            return -1
+        case And(args) | Or(args) if args:
+            ds = {mono.get(a, 0) for a in args}
+            return ds.pop() if len(ds) == 1 else 0
+    return 0
+
+
+def _window(x: np.ndarray, direction: int, lo: int, hi: int | None, *, take_max: bool, past: bool) -> np.ndarray:
+    if direction:
+        if past:  # reversal turns the past window into a future one and flips monotonicity
+            return K.past(K.monotone_window, x, lo=lo, hi=hi, take_max=take_max, increasing=direction < 0)
+        return K.monotone_window(x, lo, hi, take_max=take_max, increasing=direction > 0)
+    kernel = K.window_max if take_max else K.window_min
+    return K.past(kernel, x, lo=lo, hi=hi) if past else kernel(x, lo, hi)
+
+
+def _node(phi: Formula, ys: Mapping[str, np.ndarray], n: int, rho: Mapping[Formula, np.ndarray],
+          mono: Mapping[Formula, int], spare: Collection[Formula] = ()) -> np.ndarray:
+    """rho(phi, .) from its children's signals; a child in ``spare`` (no other reader) may be
+    overwritten, which saves and/or an allocation."""
     match phi:
         case Pred():
             return _pred(phi, ys, n)
         case Const(value):
             return np.full(n, np.inf if value else -np.inf)
         case And(args):
-            return _fold(np.minimum, [rho[a] for a in args], np.inf, n)
+            return _fold(np.minimum, args, rho, spare, np.inf, n)
         case Or(args):
-            return _fold(np.maximum, [rho[a] for a in args], -np.inf, n)
+            return _fold(np.maximum, args, rho, spare, -np.inf, n)
         case Always(lo, hi, a):
-            return K.window_min(rho[a], lo, hi)
+            return _window(rho[a], mono.get(a, 0), lo, hi, take_max=False, past=False)
         case Eventually(lo, hi, a):
-            return K.window_max(rho[a], lo, hi)
+            return _window(rho[a], mono.get(a, 0), lo, hi, take_max=True, past=False)
         case Historically(lo, hi, a):
-            return K.past(K.window_min, rho[a], lo=lo, hi=hi)
+            return _window(rho[a], mono.get(a, 0), lo, hi, take_max=False, past=True)
         case Once(lo, hi, a):
-            return K.past(K.window_max, rho[a], lo=lo, hi=hi)
+            return _window(rho[a], mono.get(a, 0), lo, hi, take_max=True, past=True)
         case Until(lo, hi, left, right):
             return K.until(rho[left], rho[right], lo, hi)
         case Release(lo, hi, left, right):
@@ -125,14 +150,23 @@ def _node(phi: Formula, ys: Mapping[str, np.ndarray], n: int, rho: Mapping[Formu
     raise TypeError(f"not a formula: {phi!r}")
 
 
-def _fold(op: np.ufunc, arrays: list[np.ndarray], identity: float, n: int) -> np.ndarray:
-    if not arrays:
+def _fold(op: np.ufunc, args: tuple[Formula, ...], rho: Mapping[Formula, np.ndarray], spare: Collection[Formula],
+          identity: float, n: int) -> np.ndarray:
+    """min/max of the arguments' signals, into a spare one when there is one.
+
+    min and max are exact and commutative, so the order of the arguments is free.
+    """
+    if not args:
         return np.full(n, identity)
-    if len(arrays) == 1:
-        return arrays[0].copy()
-    out = op(arrays[0], arrays[1])
-    for arr in arrays[2:]:
-        op(out, arr, out=out)
+    donor = next((a for a in args if a in spare), None)
+    if donor is None:
+        if len(args) == 1:
+            return rho[args[0]].copy()
+        out, rest = op(rho[args[0]], rho[args[1]]), args[2:]
+    else:
+        out, rest = rho[donor], tuple(a for a in args if a != donor)
+    for a in rest:
+        op(out, rho[a], out=out)
     return out
 
 
@@ -153,8 +187,11 @@ def robustness_signals(
     order = list(subformulas(phi))
     uses: Counter[Formula] = Counter(c for f in order for c in set(children(f)))
     rho: dict[Formula, np.ndarray] = {}
+    mono: dict[Formula, int] = {}
     for i, f in enumerate(order, 1):
-        rho[f] = _node(f, ys, n, rho)
+        spare = () if keep is None else {c for c in children(f) if uses[c] == 1 and c not in keep}
+        rho[f] = _node(f, ys, n, rho, mono, spare)
+        mono[f] = _direction(f, mono)
         if keep is not None:
             for c in set(children(f)):
                 uses[c] -= 1

@@ -74,6 +74,17 @@ def test_every_window_shape(op, lo, width):
     assert_same(robustness_signal(phi, trace), reference.robustness_trace(phi, trace))
 
 
+@pytest.mark.parametrize("inner", UNARY, ids=lambda op: op.__name__)
+@pytest.mark.parametrize("outer", UNARY, ids=lambda op: op.__name__)
+@pytest.mark.parametrize("lo, hi", [(0, 0), (0, 5), (2, 9), (3, None), (0, None), (30, 50)])
+def test_windows_of_monotone_signals(outer, inner, lo, hi):
+    """An unbounded operator's signal is monotone; windows over it take the shortcut."""
+    rng = np.random.default_rng(7)
+    trace = {"x": rng.normal(size=37)}
+    for phi in (outer(lo, hi, inner(1, None, X)), outer(lo, hi, And((inner(0, None, X), inner(2, None, Y))))):
+        assert_same(robustness_signal(phi, trace | {"y": -trace["x"]}), reference.robustness_trace(phi, trace | {"y": -trace["x"]}))
+
+
 def test_empty_windows_give_the_identities():
     trace = {"x": np.array([1.0, -2.0, 3.0])}
     assert robustness_signal(Eventually(3, 5, X), trace).tolist() == [-np.inf] * 3
@@ -134,3 +145,13 @@ def test_bad_signals_are_trace_errors():
         robustness_signal(X, {"x": np.array([0.0, np.nan])})
     with pytest.raises(TraceError, match="no samples"):
         robustness_signal(X, {"x": np.zeros(0)})
+
+
+@given(formulas, traces())
+def test_signals_never_alias_each_other_or_the_trace(phi, trace):
+    rho = robustness_signals(phi, trace)
+    arrays = list(rho.values()) + list(trace.values())
+    for i, a in enumerate(arrays):
+        assert not any(np.shares_memory(a, b) for b in arrays[i + 1 :])
+    root = robustness_signal(phi, trace)
+    assert not any(np.shares_memory(root, y) for y in trace.values())
