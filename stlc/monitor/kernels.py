@@ -118,46 +118,63 @@ def monotone_window(x: np.ndarray, lo: int, hi: int | None, *, take_max: bool, i
 # gives the per-block untils the bounded case needs.
 
 
-def _compose(a_in: np.ndarray, b_in: np.ndarray, a_out: np.ndarray, b_out: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The clamp "apply (a_in, b_in), then (a_out, b_out)"."""
-    a = np.minimum(b_out, np.maximum(a_out, a_in))
-    b = np.minimum(b_out, np.maximum(a_out, b_in))
-    return a, b
+def _then(a_first: np.ndarray, a_then: np.ndarray, b_then: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """One end of the clamp "(a_first, .) then (a_then, b_then)": min(b_then, max(a_then, a_first)).
+
+    The same formula maps the other end b_first; ``out`` may not overlap the inputs.
+    """
+    np.maximum(a_then, a_first, out=out)
+    return np.minimum(b_then, out, out=out)
 
 
-def _prefix_scan(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Inclusive scan: element i of the result is c_i o c_{i-1} o ... o c_0."""
+def _prefix_scan(a: np.ndarray, b: np.ndarray, *, need_b: bool = True,
+                 out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    """Inclusive scan of clamps: element i of the result is c_i o c_{i-1} o ... o c_0.
+
+    Pairs are composed, the half-length sequence is scanned recursively, and the even
+    positions are filled in: O(n) work (n + n/2 + n/4 + ...), O(log n) numpy passes.
+    The upper ends (b) are only needed inside the recursion.
+    """
     n = a.shape[0]
+    out_a = np.empty(n) if out is None else out
     if n == 1:
-        return a.copy(), b.copy()
+        out_a[0] = a[0]
+        return out_a, (b.copy() if need_b else None)
     m = n // 2
-    # pairs (2j, 2j+1): apply 2j first, then 2j+1
-    pa, pb = _compose(a[0 : 2 * m : 2], b[0 : 2 * m : 2], a[1 : 2 * m : 2], b[1 : 2 * m : 2])
+    even_a, odd_a, odd_b = a[0 : 2 * m : 2], a[1 : 2 * m : 2], b[1 : 2 * m : 2]
+    pa = _then(even_a, odd_a, odd_b, np.empty(m))
+    pb = _then(b[0 : 2 * m : 2], odd_a, odd_b, np.empty(m))
     sa, sb = _prefix_scan(pa, pb)
-    out_a = np.empty(n)
-    out_b = np.empty(n)
-    out_a[1 : 2 * m : 2] = sa
-    out_b[1 : 2 * m : 2] = sb
+    del pa, pb
+    k = (n - 1) // 2  # even positions 2j, j = 1..k: the scan up to 2j-1, then element 2j
     out_a[0] = a[0]
+    out_a[1 : 2 * m : 2] = sa
+    _then(sa[:k], a[2:n:2], b[2:n:2], out_a[2:n:2])
+    if not need_b:
+        return out_a, None
+    assert sb is not None
+    out_b = np.empty(n)
     out_b[0] = b[0]
-    # even positions 2j (j >= 1): the scan up to 2j-1, then element 2j
-    ea, eb = _compose(sa[: (n - 1) // 2], sb[: (n - 1) // 2], a[2:n:2], b[2:n:2])
-    out_a[2:n:2] = ea
-    out_b[2:n:2] = eb
+    out_b[1 : 2 * m : 2] = sb
+    _then(sb[:k], a[2:n:2], b[2:n:2], out_b[2:n:2])
     return out_a, out_b
 
 
-def _suffix_until(l: np.ndarray, r: np.ndarray, cut: np.ndarray | None = None) -> np.ndarray:
-    """u[k] = max over k' in k..E of min(r[k'], min l[k..k']), E = N-1 or the next cut.
+def _suffix_until(l: np.ndarray, r: np.ndarray, *, cut_every: int = 0) -> np.ndarray:
+    """u[k] = max over k' in k..E of min(r[k'], min l[k..k']), E = N-1 or the segment's end.
 
-    ``cut`` marks the last sample of each segment (the scan does not look past it).
+    With ``cut_every`` = w, segments are blocks of w samples and the scan does not look
+    past a block's last sample (a constant clamp there).
     """
+    n = l.shape[0]
     a = np.minimum(l, r)
-    b = l.copy()
-    if cut is not None:
-        b[cut] = a[cut]
-    sa, _ = _prefix_scan(a[::-1], b[::-1])
-    return sa[::-1]
+    b = l
+    if cut_every:
+        b = l.copy()
+        b[cut_every - 1 :: cut_every] = a[cut_every - 1 :: cut_every]
+    out = np.empty(n)
+    _prefix_scan(a[::-1], b[::-1], need_b=False, out=out[::-1])  # written through a reversed view
+    return out
 
 
 def _until_from_zero(l: np.ndarray, r: np.ndarray, width: int) -> np.ndarray:
@@ -171,21 +188,22 @@ def _until_from_zero(l: np.ndarray, r: np.ndarray, width: int) -> np.ndarray:
     n = l.shape[0]
     if width == 0:
         return np.minimum(l, r)
-    blocks = -(-(n + width) // width) + 1
+    blocks = -(-(n + width) // width)  # the next block of every sample exists
     size = blocks * width
     lp = np.full(size, POS)
-    rp = np.full(size, NEG)
     lp[:n] = l
+    rp = np.full(size, NEG)
     rp[:n] = r
-    cut = np.zeros(size, dtype=bool)
-    cut[width - 1 :: width] = True
-    inside = _suffix_until(lp, rp, cut)
-    lg = lp.reshape(blocks, width)
-    rg = rp.reshape(blocks, width)
-    head = np.maximum.accumulate(np.minimum(rg, np.minimum.accumulate(lg, axis=1)), axis=1).reshape(-1)
-    rest_min = np.minimum.accumulate(lg[:, ::-1], axis=1)[:, ::-1].reshape(-1)
-    across = np.minimum(rest_min[:n], head[width : width + n])
-    return np.maximum(inside[:n], across)
+    inside = _suffix_until(lp, rp, cut_every=width)
+    head = np.minimum.accumulate(lp.reshape(blocks, width), axis=1)
+    np.minimum(rp.reshape(blocks, width), head, out=head)
+    np.maximum.accumulate(head, axis=1, out=head)
+    del rp
+    rest = np.empty(size)  # min of l over the rest of each block, by the reversal trick
+    np.minimum.accumulate(lp[::-1].reshape(blocks, width), axis=1, out=rest[::-1].reshape(blocks, width))
+    del lp
+    across = np.minimum(rest[:n], head.reshape(-1)[width : width + n], out=rest[:n])
+    return np.maximum(inside[:n], across)  # a fresh n-sample array: the padded buffers go
 
 
 def until(l: np.ndarray, r: np.ndarray, lo: int, hi: int | None) -> np.ndarray:
