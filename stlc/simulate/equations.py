@@ -149,7 +149,7 @@ def solve_network(s: System, ag: Aggregate, Eq: Any, Ed: Any, P_L: Any, Vd: Any,
 
 def _limited(x: Any, dx: Any, lo: float, hi: float) -> Any:
     """Non-windup limit: a state at a limit does not move further out."""
-    xr, dr = np.real(x), np.real(dx)
+    xr, dr = x.real, dx.real  # limits act on the real trajectory (complex-step safe)
     stop = ((xr >= hi) & (dr > 0)) | ((xr <= lo) & (dr < 0))
     return _where(stop, 0.0 * dx, dx)
 

@@ -6,7 +6,7 @@ side is discontinuous there, so no step straddles a switch). With a trigger thre
 run starts with the unsupported system and an event locates the first instant |df| reaches
 the threshold; the schedule's clock starts there.
 
-Tolerances: rtol = 1e-4, atol = 1e-6 and a largest step of 0.1 s (`DEFAULT_RTOL`,
+Tolerances: rtol = 3e-4, atol = 3e-6 and a largest step of 0.1 s (`DEFAULT_RTOL`,
 `DEFAULT_ATOL`, `DEFAULT_MAX_STEP`). The tolerance study in docs/nonlinear.md (bench/verify.py
 measures it, tests/simulate check it) shows that tightening them changes df by far less than
 1e-4 Hz.
@@ -27,11 +27,12 @@ from stlc.plant.model import LinearPlant
 from stlc.simulate.base import SimResult, check_schedule, fine_grid, sample_grid
 from stlc.simulate.build import Microgrid, build_microgrid
 from stlc.simulate.ode import Counter, Segment
+from stlc.simulate.threads import single_threaded_blas
 
 Array = npt.NDArray[np.float64]
 
-DEFAULT_RTOL = 1e-4
-DEFAULT_ATOL = 1e-6
+DEFAULT_RTOL = 3e-4
+DEFAULT_ATOL = 3e-6
 DEFAULT_METHOD = "Radau"
 DEFAULT_MAX_STEP = 0.1  # s: Radau's error control would let steps grow to ~0.5 s on the slow tail
 PLOT_STEP = 0.005  # s, fine-grid spacing (at most; sample times are always included)
@@ -54,8 +55,14 @@ class NonlinearMicrogrid:
     ----------
     plant
         The loaded plant; its `config` (the validated TOML tree) is re-read for the nonlinear data.
-    rtol, atol
-        Radau tolerances (defaults: `DEFAULT_RTOL`, `DEFAULT_ATOL`).
+    rtol, atol, max_step
+        Integration tolerances and the largest step (defaults: `DEFAULT_RTOL`, `DEFAULT_ATOL`,
+        `DEFAULT_MAX_STEP`).
+    method
+        A stiff scipy method: "Radau" (default), "BDF" or "LSODA".
+    jacobian
+        "exact" (complex-step, network eliminated) or "numerical" (scipy's finite differences;
+        only for comparison in bench/verify.py).
     plot_step
         Spacing of the fine output grid, s.
     """
@@ -63,11 +70,15 @@ class NonlinearMicrogrid:
     name = "nonlinear"
 
     def __init__(self, plant: LinearPlant, *, rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
-                 method: str = DEFAULT_METHOD, max_step: float = DEFAULT_MAX_STEP, plot_step: float = PLOT_STEP):
+                 method: str = DEFAULT_METHOD, max_step: float = DEFAULT_MAX_STEP, plot_step: float = PLOT_STEP,
+                 jacobian: str = "exact"):
         self.plant = plant
         self.mg: Microgrid = build_microgrid(plant.config, path=plant.path)
         self.rtol, self.atol, self.method, self.plot_step = rtol, atol, method, plot_step
         self.max_step = max_step
+        if jacobian not in ("exact", "numerical"):
+            raise ValueError(f"jacobian must be 'exact' or 'numerical', got {jacobian!r}")
+        self.jacobian = jacobian  # "numerical": scipy's finite differences (for comparison only)
         self.dwr_scale = _dwr_scale(plant, self.mg)
         names = [w.name for w in self.mg.wtgs]
         plant_names = [u.owner or u.name.split(".")[0] for u in plant.inputs]
@@ -95,6 +106,10 @@ class NonlinearMicrogrid:
 
     def run(self, inputs: Array, *, ts: float, trigger: float | None = None, disturbance: bool = True) -> SimResult:
         """Simulate the schedule (m, T) of 0/1; `disturbance=False` leaves the load unchanged."""
+        with single_threaded_blas():
+            return self._run(inputs, ts=ts, trigger=trigger, disturbance=disturbance)
+
+    def _run(self, inputs: Array, *, ts: float, trigger: float | None, disturbance: bool) -> SimResult:
         mg, s = self.mg, self.mg.system
         b = check_schedule(inputs, mg.n)
         T = b.shape[1]
@@ -128,7 +143,8 @@ class NonlinearMicrogrid:
                          samples=samples, units=self.units(), diagnostics=diag)
 
     def _integrate(self, seg: Segment, t0: float, t1: float, y0: Array, events: Any = None) -> Any:
-        sol = solve_ivp(seg.rhs, (t0, t1), y0, method=self.method, jac=seg.jac, rtol=self.rtol, atol=self.atol,
+        jac = seg.jac if self.jacobian == "exact" else None
+        sol = solve_ivp(seg.rhs, (t0, t1), y0, method=self.method, jac=jac, rtol=self.rtol, atol=self.atol,
                         max_step=self.max_step, dense_output=True, events=events)
         if sol.status < 0:
             raise SimulationError(f"integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
