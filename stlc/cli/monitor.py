@@ -72,7 +72,7 @@ def _evaluate(core: CoreSpec, data: Trace) -> MonitorResult:
 
 
 def _seconds(x: float | None) -> str:
-    return "-" if x is None else f"{x:.6g}"
+    return "-" if x is None else f"{x:.10g}"
 
 
 def _table(result: MonitorResult) -> Table:
