@@ -6,7 +6,7 @@ Every kernel implements one formula of docs/semantics.md on a finite trace x(0..
   ``hi=None`` meaning "to N-1"; ``window_min`` is the same with min and +inf.
 * ``until(l, r, lo, hi)[k] = max over k' in the window of min(r[k'], min l[k..k'])``.
 
-Past operators are the same kernels on reversed arrays (see ``reverse``): reversing the
+Past operators are the same kernels on reversed arrays (see ``past``): reversing the
 trace maps the past window max(k-hi, 0) .. k-lo onto the future window of N-1-k.
 
 Only min, max and negation touch the data, so every result is exact: the fast kernels and
@@ -22,10 +22,6 @@ POS = np.inf
 
 # Below this width a few shifted maxima beat the block decomposition (fewer passes).
 _DIRECT_WIDTH = 4
-
-
-def reverse(x: np.ndarray) -> np.ndarray:
-    return x[::-1]
 
 
 def _shift_left(x: np.ndarray, lo: int, fill: float) -> np.ndarray:
