@@ -80,7 +80,7 @@ def measure(n: int, repeat: int) -> dict:
     build = time.perf_counter() - t0
     b = staggered(n, plant.steps)
     wall, diag = median_run(model, b, repeat)
-    fd_wall, fd_diag = median_run(NonlinearMicrogrid(plant, jacobian="numerical"), b, max(1, repeat // 3))
+    fd_wall, fd_diag = median_run(NonlinearMicrogrid(plant, jacobian="numerical"), b, max(1, repeat // 2))
     tight = NonlinearMicrogrid(plant, rtol=model.rtol / 10, atol=model.atol / 10).run(b, ts=0.02)
     ref = NonlinearMicrogrid(plant, rtol=1e-8, atol=1e-10).run(b, ts=0.02)
     return dict(
@@ -141,8 +141,12 @@ One 4 s nonlinear verification run (`NonlinearMicrogrid.run`: Radau, rtol 3e-4, 
 max step 0.1 s, exact Jacobian; outputs on the 5 ms grid and at the 201 samples included)
 on the "staggered" schedule (every WTG switches four times). 2 WTGs: plants/microgrid.toml;
 10 WTGs: the same microgrid with ten 0.222 MVA WTGs. "build": DFIG equilibria + SMA + DG
-initialisation, once per plant. Medians of {repeat} runs (finite-difference Jacobian: of
-{max(1, repeat // 3)}).
+initialisation, once per plant. Medians of {repeat} runs (finite-difference Jacobian: scipy's
+own, same run otherwise, median of {max(1, repeat // 2)}). OpenBLAS runs single-threaded during a
+run (`stlc/simulate/threads.py`). For scale: the fact sheet's reference integration (Radau at
+rtol 1e-6, finite-difference Jacobian) took 1.0-1.3 s for 6 s with 2 WTGs on this machine type
+(its figure, not re-measured here). Tolerance study and the choice of tolerances:
+docs/nonlinear.md.
 
 {table(rows)}
 """

@@ -45,7 +45,7 @@ class AfrModel:
                 f"the plant's initial state is aligned with trigger threshold {p.trigger_threshold}, not {trigger}; "
                 "set [trigger].threshold in the plant (or --set trigger.threshold=...)")
         start = time.perf_counter()
-        b = check_schedule(inputs, len(p.inputs))
+        b = check_schedule(inputs, len(p.inputs), [u.boolean for u in p.inputs])
         if b.shape[1] != p.steps:
             raise SimulationError(f"the schedule has {b.shape[1]} steps, the plant {p.steps}")
         plant = p if disturbance else _without_disturbance(p)

@@ -79,13 +79,16 @@ def fine_grid(t_end: float, dt: float, extra: Array | None = None) -> Array:
     return grid
 
 
-def check_schedule(inputs: Any, m: int) -> Array:
-    """The schedule as a float (m, T) array of 0/1; ValueError otherwise."""
+def check_schedule(inputs: Any, m: int, boolean: Any = None) -> Array:
+    """The schedule as a float (m, T) array; rows flagged in `boolean` (default: all) must be 0/1."""
     b = np.asarray(inputs, dtype=float)
     if b.ndim == 1 and m == 1:
         b = b[None, :]
     if b.ndim != 2 or b.shape[0] != m:
         raise ValueError(f"expected a schedule of shape ({m}, T), got {b.shape}")
-    if not np.all((b == 0.0) | (b == 1.0)):
+    rows = np.ones(m, dtype=bool) if boolean is None else np.asarray(boolean, dtype=bool)
+    if not np.all(np.isfinite(b)):
+        raise ValueError("the schedule holds a NaN or inf")
+    if not np.all((b[rows] == 0.0) | (b[rows] == 1.0)):
         raise ValueError("a Boolean schedule holds only 0 and 1")
     return b

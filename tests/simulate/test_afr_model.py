@@ -108,3 +108,17 @@ def test_make_model():
     assert make_model("nonlinear", plant).name == "nonlinear"
     with pytest.raises(ValueError, match="unknown model"):
         make_model("spice", plant)
+
+
+def test_linear_plant_with_a_continuous_input():
+    plant = load_plant(ROOT / "plants" / "linear_example.toml")
+    b = np.zeros((2, plant.steps))
+    b[0, :3] = 1.0
+    b[1, 5:10] = -0.7  # the continuous input takes its value, not 0/1
+    res = AfrModel(plant, plot_step=plant.ts / 4).run(b, ts=plant.ts)
+    _, expected = simulate(plant, b)
+    for name, sig in expected.items():
+        np.testing.assert_allclose(res.samples[name], sig, atol=1e-15)
+        np.testing.assert_allclose(res.signals[name][::4], sig, atol=1e-12)
+    with pytest.raises(ValueError, match="0 and 1"):
+        AfrModel(plant).run(np.full((2, plant.steps), 0.5), ts=plant.ts)
