@@ -7,8 +7,9 @@ Both specs of the issue (and a bounded until) at ts = 0.02 s, on the same synthe
 load-step responses with measurement noise). For each size: the median wall time of stlc
 and of RTAMT (when `import rtamt` works; `pip install rtamt`, the `bench` extra), a check
 that both give the same robustness (the whole signal up to 1e5 samples, rho at 0 above),
-the throughput ratio, stlc's peak traced memory (tracemalloc) and, in a fresh process, the
-peak RSS of reading nothing but the trace and monitoring it. The plain loop reference
+the throughput ratio, stlc's peak traced memory (tracemalloc: the monitor's own arrays)
+and, in a fresh process, the peak RSS while monitoring (interpreter, imports and the trace
+included). The plain loop reference
 (stlc.monitor.reference) is timed on small traces for a second ratio. Finally the CLI,
 `python -m stlc monitor`, on a 1e6-sample .npz (wall time including interpreter start).
 """
@@ -95,14 +96,18 @@ def rtamt_monitor(name: str) -> Callable[[np.ndarray], np.ndarray] | None:
 
 
 def peak_rss_mb(name: str, n: int) -> float:
-    """Peak RSS (VmHWM) of a fresh process that builds the trace and monitors it (MB).
+    """Peak RSS (VmHWM) of a fresh process while it monitors an n-sample trace (MB).
 
-    VmHWM rather than ru_maxrss: Linux carries ru_maxrss over from the forked parent.
+    The trace is built first and the high-water mark reset (clear_refs 5) before the
+    monitor runs, so the figure is the interpreter, the trace and the monitor's own peak,
+    not the synthetic trace's construction. VmHWM rather than ru_maxrss: Linux carries
+    ru_maxrss over from the forked parent.
     """
     code = (
         "import sys; sys.path.insert(0, 'bench'); import monitor as b; "
-        f"from stlc.monitor import robustness_signal; df = b.trace({n}); "
-        f"robustness_signal(b.formula({name!r}), {{'df': df}}); "
+        f"from stlc.monitor import robustness_signal; df = b.trace({n}); phi = b.formula({name!r}); "
+        "open('/proc/self/clear_refs', 'w').write('5'); "
+        "robustness_signal(phi, {'df': df}); "
         "print([l.split()[1] for l in open('/proc/self/status') if l.startswith('VmHWM')][0])"
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=_root())
