@@ -63,6 +63,9 @@ class Microgrid:
 def build_microgrid(config: dict[str, Any], *, path: str = "<plant>") -> Microgrid:
     """The nonlinear microgrid of a ``kind = "microgrid"`` plant tree (PlantError if incomplete)."""
     root = Table(config, path=path)
+    kind = root.str("kind")
+    if kind != "microgrid":
+        raise root.error("kind", f'the nonlinear model needs a kind = "microgrid" plant, got {kind!r}')
     f_nom = root.float("f_nominal", positive=True)
     dg_t = root.table("dg")
     assert dg_t is not None

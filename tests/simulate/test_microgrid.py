@@ -258,3 +258,9 @@ def test_many_wtgs_vectorised():
     r2 = NonlinearMicrogrid(load_plant(PLANT)).run(b2, ts=0.02)
     assert np.max(np.abs(r5.signals["df"] - r2.signals["df"])) < 1e-5
     np.testing.assert_allclose(r5.signals["wtg3.dPg"], r2.signals["wtg1.dPg"], atol=1e-4)
+
+
+def test_linear_plant_has_no_nonlinear_model():
+    plant = load_plant(ROOT / "plants" / "linear_example.toml")
+    with pytest.raises(PlantError, match="microgrid"):
+        NonlinearMicrogrid(plant)
