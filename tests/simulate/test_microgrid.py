@@ -264,3 +264,16 @@ def test_linear_plant_has_no_nonlinear_model():
     plant = load_plant(ROOT / "plants" / "linear_example.toml")
     with pytest.raises(PlantError, match="microgrid"):
         NonlinearMicrogrid(plant)
+
+
+def test_valve_limit_is_non_windup():
+    plant = load_plant(PLANT, overrides={"nonlinear.dg.P_v_max": "0.3"})
+    nl = NonlinearMicrogrid(plant)
+    res = nl.run(np.zeros((2, plant.steps)), ts=0.02)
+    P_v = res.signals["dPv"] + nl.mg.y0[4]
+    # the clamp is not event-located: the valve may pass the limit within one step, by < 2e-4 pu
+    assert 0.3 <= P_v.max() < 0.3 + 2e-4
+    held = P_v > 0.2999
+    assert held.sum() > 100  # it stays at the limit ...
+    assert np.ptp(P_v[held]) < 2e-4  # ... without winding up
+    assert res.signals["df"].min() < -1.0  # and the frequency falls further than with 0.4 pu
