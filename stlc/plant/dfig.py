@@ -359,9 +359,13 @@ class Algebraic(NamedTuple):
     Q_s: Any  # stator generated
 
 
-def close(rs: RotorSide, v_ds: Any, v_qs: Any) -> Algebraic:
+def close(rs: RotorSide, v_ds: Any, v_qs: Any, *, full: bool = True) -> Algebraic:
+    """The algebraic values at stator voltage (v_ds, v_qs); `full=False` skips P_s, P_r, Q_s."""
     Q_g = rs.q0 + rs.qd * v_ds + rs.qq * v_qs
     v_dr = rs.r0 + rs.rd * v_ds + rs.rq * v_qs
+    if not full:  # what the state derivative needs, nothing more (the hot path)
+        return Algebraic(Q_g, v_dr, -(v_qs * rs.i_qs + v_ds * rs.i_ds + rs.v_qr * rs.i_qr + v_dr * rs.i_dr),
+                         None, None, None)
     P_s = -(v_qs * rs.i_qs + v_ds * rs.i_ds)
     P_r = -(rs.v_qr * rs.i_qr + v_dr * rs.i_dr)
     Q_s = -(v_qs * rs.i_ds - v_ds * rs.i_qs)

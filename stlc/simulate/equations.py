@@ -155,12 +155,14 @@ def _limited(x: Any, dx: Any, lo: float, hi: float) -> Any:
 
 
 def local(
-    s: System, c: dfig.Coeffs, dg: Any, X: Any, Vd: Any, Vq: Any, u: Any, rs: dfig.RotorSide | None = None
+    s: System, c: dfig.Coeffs, dg: Any, X: Any, Vd: Any, Vq: Any, u: Any, rs: dfig.RotorSide | None = None,
+    *, full: bool = True,
 ) -> tuple[list[Any], Any, dfig.RotorSide, dfig.Algebraic]:
     """Derivatives at a given bus voltage: (DG derivatives (7), DFIG derivatives (10, n), rs, al).
 
     `dg` holds the 7 DG states, `X` the (10, n[, N]) DFIG states; the network is not solved
-    here. `rs` may be passed when already computed for these states.
+    here. `rs` may be passed when already computed for these states; `full=False` leaves the
+    stator/rotor power split out of the algebraic values (the right-hand side does not need it).
     """
     Eq, Ed, w, Pm, Pv, xe, Efd = dg
     m, ex = s.machine, s.exciter
@@ -183,7 +185,7 @@ def local(
     vds, vqs = wtg_voltage(s, Vd, Vq)
     if rs is None:
         rs = dfig.rotor_side(c, X, w, u)
-    al = dfig.close(rs, vds, vqs)
+    al = dfig.close(rs, vds, vqs, full=full)
     dX = dfig.derivatives(c, X, rs, al, vds, vqs, w, u)
     return ddg, dX, rs, al
 

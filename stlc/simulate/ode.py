@@ -58,10 +58,10 @@ class Segment:
     def rhs(self, t: float, y: Array) -> Array:
         self.count.rhs += 1
         Vd, Vq, dg, X, rs = self.voltage(y)
-        ddg, dX, _, _ = local(self.s, self.s.c, dg, X, Vd, Vq, self.u, rs)
+        ddg, dX, _, _ = local(self.s, self.s.c, dg, X, Vd, Vq, self.u, rs, full=False)
         out = np.empty(self.s.size)
         out[:N_DG] = ddg
-        out[N_DG:] = np.asarray(dX).ravel()
+        np.concatenate(dX, out=out[N_DG:])
         return out
 
     # -- Jacobian ------------------------------------------------------------------------
