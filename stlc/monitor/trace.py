@@ -204,15 +204,52 @@ def _uniform(t: np.ndarray, columns: dict[str, np.ndarray], path: str, lines: np
     h = float(np.median(dt))
     off = np.flatnonzero(np.abs(dt - h) > UNIFORM_RTOL * h)
     if off.size == 0:
-        return Trace(columns, (float(t[-1]) - float(t[0])) / (n - 1), float(t[0]), path)
+        return Trace(columns, step_of(t), float(t[0]), path)
     if not resample:
         i = int(off[0]) + 1
         raise TraceError(f"{_where(path, lines, i)}: error: non-uniform sampling: step {dt[i - 1]:g} s from t = {t[i - 1]:g} "
                          f"to t = {t[i]:g}, but the median step is {h:g} s (use --resample to interpolate linearly)")
+    h = _snap(h, lambda c: abs(c - h) <= UNIFORM_RTOL * h)  # our grid: a round step if one is close
     count = int(np.floor((float(t[-1]) - float(t[0])) / h * (1 + 1e-12))) + 1
     grid = float(t[0]) + h * np.arange(count)
     grid[-1] = min(grid[-1], float(t[-1]))
     return Trace({name: np.interp(grid, t, y) for name, y in columns.items()}, h, float(t[0]), path, resampled=True)
+
+
+def step_of(t: np.ndarray) -> float:
+    """The step of uniformly sampled times, snapped to a round value when the times allow.
+
+    The plain estimate (t[-1] - t[0]) / (N - 1) inherits the rounding of exported times
+    (a 60 frames/s PMU export printed to 6 decimals gives 0.0166666668), while the spec's
+    intervals must come out as whole numbers of steps. So the step is 1/f for a whole rate
+    f in Hz, or else the decimal with the fewest significant digits, provided t0 + k * step
+    fits the times as well as the estimate does (twice its largest residual, plus 1e-12 of
+    the largest time); the estimate itself otherwise.
+    """
+    n = t.shape[0]
+    t0 = float(t[0])
+    estimate = (float(t[-1]) - t0) / (n - 1)
+    k = np.arange(n)
+
+    def residual(c: float) -> float:
+        return float(np.max(np.abs(t - (t0 + k * c))))
+
+    slack = 2 * residual(estimate) + 1e-12 * max(1.0, float(np.max(np.abs(t))))
+    last = float(t[-1])
+    # the end point first: most candidates fail there, in O(1)
+    return _snap(estimate, lambda c: abs(last - (t0 + (n - 1) * c)) <= slack and residual(c) <= slack)
+
+
+def _snap(x: float, fits) -> float:  # type: ignore[no-untyped-def]
+    """1/round(1/x) if it fits, else the shortest decimal near x that fits, else x."""
+    rate = round(1.0 / x)
+    if rate >= 1 and fits(1.0 / rate):
+        return 1.0 / rate
+    for digits in range(1, 16):
+        c = float(f"{x:.{digits}g}")
+        if c > 0 and fits(c):
+            return c
+    return x
 
 
 def _did_you_mean(name: str, options: list[str]) -> str:

@@ -234,3 +234,28 @@ def test_a_simulation_export_with_and_without_a_mistake(tmp_path):
     mistake.write_text("\n".join(rows[:31] + rows[32:]) + "\n")  # sample 30 lost in the export
     bad(run(spec, mistake), f"{mistake}:32: error: non-uniform sampling")
     assert run(spec, mistake, "--resample").exit_code in (0, 1)
+
+
+@pytest.mark.parametrize(
+    "times, step",
+    [
+        ([float(f"{x:.6f}") for x in np.arange(3000) / 60], 1 / 60),  # a 60 frames/s PMU, 6 decimals
+        ([float(f"{x:.6f}") for x in np.arange(3000) * 0.02], 0.02),
+        (list(np.arange(3000) * 0.0173), 0.0173),
+        (list(np.arange(3000) * 0.0199999), 0.0199999),  # an odd step is kept, not rounded
+    ],
+)
+def test_the_step_is_snapped_to_what_the_times_support(times, step):
+    from stlc.monitor.trace import step_of
+
+    assert step_of(np.array(times)) == step
+
+
+def test_a_rounded_pmu_export_lowers_whole_second_intervals(spec, tmp_path):
+    t = np.arange(600) / 60
+    df = 0.3 * np.exp(-t) * np.sin(3 * t)
+    path = tmp_path / "pmu.csv"
+    path.write_text("t,df\n" + "".join(f"{a:.6f},{b:.6f}\n" for a, b in zip(t, df)))
+    res = run(spec, path)
+    assert res.exit_code == 0, res.output
+    assert "ts = 0.0166667 s" in res.stdout
