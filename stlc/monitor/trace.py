@@ -149,18 +149,27 @@ def _read_npz(path: Path, time_column: str) -> Trace | tuple[np.ndarray, dict[st
         raise TraceError(f"{path}: error: the file holds no arrays")
     scalars = {name: arrays.pop(name) for name in ("ts", "t0") if name in arrays and arrays[name].ndim == 0}
     if time_column not in arrays and "ts" in scalars:
-        t0 = scalars.get("t0", np.float64(0.0))
-        scalar_ts = scalars["ts"]
         columns = _npz_columns(path, arrays)
-        ts = float(scalar_ts)
-        if not ts > 0 or not np.isfinite(ts):
+        ts = _scalar(path, "ts", scalars["ts"])
+        t0 = _scalar(path, "t0", scalars.get("t0", np.float64(0.0)))
+        if not ts > 0:
             raise TraceError(f"{path}: error: 'ts' is {ts}; expected a positive step in seconds")
-        return Trace(columns, ts, float(t0), str(path))
+        return Trace(columns, ts, t0, str(path))
     if time_column not in arrays:
         raise TraceError(f"{path}: error: no time array {time_column!r}{_did_you_mean(time_column, list(arrays))}; "
                          f"the file has {', '.join(arrays)} (use --time-column, or store a scalar 'ts')")
     columns = _npz_columns(path, arrays)
     return columns.pop(time_column), columns
+
+
+def _scalar(path: Path, name: str, value: np.ndarray) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise TraceError(f"{path}: error: {name!r} is {value!r}; expected a number of seconds") from None
+    if not np.isfinite(x):
+        raise TraceError(f"{path}: error: {name!r} is {x}; expected a finite number of seconds")
+    return x
 
 
 def _npz_columns(path: Path, arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:

@@ -259,3 +259,17 @@ def test_a_rounded_pmu_export_lowers_whole_second_intervals(spec, tmp_path):
     res = run(spec, path)
     assert res.exit_code == 0, res.output
     assert "ts = 0.0166667 s" in res.stdout
+
+
+def test_bad_npz_scalars_and_arrays(spec, tmp_path):
+    df = simulated()[1]
+    np.savez(tmp_path / "s.npz", ts=np.array("fast"), df=df)
+    bad(run(spec, tmp_path / "s.npz"), "'ts' is", "expected a number of seconds")
+    np.savez(tmp_path / "z.npz", ts=0.0, df=df)
+    bad(run(spec, tmp_path / "z.npz"), "'ts' is 0.0; expected a positive step")
+    np.savez(tmp_path / "m.npz", t=np.arange(4.0), df=np.zeros((4, 2)))
+    bad(run(spec, tmp_path / "m.npz"), "array 'df' has shape (4, 2); expected one dimension")
+    np.savez(tmp_path / "n.npz", t=np.arange(4.0), df=np.array([0, np.inf, 0, 0]))
+    bad(run(spec, tmp_path / "n.npz"), "array 'df' is inf at sample 1")
+    np.savez(tmp_path / "e.npz")
+    bad(run(spec, tmp_path / "e.npz"), "holds no arrays")
