@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
 import sys
-from typing import Callable
+from typing import Callable, ContextManager
 
 import click
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
@@ -16,8 +18,10 @@ from stlc.logic.formula import CoreSpec, signals_of
 from stlc.monitor import MonitorResult, evaluate
 from stlc.monitor.trace import Trace, read_trace, require_signals
 
-# From this many samples on, a progress bar (stderr) shows the subformulas being computed.
+# From this many samples on, a progress bar (stderr) shows the subformulas being computed;
+# from this file size on, a spinner shows the file being read.
 PROGRESS_SAMPLES = 500_000
+PROGRESS_BYTES = 20_000_000
 
 
 @main.command()
@@ -38,7 +42,8 @@ def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_co
     params, keys = split_sets(sets)
     if keys:
         raise click.BadParameter(f"{', '.join(keys)}: monitor takes spec params only (no plant keys)", param_hint="--set")
-    data = read_trace(trace, time_column=time_column, resample=resample)
+    with _reading(trace):
+        data = read_trace(trace, time_column=time_column, resample=resample)
     if data.resampled:
         err.print(f"{trace}: resampled linearly onto a step of {data.ts:g} s ({data.samples} samples)", soft_wrap=True, markup=False)
     core = load_spec(spec, ts=data.ts, params=params)
@@ -50,6 +55,15 @@ def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_co
         out.print(f"{spec} on {data.path}: {data.samples} samples, ts = {data.ts:g} s", soft_wrap=True, markup=False)
         out.print(_table(result))
     sys.exit(0 if result.satisfied else 1)
+
+
+def _reading(trace: str) -> ContextManager[object]:
+    """A spinner (stderr) while a large trace file is read and checked."""
+    try:
+        large = os.path.getsize(trace) >= PROGRESS_BYTES
+    except OSError:
+        large = False  # read_trace reports the missing file
+    return err.status(f"reading {trace}") if large else contextlib.nullcontext()
 
 
 def _users(core: CoreSpec) -> dict[str, str]:
