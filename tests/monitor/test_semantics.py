@@ -155,3 +155,20 @@ def test_signals_never_alias_each_other_or_the_trace(phi, trace):
         assert not any(np.shares_memory(a, b) for b in arrays[i + 1 :])
     root = robustness_signal(phi, trace)
     assert not any(np.shares_memory(root, y) for y in trace.values())
+
+
+@pytest.mark.parametrize(
+    "phi, expected",
+    [
+        (Always(1, 10, X), [-2.0, 0.5, 0.5, np.inf]),
+        (Eventually(0, 1, X), [1.0, 3.0, 3.0, 0.5]),
+        (Once(0, 2, X), [1.0, 1.0, 3.0, 3.0]),
+        (Historically(1, 1, X), [np.inf, 1.0, -2.0, 3.0]),
+        (Eventually(5, 6, X), [-np.inf] * 4),
+        (Release(0, 1, X, Pred((("x", -1.0),), 0.0)), [1.0, 2.0, 3.0, 0.5]),
+    ],
+)
+def test_the_worked_examples_of_docs_semantics(phi, expected):
+    trace = {"x": np.array([1.0, -2.0, 3.0, 0.5])}
+    assert robustness_signal(phi, trace).tolist() == expected
+    assert reference.robustness_trace(phi, trace) == expected
