@@ -27,7 +27,7 @@ operating point is an exact equilibrium at tip-speed ratio `tsr_ratio`·λ_opt.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -545,7 +545,3 @@ def reduce_dfig(params: DfigParams) -> Any:
     from stlc.plant.sma import reduce
 
     return reduce(params)
-
-
-def param_names() -> tuple[str, ...]:
-    return tuple(f.name for f in fields(DfigParams))

@@ -14,7 +14,7 @@ import numpy as np
 import numpy.typing as npt
 
 from stlc.plant import dfig
-from stlc.simulate.equations import N_DG, Aggregate, System, kcl, local, solve_network
+from stlc.simulate.equations import N_DG, Aggregate, System, kcl, local, solve_network, wtg_voltage
 
 Array = npt.NDArray[np.float64]
 H_CS = 1e-30  # complex-step size: derivatives exact to rounding
@@ -120,8 +120,6 @@ class Segment:
         Vd0 = np.full(N, self.V[0])
         Vq0 = np.full(N, self.V[1])
         Vd, Vq, _ = solve_network(s, ag, dg[0], dg[1], self.P_L, Vd0, Vq0)
-        from stlc.simulate.equations import wtg_voltage
-
         vds, vqs = wtg_voltage(s, Vd, Vq)
         al = dfig.close(rs, vds, vqs)
         return {"Vd": Vd, "Vq": Vq, "P_g": np.asarray(al.P_g), "w_r": X[4], "w_d": dg[2], "P_m": dg[3], "P_v": dg[4]}
