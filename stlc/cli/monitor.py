@@ -13,7 +13,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from stlc.cli import main
-from stlc.cli.common import err, guarded, out, set_option, split_sets
+from stlc.cli.common import err, guarded, out, split_sets
 from stlc.logic.formula import CoreSpec, signals_of
 from stlc.monitor import MonitorResult, evaluate
 from stlc.monitor.trace import Trace, read_trace, require_signals
@@ -27,7 +27,7 @@ PROGRESS_BYTES = 20_000_000
 @main.command()
 @click.argument("spec", type=click.Path(dir_okay=False))
 @click.argument("trace", type=click.Path(dir_okay=False))
-@set_option
+@click.option("--set", "sets", multiple=True, metavar="NAME=VALUE", help="Override a spec param (e.g. fc=0.4Hz). Repeatable.")
 @click.option("--json", "as_json", is_flag=True, help="Print {requirement: {robustness, satisfied, worst_time, first_violation}}.")
 @click.option("--time-column", default="t", show_default=True, metavar="NAME", help="The trace's time column.")
 @click.option("--resample", is_flag=True, help="Resample a non-uniform trace linearly onto its median step.")
