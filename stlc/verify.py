@@ -94,12 +94,7 @@ def _mismatches(verdicts: list[ModelVerdict]) -> list[Mismatch]:
 
 def make_models(plant: LinearPlant, which: str) -> list[Model]:
     """The models `--model afr|nonlinear|both` names, AFR first."""
-    from stlc.simulate.afr import AfrModel
-    from stlc.simulate.microgrid import NonlinearMicrogrid
+    from stlc.simulate import make_model
 
-    models: list[Model] = []
-    if which in ("afr", "both"):
-        models.append(AfrModel(plant))
-    if which in ("nonlinear", "both"):
-        models.append(NonlinearMicrogrid(plant))
-    return models
+    kinds = ["afr", "nonlinear"] if which == "both" else [which]
+    return [make_model(kind, plant) for kind in kinds]

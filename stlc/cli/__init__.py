@@ -18,3 +18,4 @@ def main() -> None:
 from stlc.cli import lang as _lang  # noqa: E402,F401
 from stlc.cli import plant as _plant  # noqa: E402,F401
 from stlc.cli import monitor as _monitor  # noqa: E402,F401
+from stlc.cli import verify as _verify  # noqa: E402,F401

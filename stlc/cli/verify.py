@@ -1,0 +1,211 @@
+"""`stlc verify SCHEDULE.json`: replay a schedule on the AFR and nonlinear models and judge it."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import click
+import numpy as np
+from rich.table import Table
+
+from stlc.cli import main
+from stlc.cli.common import err, guarded, out, set_option, split_sets
+from stlc.errors import ScheduleError
+from stlc.fileio import atomic_open
+
+
+@dataclass(frozen=True)
+class ScheduleFile:
+    """What `stlc verify` needs from a schedule.json written by `stlc compile`."""
+
+    path: str
+    inputs: dict[str, list[int]]
+    ts: float
+    spec_path: str | None
+    spec_sha256: str | None
+    spec_params: dict[str, Any]
+    plant_path: str | None
+    plant_sha256: str | None
+    plant_overrides: dict[str, Any]
+
+
+def read_schedule_file(path: str) -> ScheduleFile:
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise ScheduleError(f"{path}:{exc.lineno}:{exc.colno}: error: not valid JSON: {exc.msg}") from None
+    if not isinstance(data, dict):
+        raise ScheduleError(f"{path}: error: expected a JSON object (a schedule written by stlc compile)")
+    inputs = data.get("inputs")
+    if not isinstance(inputs, dict) or not inputs:
+        raise ScheduleError(f"{path}: inputs: error: missing or empty (expected {{input name: [0/1, ...]}})")
+    for name, seq in inputs.items():
+        if not isinstance(seq, list) or not all(v in (0, 1) for v in seq):
+            raise ScheduleError(f"{path}: inputs.{name}: error: expected a list of 0 and 1")
+    ts = data.get("ts")
+    if not isinstance(ts, (int, float)) or ts <= 0:
+        raise ScheduleError(f"{path}: ts: error: expected a positive number of seconds")
+    spec = data.get("spec") or {}
+    plant = data.get("plant") or {}
+    return ScheduleFile(
+        path, {k: list(v) for k, v in inputs.items()}, float(ts),
+        spec.get("path"), spec.get("sha256"), dict(spec.get("params") or {}),
+        plant.get("path"), plant.get("sha256"), dict(plant.get("overrides") or {}),
+    )
+
+
+def _resolve(recorded: str | None, given: str | None, what: str, schedule: str) -> str:
+    if given is not None:
+        return given
+    if recorded is None:
+        raise click.UsageError(f"{schedule} records no {what}; give --{what}")
+    p = Path(recorded)
+    if not p.is_absolute() and not p.exists():
+        # Paths are recorded relative to where compile ran; try beside the schedule too.
+        beside = Path(schedule).parent / p
+        if beside.exists():
+            return str(beside)
+    return recorded
+
+
+def _warn_if_changed(path: str, sha: str | None, what: str) -> None:
+    if sha and Path(path).is_file() and hashlib.sha256(Path(path).read_bytes()).hexdigest() != sha:
+        err.print(f"warning: {what} {path} changed since the schedule was compiled", markup=False)
+
+
+@main.command()
+@click.argument("schedule", type=click.Path(dir_okay=False))
+@click.option("--plant", "plant_path", type=click.Path(dir_okay=False), help="Plant file (default: the schedule's).")
+@click.option("--spec", "spec_path", type=click.Path(dir_okay=False), help="Spec file (default: the schedule's).")
+@click.option("--model", type=click.Choice(["nonlinear", "afr", "both"]), default="both", show_default=True)
+@click.option("--plot", type=click.Path(dir_okay=False), help="Write a figure (.png, .svg or .pdf).")
+@click.option("--csv", "csv_path", type=click.Path(dir_okay=False), help="Write the trace as CSV (readable by stlc monitor).")
+@click.option("--json", "as_json", is_flag=True, help="Print the verdicts as JSON.")
+@set_option
+@guarded
+def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: str, plot: str | None,
+           csv_path: str | None, as_json: bool, sets: tuple[str, ...]) -> None:
+    """Replay SCHEDULE on the chosen model(s) and report each requirement's robustness.
+
+    Exit 0 when every requirement holds on every chosen model, 1 when one fails.
+    """
+    from stlc.dsl import load_spec
+    from stlc.plant.load import load_plant
+    from stlc.verify import make_models, verify_schedule
+
+    if plot is not None and Path(plot).suffix.lower() not in (".png", ".svg", ".pdf"):
+        raise click.BadParameter("the plot file must end in .png, .svg or .pdf", param_hint="--plot")
+    sf = read_schedule_file(schedule)
+    params, keys = split_sets(sets)
+    spec_file = _resolve(sf.spec_path, spec_path, "spec", schedule)
+    plant_file = _resolve(sf.plant_path, plant_path, "plant", schedule)
+    if spec_path is None:
+        _warn_if_changed(spec_file, sf.spec_sha256, "spec")
+    if plant_path is None:
+        _warn_if_changed(plant_file, sf.plant_sha256, "plant")
+    plant = load_plant(plant_file, overrides={**{k: str(v) for k, v in sf.plant_overrides.items()}, **keys})
+    spec = load_spec(spec_file, ts=plant.ts, params={**sf.spec_params, **params},
+                     signal_units={n: s.unit for n, s in plant.signals.items()})
+    inputs = _inputs_for(plant, sf)
+    with err.status("simulating ...") as status:
+        ver = verify_schedule(spec, plant, inputs, make_models(plant, model),
+                              on_model=lambda name: status.update(f"simulating the {name} model ..."))
+    if plot is not None:
+        from stlc.report.plot import plot_verification
+
+        plot_verification(plot, spec, ver, inputs, [u.name for u in plant.inputs], title=f"{Path(schedule).name} on {plant.name}")
+    if csv_path is not None:
+        write_trace_csv(csv_path, ver)
+    ok = all(v.satisfied for v in ver.verdicts.values())
+    if as_json:
+        click.echo(json.dumps(_as_json(ver), indent=2))
+    else:
+        _print(ver, spec_file, plant_file, plot, csv_path)
+    sys.exit(0 if ok else 1)
+
+
+def _inputs_for(plant: Any, sf: ScheduleFile) -> np.ndarray:
+    names = [u.name for u in plant.inputs]
+    missing = [n for n in names if n not in sf.inputs]
+    extra = [n for n in sf.inputs if n not in names]
+    if missing or extra:
+        raise ScheduleError(f"{sf.path}: inputs: error: the schedule's inputs {sorted(sf.inputs)} do not match "
+                            f"the plant's {names}")
+    rows = [sf.inputs[n] for n in names]
+    if any(len(r) != plant.steps for r in rows):
+        raise ScheduleError(f"{sf.path}: inputs: error: expected {plant.steps} steps per input (the plant's horizon "
+                            f"{plant.horizon:g} s at ts {plant.ts:g} s), got {sorted({len(r) for r in rows})}")
+    if abs(sf.ts - plant.ts) > 1e-12:
+        raise ScheduleError(f"{sf.path}: ts: error: the schedule has ts {sf.ts:g} s, the plant {plant.ts:g} s")
+    return np.array(rows, dtype=float)
+
+
+def write_trace_csv(path: str, ver: Any) -> None:
+    """The first model's schedule samples with plain signal names (so `stlc monitor` reads them),
+    then the other models' columns as `<model>/<signal>`."""
+    verdicts = list(ver.verdicts.values())
+    first = verdicts[0].sim
+    names = list(first.samples)
+    header = ["t"] + names + [f"{v.sim.model}/{n}" for v in verdicts[1:] for n in v.sim.samples]
+    cols = [first.sample_times] + [first.samples[n] for n in names]
+    cols += [v.sim.samples[n] for v in verdicts[1:] for n in v.sim.samples]
+    data = np.column_stack(cols)
+    with atomic_open(path) as fh:
+        fh.write(",".join(header) + "\n")
+        np.savetxt(fh, data, delimiter=",", fmt="%.12g")
+
+
+def _fmt(x: float) -> str:
+    return f"{x:+.4f}" if np.isfinite(x) else str(x)
+
+
+def _print(ver: Any, spec_file: str, plant_file: str, plot: str | None, csv_path: str | None) -> None:
+    table = Table(title=f"{spec_file} on {plant_file}")
+    table.add_column("requirement")
+    for name in ver.verdicts:
+        table.add_column(f"{name} robustness", justify="right")
+        table.add_column("", justify="center")
+        table.add_column("worst at [s]", justify="right")
+    reqs = next(iter(ver.verdicts.values())).monitor.requirements
+    for req in reqs:
+        row = [req]
+        for v in ver.verdicts.values():
+            r = v.monitor.requirements[req]
+            row += [_fmt(r.robustness), "[green]pass[/]" if r.satisfied else "[red]FAIL[/]",
+                    "-" if r.worst_time is None else f"{r.worst_time:.3f}"]
+        table.add_row(*row)
+    out.print(table)
+    for v in ver.verdicts.values():
+        d = v.sim.diagnostics
+        extra = []
+        if "equilibrium_residual" in d:
+            extra.append(f"equilibrium residual {d['equilibrium_residual']:.1e}")
+        if "wall_time" in d:
+            extra.append(f"{d['wall_time']:.2f} s")
+        trig = f", trigger at {v.sim.t_trigger:.4f} s" if v.sim.t_trigger > 0 else ""
+        out.print(f"{v.sim.model}: {'holds' if v.satisfied else 'fails'}{trig}" + (f" ({', '.join(extra)})" if extra else ""))
+    for m in ver.mismatches:
+        if m.signal == "df":
+            out.print(f"mismatch {m.models[0]} vs {m.models[1]}: max |df| difference {m.max_abs:.4f} Hz at {m.at_time:.3f} s "
+                      f"({m.max_abs_samples:.4f} Hz at the schedule's samples)")
+    for label, path in (("plot", plot), ("trace", csv_path)):
+        if path:
+            out.print(f"{label} written to {path}")
+
+
+def _as_json(ver: Any) -> dict[str, Any]:
+    payload: dict[str, Any] = {"models": {}}
+    for name, v in ver.verdicts.items():
+        payload["models"][name] = {
+            "satisfied": v.satisfied,
+            "t_trigger": v.sim.t_trigger,
+            "requirements": {k: r.as_dict() for k, r in v.monitor.requirements.items()},
+        }
+    payload["mismatch"] = {m.signal: {"max_abs": m.max_abs, "at_time": m.at_time, "max_abs_samples": m.max_abs_samples}
+                           for m in ver.mismatches}
+    return payload

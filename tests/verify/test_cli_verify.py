@@ -1,0 +1,90 @@
+"""`stlc verify` on hand-written schedules: verdicts, files it writes, and bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from stlc.cli import main
+from stlc.monitor.trace import read_trace
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def schedule(tmp_path: Path, on_steps: int, *, steps: int = 200, **extra) -> Path:
+    b = [1] * on_steps + [0] * (steps - on_steps)
+    data = {"status": "optimal", "ts": 0.02, "horizon": steps * 0.02, "inputs": {"wtg1.on": b, "wtg2.on": b},
+            "spec": {"path": str(ROOT / "specs" / "paper.stl"), "params": {}},
+            "plant": {"path": str(ROOT / "plants" / "microgrid.toml"), "overrides": {}}}
+    data.update(extra)
+    path = tmp_path / "schedule.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+def run(*args: str):
+    return CliRunner().invoke(main, list(args))
+
+
+def test_two_second_support_fails_the_nadir_on_both_models(tmp_path: Path) -> None:
+    # Both WTGs on for 0..2 s: the AFR's second dip reaches -0.531 Hz (fact sheet, case b).
+    r = run("verify", str(schedule(tmp_path, 100)), "--json")
+    assert r.exit_code == 1, r.output
+    out = json.loads(r.output)
+    for model in ("afr", "nonlinear"):
+        nadir = out["models"][model]["requirements"]["nadir"]["robustness"]
+        assert nadir == pytest.approx(0.5 - 0.531, abs=2e-3)
+    assert out["mismatch"]["df"]["max_abs"] == pytest.approx(0.0330, abs=5e-4)
+
+
+def test_csv_and_plot_are_written_and_readable_by_monitor(tmp_path: Path) -> None:
+    csv, png = tmp_path / "trace.csv", tmp_path / "fig.png"
+    r = run("verify", str(schedule(tmp_path, 100)), "--model", "nonlinear", "--csv", str(csv), "--plot", str(png))
+    assert r.exit_code == 1
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    trace = read_trace(csv)
+    assert trace.samples == 201 and "df" in trace.signals
+    m = run("monitor", str(ROOT / "specs" / "paper_no_tls.stl"), str(csv), "--json")
+    nadir = json.loads(m.output)["nadir"]["robustness"]
+    v = json.loads(run("verify", str(schedule(tmp_path, 100)), "--model", "nonlinear", "--json").output)
+    assert nadir == pytest.approx(v["models"]["nonlinear"]["requirements"]["nadir"]["robustness"], abs=1e-9)
+
+
+def test_afr_only_is_a_pass_for_a_schedule_that_meets_the_bounds(tmp_path: Path) -> None:
+    # Support all the way: the nadir stays inside 0.5 Hz on the AFR.
+    r = run("verify", str(schedule(tmp_path, 200)), "--model", "afr", "--spec", str(ROOT / "specs" / "paper_no_tls.stl"))
+    assert r.exit_code == 0, r.output
+    assert "pass" in r.output
+
+
+@pytest.mark.parametrize(
+    "mutate, message",
+    [
+        (lambda p: p.write_text("{not json"), "not valid JSON"),
+        (lambda p: p.write_text("[1, 2]"), "expected a JSON object"),
+        (lambda p: p.write_text(json.dumps({**json.loads(p.read_text()), "inputs": {"wtg1.on": [0, 2]}})), "list of 0 and 1"),
+        (lambda p: p.write_text(json.dumps({**json.loads(p.read_text()), "inputs": {"wtg1.on": [0] * 200}})), "do not match"),
+        (lambda p: p.write_text(json.dumps({**json.loads(p.read_text()), "ts": -1})), "ts: error"),
+    ],
+)
+def test_bad_schedule_files(tmp_path: Path, mutate, message: str) -> None:
+    path = schedule(tmp_path, 10)
+    mutate(path)
+    r = run("verify", str(path))
+    assert r.exit_code == 2
+    assert message in r.output and "Traceback" not in r.output
+
+
+def test_wrong_number_of_steps(tmp_path: Path) -> None:
+    r = run("verify", str(schedule(tmp_path, 10, steps=150)))
+    assert r.exit_code == 2 and "expected 200 steps" in r.output
+
+
+def test_bad_plot_extension_fails_before_simulating(tmp_path: Path) -> None:
+    r = run("verify", str(schedule(tmp_path, 10)), "--plot", str(tmp_path / "fig.jpg"))
+    assert r.exit_code == 2 and ".png, .svg or .pdf" in r.output
+    assert not (tmp_path / "fig.jpg").exists()
