@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from stlc.dsl import lower_text
 from stlc.logic.formula import Always, And, CoreSpec, Eventually, Pred, Requirement
 from stlc.monitor import evaluate, reference
+
+from .strategies import formulas, intervals, traces
 
 PAPER = """
 requirement nadir: always |df| <= 0.5 Hz
@@ -121,3 +125,28 @@ def test_progress_counts_every_subformula_of_the_spec_once():
     spec = spec_of(a=Always(0, None, X), b=Eventually(0, 2, And((X, Pred((("x", -1.0),), 2.0)))))
     evaluate(spec, {"x": np.arange(4.0)}, progress=lambda done, total: calls.append((done, total)))
     assert calls == [(1, 6), (2, 6), (3, 6), (4, 6), (5, 6), (6, 6)]
+
+
+@given(formulas, intervals(), st.booleans(), traces())
+def test_worst_time_and_first_violation_follow_their_definitions(body, iv, eventually, trace):
+    """Against loops over the reference signal of the body (docs/semantics.md section 3)."""
+    lo, hi = iv
+    phi = (Eventually if eventually else Always)(lo, hi, body)
+    r = evaluate(CoreSpec((Requirement("r", phi),), ts=0.25), trace).requirements["r"]
+    s = reference.robustness_trace(body, trace)
+    window = list(reference.future_window(0, lo, hi, len(s)))
+    value = reference.robustness(phi, trace)
+    assert r.robustness == value and r.satisfied == (value >= 0)
+    if not window:
+        assert r.worst_time is None and r.first_violation is None
+        return
+    assert r.worst_index == next(k for k in window if s[k] == value)
+    assert r.worst_time == r.worst_index * 0.25
+    if value >= 0:
+        assert r.first_violation is None
+    else:
+        start = next(k for k in window if s[k] < 0)
+        end = start
+        while end + 1 in window and s[end + 1] < 0:
+            end += 1
+        assert r.first_violation_index == (start, end)
