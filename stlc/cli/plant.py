@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 import numpy as np
@@ -13,9 +13,23 @@ from rich.table import Table as RichTable
 from stlc.cli import main
 from stlc.cli.common import err, guarded, out, split_sets
 from stlc.errors import PlantError
-from stlc.plant.load import load_plant
 from stlc.plant.model import LinearPlant
-from stlc.plant.response import Extremum, has_continuous_model, initial_state, unsupported_extrema
+
+if TYPE_CHECKING:
+    from stlc.plant.response import Extremum
+
+
+def load_plant(path: str, *, overrides: dict[str, str]) -> LinearPlant:
+    # Imported on use: the loader brings scipy, which `stlc --help` should not wait for.
+    from stlc.plant.load import load_plant as load
+
+    return load(path, overrides=overrides)
+
+
+def has_continuous_model(p: LinearPlant) -> bool:
+    from stlc.plant.response import has_continuous_model as has
+
+    return has(p)
 
 plant_set_option = click.option(
     "--set",
@@ -197,6 +211,8 @@ def _plant_json(p: LinearPlant, extrema: list[Extremum]) -> dict[str, Any]:
 def show(plant_file: str, sets: tuple[str, ...], as_json: bool) -> None:
     """States, inputs, signals, matrices, eigenvalues and the unsupported response of PLANT."""
     p = load_plant(plant_file, overrides=_overrides(sets))
+    from stlc.plant.response import initial_state, unsupported_extrema
+
     extrema = unsupported_extrema(p, x0=initial_state(p))
     if as_json:
         click.echo(json.dumps(_plant_json(p, extrema), indent=2))
