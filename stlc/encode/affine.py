@@ -36,6 +36,9 @@ class PredRows:
     lo: Array  # (T+1,) exact minimum over all schedules
     hi: Array  # (T+1,) exact maximum over all schedules
     dropped: Array  # (T+1,) largest total effect of the dropped coefficients
+    cx: Array  # (n,) the predicate's weights on the states
+    du: Array  # (m,) its feed-through weights on the input values
+    const: float  # its constant (offsets included)
 
 
 class PlantAffine:
@@ -103,7 +106,7 @@ class PlantAffine:
         lo[T] += np.minimum(cT, 0.0).sum()
         hi[T] += np.maximum(cT, 0.0).sum()
         drop[T] = dropped_lag.sum()
-        out = PredRows(free=free, h=h, lo=lo, hi=hi, dropped=drop)
+        out = PredRows(free=free, h=h, lo=lo, hi=hi, dropped=drop, cx=cx, du=du, const=const)
         self._cache[key] = out
         return out
 
@@ -132,3 +135,11 @@ def _coefs_at_T(h: Array, T: int) -> Array:
     c = h[T:0:-1].copy()  # lag T - j for j = 0..T-1
     c[T - 1] = c[T - 1] + h[0]
     return c
+
+
+def state_bounds(affine: PlantAffine) -> tuple[Array, Array]:
+    """Exact per-state intervals (T+1, n) over all schedules (for state-variable models)."""
+    g = affine.g  # (T+1, n, m)
+    neg = np.minimum(g, 0.0).sum(axis=2)
+    pos = np.maximum(g, 0.0).sum(axis=2)
+    return affine.x_free + np.cumsum(neg, axis=0), affine.x_free + np.cumsum(pos, axis=0)

@@ -13,10 +13,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from stlc.encode.affine import PlantAffine
+from stlc.encode.affine import PlantAffine, state_bounds
 from stlc.encode.analysis import RobustnessBounds
 from stlc.encode.stl import StlEncoder, Target
-from stlc.encode.symmetry import exact_groups
+from stlc.encode.symmetry import aggregate_groups, exact_groups
 from stlc.errors import EncodeError
 from stlc.logic.formula import CoreSpec, Pred, subformulas
 from stlc.milp.ir import Model, Origin, VarKind
@@ -37,7 +37,7 @@ class Encoding:
     s_vars: dict[tuple[int, int], int] = field(default_factory=dict)
     rvar: int | None = None
     r_bounds: tuple[float, float] = (0.0, 0.0)
-    groups: list[tuple[int, ...]] = field(default_factory=list)
+    groups: list[tuple[str, tuple[int, ...]]] = field(default_factory=list)  # (kind, inputs)
     margins: dict[str, float] = field(default_factory=dict)
     build_time_s: float = 0.0
 
@@ -77,6 +77,7 @@ def build_model(
     steps: dict[str, set[int]] | None = None,
     feasibility: bool = False,
     affine: PlantAffine | None = None,
+    states: bool = False,
 ) -> Encoding:
     """Encode `spec` on `plant`. `only`/`steps` restrict requirements and their top-level steps
     (the infeasibility explainer); `feasibility` drops the objective."""
@@ -115,17 +116,20 @@ def build_model(
         enc.rvar, enc.r_bounds = rvar, (r_lo, r_hi)
 
     encoder = StlEncoder(model, affine, bounds, b_vars)
+    if states:
+        encoder.x_vars = _add_states(model, affine, b_vars)
+    targets = {
+        r.name: Target(marg[r.name] + GUARD, rvar, *enc.r_bounds) if rvar is not None else Target(marg[r.name] + GUARD)
+        for r in reqs
+    }
     for r in reqs:
-        target = Target(marg[r.name] + GUARD, rvar, *enc.r_bounds) if rvar is not None else Target(marg[r.name] + GUARD)
-        encoder.require(r.name, r.formula, target, r.span, None if steps is None else steps.get(r.name))
+        if steps is None or r.name not in steps:
+            encoder.learn_unconditional(r.formula, targets[r.name])
+    for r in reqs:
+        encoder.require(r.name, r.formula, targets[r.name], r.span, None if steps is None else steps.get(r.name))
 
     if symmetry:
-        enc.groups = exact_groups(spec, affine, marg) if only is None and steps is None else []
-        for g in enc.groups:
-            for a, c in zip(g, g[1:]):
-                idx = [b_vars[a * T + j] for j in range(T)] + [b_vars[c * T + j] for j in range(T)]
-                model.add_row(f"sym.{plant.inputs[a].name}>={plant.inputs[c].name}", idx, [1.0] * T + [-1.0] * T,
-                              0.0, math.inf, origin=Origin("symmetry"))
+        _break_symmetry(enc, spec, encoder, marg, exact_swaps=only is None and steps is None)
 
     cost_idx: list[int] = []
     cost_coef: list[float] = []
@@ -155,6 +159,60 @@ def build_model(
             model.add_objective(i, c)
     enc.build_time_s = time.perf_counter() - t0
     return enc
+
+
+def _add_states(model: Model, affine: PlantAffine, b_vars: list[int]) -> list[list[int]]:
+    """x(k), k = 1..T, as bounded continuous variables tied by the dynamics (equalities)."""
+    plant, T, m = affine.plant, affine.T, affine.m
+    n = len(plant.states)
+    lo, hi = state_bounds(affine)
+    ad = np.asarray(plant.Ad, dtype=float).reshape(n, n)
+    bd = np.asarray(plant.Bd, dtype=float).reshape(n, m) * affine.mags[None, :]
+    w = affine.x_free[1] - ad @ affine.x_free[0]
+    xs: list[list[int]] = []
+    for k in range(1, T + 1):
+        xs.append([model.add_var(f"{plant.states[s]}({k})", VarKind.CONTINUOUS, lo[k, s] - 1e-9, hi[k, s] + 1e-9) for s in range(n)])
+    for k in range(1, T + 1):
+        for s in range(n):
+            index, coef = [xs[k - 1][s]], [1.0]
+            rhs = float(w[s])
+            for q in range(n):
+                if ad[s, q] != 0.0:
+                    if k == 1:
+                        rhs += ad[s, q] * float(affine.x_free[0, q])
+                    else:
+                        index.append(xs[k - 2][q])
+                        coef.append(-float(ad[s, q]))
+            for i in range(m):
+                if bd[s, i] != 0.0:
+                    index.append(b_vars[i * T + k - 1])
+                    coef.append(-float(bd[s, i]))
+            model.add_row("dynamics", index, coef, rhs, rhs, origin=Origin("dynamics", None, k))
+    return xs
+
+
+def _break_symmetry(enc: Encoding, spec: CoreSpec, encoder: StlEncoder, marg: dict[str, float], *, exact_swaps: bool) -> None:
+    """Pointwise order for aggregate-only groups, else an effort order for exact swaps."""
+    model, T, names = enc.model, enc.T, [u.name for u in enc.affine.plant.inputs]
+    agg = aggregate_groups(enc.affine, encoder.used_preds)
+    for g in agg:
+        for a, c in zip(g, g[1:]):
+            for j in range(T):
+                model.add_row(f"sym.{names[a]}>={names[c]}", [enc.b_vars[a * T + j], enc.b_vars[c * T + j]], [1.0, -1.0],
+                              0.0, math.inf, origin=Origin("symmetry-layered", None, j))
+    enc.groups = [("layered", g) for g in agg]
+    if not exact_swaps:
+        return
+    covered = {i for g in agg for i in g}
+    for g in exact_groups(spec, enc.affine, marg):
+        g = tuple(i for i in g if i not in covered)
+        if len(g) < 2:
+            continue
+        enc.groups.append(("effort", g))
+        for a, c in zip(g, g[1:]):
+            idx = [enc.b_vars[a * T + j] for j in range(T)] + [enc.b_vars[c * T + j] for j in range(T)]
+            model.add_row(f"sym.{names[a]}>={names[c]}", idx, [1.0] * T + [-1.0] * T, 0.0, math.inf,
+                          origin=Origin("symmetry-effort"))
 
 
 def schedule_cost(plant: LinearPlant, schedule: np.ndarray) -> tuple[float, int, int]:

@@ -49,6 +49,14 @@ class Target:
         return self.margin + (self.r_hi if self.rvar is not None else 0.0)
 
 
+def _direction(terms: tuple[tuple[str, float], ...]) -> tuple[tuple | None, float]:
+    """Terms divided by their largest |coefficient|, and that divisor (positive)."""
+    scale = max((abs(c) for _, c in terms), default=0.0)
+    if scale == 0.0:
+        return None, 1.0
+    return tuple(sorted((s, c / scale) for s, c in terms)), scale
+
+
 def _neg(lit: Lit) -> Lit:
     return (lit[0], not lit[1])
 
@@ -79,6 +87,7 @@ class StlEncoder:
         self.bounds = bounds
         self.T = affine.T
         self.b_vars = b_vars
+        self.x_vars: list[list[int]] | None = None  # x(k) variables for k = 1..T, if any
         self._mono: dict[Formula, Mono] = {}
         self._lit: dict[tuple[Target, Formula, int], LitOrConst] = {}
         self._done: set[tuple] = set()  # (target, guards, phi, k) already implied
@@ -86,6 +95,10 @@ class StlEncoder:
         self.req_span: Span | None = None
         self.target = Target(0.0)
         self._count = 0
+        self.used_preds: set[Pred] = set()  # predicates that produced at least one row
+        # lower bounds every feasible schedule obeys, from unconditional predicate rows:
+        # normalised terms -> per-step lower bound of sum(c * y) (see `learn_unconditional`)
+        self._floor: dict[tuple, dict[int, float]] = {}
 
     # -- entry point -------------------------------------------------------------------
     def require(self, name: str, phi: Formula, target: Target, span: Span | None = None, steps: set[int] | None = None) -> None:
@@ -97,6 +110,38 @@ class StlEncoder:
                     self.imply((), phi.arg, j)
             return
         self.imply((), phi, 0)
+
+    def learn_unconditional(self, phi: Formula, target: Target, k: int = 0) -> None:
+        """Record the predicates phi requires unconditionally (conjunctive context only).
+
+        If every feasible schedule has p(k) >= t, then any predicate with proportional terms
+        is bounded below on the feasible set, which shrinks the big-M of its guarded rows
+        (the rows only have to be vacuous on feasible schedules).
+        """
+        match phi:
+            case Pred(terms, const):
+                key, scale = _direction(terms)
+                if key is not None:
+                    floor = (target.lo - const) / scale
+                    per_k = self._floor.setdefault(key, {})
+                    per_k[k] = max(per_k.get(k, -math.inf), floor)
+            case And(args):
+                for a in args:
+                    self.learn_unconditional(a, target, k)
+            case Always(lo, hi, a):
+                for j in future_window(k, lo, hi, self.T):
+                    self.learn_unconditional(a, target, j)
+            case Historically(lo, hi, a):
+                for j in past_window(k, lo, hi):
+                    self.learn_unconditional(a, target, j)
+
+    def _feasible_floor(self, pred: Pred, k: int) -> float:
+        """A lower bound of pred's value at k on the feasible set (-inf if none known)."""
+        key, scale = _direction(pred.terms)
+        if key is None:
+            return -math.inf
+        floor = self._floor.get(key, {}).get(k)
+        return -math.inf if floor is None else floor * scale + pred.const
 
     # -- facts ---------------------------------------------------------------------------
     def static(self, phi: Formula, k: int) -> bool | None:
@@ -138,15 +183,43 @@ class StlEncoder:
         self.model.add_row("or", idx, coef, 1.0 - negs, math.inf, origin=self._origin("clause", k, phi),
                            enforce=guards, big_m=1.0 if guards else 0.0)
 
+    def _state_row(self, pred: Pred, k: int) -> tuple[list[int], list[float], float]:
+        """The predicate over state variables x(k) and the feed-through inputs."""
+        pr = self.affine.rows(pred)
+        T = self.T
+        index: list[int] = []
+        coefs: list[float] = []
+        c0 = pr.const
+        if k == 0:
+            c0 += float(pr.cx @ self.affine.x_free[0])
+        else:
+            for s, c in enumerate(pr.cx):
+                if c != 0.0:
+                    index.append(self.x_vars[k - 1][s])  # type: ignore[index]
+                    coefs.append(float(c))
+        j = min(k, T - 1)
+        for i, c in enumerate(pr.du * self.affine.mags):
+            if c != 0.0:
+                index.append(self.b_vars[i * T + j])
+                coefs.append(float(c))
+        return index, coefs, c0
+
     def pred_row(self, guards: tuple[Lit, ...], pred: Pred, k: int) -> None:
         t = self.target
-        idx, coef, c0 = self.affine.row(pred, k)
         pr = self.affine.rows(pred)
-        drop = float(pr.dropped[k])
-        index = [self.b_vars[i] for i in idx]
-        coefs = list(coef)
+        if self.x_vars is not None:
+            index, coefs, c0 = self._state_row(pred, k)
+            drop = 0.0
+        else:
+            idx, coef, c0 = self.affine.row(pred, k)
+            drop = float(pr.dropped[k])
+            index = [self.b_vars[i] for i in idx]
+            coefs = list(coef)
         rhs = t.margin - c0 + drop
         emin = float(pr.lo[k]) - c0
+        if guards:  # vacuous on the feasible set is enough
+            emin = max(emin, self._feasible_floor(pred, k) - c0 - drop - 1e-9)
+        self.used_preds.add(pred)
         if t.rvar is not None:
             index.append(t.rvar)
             coefs.append(-1.0)

@@ -13,6 +13,8 @@ least one optimal schedule survives, so the optimum is unchanged.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
 
 from stlc.encode.affine import PlantAffine
@@ -115,4 +117,31 @@ def exact_groups(spec: CoreSpec, affine: PlantAffine, margins: dict[str, float])
                 run = [b]
         if len(run) > 1:
             out.append(tuple(run))
+    return out
+
+
+def aggregate_groups(affine: PlantAffine, preds: Iterable[Pred], rtol: float = 1e-12) -> list[tuple[int, ...]]:
+    """Groups whose inputs enter every emitted predicate row with the same coefficients.
+
+    Then every row sees the group only through n(j) = sum_i b_i(j), and the "layered"
+    schedule b_1(j) = [n(j) >= 1], b_2(j) = [n(j) >= 2], ... has the same n, the same effort
+    and the fewest start-ups of all schedules with that n (sum_i max(0, db_i) >=
+    max(0, sum_i db_i), with equality for layers). So b_1 >= b_2 >= ... pointwise keeps an
+    optimal schedule: exact, and far stronger than an effort order.
+    """
+    preds = list(preds)
+    out = []
+    for group in affine.plant.identical_groups:
+        if len(group) < 2 or len({affine.plant.inputs[i].magnitude for i in group}) != 1:
+            continue
+        ok = True
+        for p in preds:
+            h = affine.rows(p).h
+            scale = max(float(abs(h).max()), 1e-300)
+            ref = h[:, group[0]]
+            if any(not np.allclose(h[:, i], ref, rtol=0, atol=rtol * scale) for i in group[1:]):
+                ok = False
+                break
+        if ok:
+            out.append(tuple(group))
     return out

@@ -87,7 +87,8 @@ class MathOptBackend:
             opts = p.highs
             opts.double_options["mip_feasibility_tolerance"] = FEAS_TOL
             opts.double_options["primal_feasibility_tolerance"] = FEAS_TOL
-            opts.int_options["threads"] = max(1, threads)
+            # HiGHS fixes its thread pool once per process (changing it later is an error),
+            # and its MIP search is serial anyway: leave "threads" at its default.
             opts.bool_options["output_flag"] = log
         elif self.name == "scip":
             p.threads = 1  # SCIP is single-threaded
