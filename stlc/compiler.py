@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from stlc.encode import Encoding, build_model, schedule_cost
+from stlc.encode import GUARD, Encoding, build_model, schedule_cost
 from stlc.errors import SolverError
 from stlc.logic.formula import CoreSpec
 from stlc.monitor import evaluate
@@ -86,7 +86,11 @@ def compile_schedule(
         return CompileResult(status, None, enc, res, build_s)
     b = enc.schedule_from(res.values)
     signals, rob = check_schedule(spec, plant, b)
-    short = {q: (rob[q], enc.margins[q]) for q in rob if rob[q] < enc.margins[q] - CHECK_TOL}
+    if maximize_robustness:  # every requirement must exceed its margin by the r the MILP found
+        need = {q: enc.margins[q] + float(res.objective or 0.0) + GUARD for q in rob}
+    else:
+        need = dict(enc.margins)
+    short = {q: (rob[q], need[q]) for q in rob if rob[q] < need[q] - CHECK_TOL}
     if short:
         detail = ", ".join(f"{q}: {r:.9g} < {m:g}" for q, (r, m) in short.items())
         raise SolverError(f"{solver} returned a schedule that fails the floating-point re-check ({detail})")
@@ -94,7 +98,7 @@ def compile_schedule(
     names = [u.name for u in plant.inputs]
     sched = Schedule(
         status=res.status.value,
-        objective=float(cost) if not maximize_robustness else float(res.objective or 0.0),
+        objective=float(cost) if not maximize_robustness else min(rob[q] - enc.margins[q] for q in rob),
         effort=effort,
         startups=startups,
         ts=float(plant.ts),

@@ -109,7 +109,8 @@ def build_model(
         finite = [abs(v) for r in reqs for f in subformulas(r.formula) if isinstance(f, Pred)
                   for v in (bounds.seq(f)[0].min(), bounds.seq(f)[1].max())]
         scale = (max(finite) if finite else 1.0) + 1.0
-        r_lo = max(min(lo_q, default=-scale), -scale)
+        # the optimum is r = min_q(rho_q - margin_q) - GUARD, which may sit just below min L_q
+        r_lo = max(min(lo_q, default=-scale), -scale) - 1e-3
         r_hi = min(min(hi_q, default=scale), scale)
         r_lo = min(r_lo, r_hi)
         rvar = model.add_var("r", VarKind.CONTINUOUS, r_lo, r_hi)

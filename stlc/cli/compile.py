@@ -1,0 +1,116 @@
+"""`stlc compile SPEC --plant PLANT`: the cheapest schedule that meets the spec, checked."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import click
+
+from stlc.cli import main
+from stlc.cli.common import err, guarded, out, set_option, split_sets
+
+PROGRESS_EVERY_S = 0.5
+
+
+def _parse_margins(values: tuple[str, ...]) -> tuple[float, dict[str, float]]:
+    """`--margin R` for all requirements, or `--margin NAME=R` per requirement (repeatable)."""
+    overall: float | None = None
+    per: dict[str, float] = {}
+    for v in values:
+        name, eq, num = v.rpartition("=")
+        try:
+            x = float(num)
+        except ValueError:
+            raise click.BadParameter(f"expected a number or NAME=NUMBER, got {v!r}", param_hint="--margin") from None
+        if eq:
+            per[name.strip()] = x
+        else:
+            overall = x
+    return overall or 0.0, per
+
+
+@main.command()
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("--plant", "plant_path", required=True, type=click.Path(dir_okay=False), help="Plant file (TOML).")
+@set_option
+@click.option("--solver", type=click.Choice(["highs", "scip", "cpsat"]), default="highs", show_default=True)
+@click.option("--time-limit", "time_limit", type=click.FloatRange(min=0, min_open=True), metavar="S", help="Stop after S seconds with the best schedule (status timeout).")
+@click.option("--margin", "margin", multiple=True, metavar="R|NAME=R", help="Require robustness >= R (may be negative); NAME=R for one requirement. Repeatable.")
+@click.option("--maximize-robustness", is_flag=True, help="Maximise the smallest robustness (above its margin) instead of minimising cost.")
+@click.option("--cost-cap", type=float, metavar="C", help="With --maximize-robustness: cost at most C.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write schedule.json here.")
+@click.option("--json", "as_json", is_flag=True, help="Print the schedule JSON instead of the report.")
+@click.option("--emit", type=click.Choice(["milp"]), help="Print the MILP (text dump) and stop.")
+@guarded
+def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time_limit: float | None,
+            margin: tuple[str, ...], maximize_robustness: bool, cost_cap: float | None, output: str | None,
+            as_json: bool, emit: str | None) -> None:
+    """Compile SPEC into the cheapest Boolean support schedule for PLANT.
+
+    Exit 0 with a schedule (optimal, or timeout with the best found), 1 when the spec cannot
+    be met (explained) or no schedule was found in time, 2 on bad input.
+    """
+    from stlc.compiler import compile_schedule
+    from stlc.dsl import load_spec
+    from stlc.encode import build_model
+    from stlc.milp import dump
+    from stlc.plant.load import load_plant
+    from stlc.schedule import to_json, write_schedule
+    from stlc.solve import Progress
+
+    if cost_cap is not None and not maximize_robustness:
+        raise click.UsageError("--cost-cap needs --maximize-robustness")
+    params, keys = split_sets(sets)
+    plant = load_plant(plant_path, overrides=keys)
+    core = load_spec(spec, ts=plant.ts, params=params, signal_units={n: s.unit for n, s in plant.signals.items()})
+    base, per = _parse_margins(margin)
+    margins: dict[str, float] | float = {r.name: base for r in core.requirements} | per if per else base
+    if emit == "milp":
+        enc = build_model(core, plant, margins=margins, maximize_robustness=maximize_robustness, cost_cap=cost_cap)
+        click.echo(dump(enc.model), nl=False)
+        return
+    last = [0.0]
+
+    def progress(p: Progress) -> None:
+        now = time.perf_counter()
+        if now - last[0] < PROGRESS_EVERY_S:
+            return
+        last[0] = now
+        gap = "-" if p.gap is None else f"{100 * p.gap:.2f}%"
+        inc = "-" if p.incumbent is None else f"{p.incumbent:g}"
+        bound = "-" if p.bound is None else f"{p.bound:g}"
+        err.print(f"  {p.time_s:7.1f} s  incumbent {inc}  bound {bound}  gap {gap}", markup=False, highlight=False)
+
+    err.print(f"{solver}: solving ...", markup=False)
+    res = compile_schedule(core, plant, solver=solver, time_limit_s=time_limit, margins=margins,
+                           maximize_robustness=maximize_robustness, cost_cap=cost_cap, progress=progress,
+                           spec_params=dict(params), plant_overrides=dict(keys))
+    st = res.model
+    err.print(f"model: {st['variables']} variables ({st['binaries']} binary), {st['constraints']} constraints", markup=False)
+    if res.schedule is None:
+        if res.status.value == "infeasible":
+            from stlc.explain import explain_infeasible
+
+            err.print("infeasible: looking for the requirements that clash ...", markup=False)
+            ex = explain_infeasible(core, plant, margins=margins, solver=solver,
+                                    time_limit_s=max(5.0, (time_limit or 30.0) / 4))
+            click.echo(ex.render(core, plant.ts), err=True)
+            if as_json:
+                import json
+
+                click.echo(json.dumps({"status": "infeasible", "requirements": ex.requirements,
+                                       "windows": {k: list(v) for k, v in ex.windows.items()}}, indent=1))
+        else:
+            err.print(f"no schedule found within the time limit of {time_limit:g} s", markup=False)
+        sys.exit(1)
+    if output:
+        write_schedule(output, res.schedule)
+    if as_json:
+        click.echo(to_json(res.schedule), nl=False)
+    else:
+        from stlc.report.compile import render
+
+        out.print(render(res.schedule))
+        if output:
+            out.print(f"wrote {output}", markup=False)

@@ -1,0 +1,132 @@
+"""Brute force for the compiler tests: every schedule of a small plant, simulated in a batch,
+robustness by the definitions (vectorised over schedules), checked against the monitor's
+reference on samples."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from hypothesis import strategies as st
+
+from stlc.logic.formula import (
+    Always, And, Const, Eventually, Formula, Historically, Once, Or, Pred, Release, Since, Trigger, Until,
+)
+from stlc.plant.model import LinearPlant
+
+INF = np.inf
+
+
+def all_schedules(m: int, T: int) -> np.ndarray:
+    """(2^(mT), m, T) every 0/1 schedule."""
+    bits = np.array(list(itertools.product((0, 1), repeat=m * T)), dtype=np.int8)
+    return bits.reshape(-1, m, T)
+
+
+def batch_signals(plant: LinearPlant, b: np.ndarray) -> dict[str, np.ndarray]:
+    """Signals (N, T+1) of every schedule, by direct iteration of the discrete dynamics."""
+    N, m, T = b.shape
+    mags = np.array([u.magnitude for u in plant.inputs])
+    u = b * mags[None, :, None]
+    x = np.empty((N, T + 1, len(plant.states)))
+    x[:, 0] = plant.x0
+    w = plant.Ed @ plant.d
+    for k in range(T):
+        x[:, k + 1] = x[:, k] @ plant.Ad.T + u[:, :, k] @ plant.Bd.T + w
+    u_full = np.concatenate([u, u[:, :, -1:]], axis=2)  # hold the last input at k = T
+    return {name: x @ s.c + np.einsum("m,nmk->nk", s.d, u_full) + s.offset for name, s in plant.signals.items()}
+
+
+def batch_cost(plant: LinearPlant, b: np.ndarray) -> np.ndarray:
+    effort = b.sum(axis=(1, 2))
+    starts = np.maximum(b[:, :, 1:] - b[:, :, :-1], 0).sum(axis=(1, 2))
+    return plant.effort_weight * effort + plant.startup_weight * starts
+
+
+def rho(phi: Formula, sig: dict[str, np.ndarray], n: int) -> np.ndarray:
+    """(N, n) robustness at every k, straight from the definitions."""
+    N = next(iter(sig.values())).shape[0]
+    match phi:
+        case Pred(terms, const):
+            return sum((c * sig[s] for s, c in terms), np.full((N, n), float(const)))
+        case Const(v):
+            return np.full((N, n), INF if v else -INF)
+        case And(args):
+            return np.min([rho(a, sig, n) for a in args], axis=0)
+        case Or(args):
+            return np.max([rho(a, sig, n) for a in args], axis=0)
+        case Always(lo, hi, a) | Eventually(lo, hi, a):
+            r = rho(a, sig, n)
+            out = np.full((N, n), INF if isinstance(phi, Always) else -INF)
+            for k in range(n):
+                win = range(k + lo, (n - 1 if hi is None else min(k + hi, n - 1)) + 1)
+                if len(win):
+                    blk = r[:, win.start : win.stop]
+                    out[:, k] = blk.min(axis=1) if isinstance(phi, Always) else blk.max(axis=1)
+            return out
+        case Historically(lo, hi, a) | Once(lo, hi, a):
+            r = rho(a, sig, n)
+            out = np.full((N, n), INF if isinstance(phi, Historically) else -INF)
+            for k in range(n):
+                win = range(0 if hi is None else max(k - hi, 0), k - lo + 1)
+                if len(win):
+                    blk = r[:, win.start : win.stop]
+                    out[:, k] = blk.min(axis=1) if isinstance(phi, Historically) else blk.max(axis=1)
+            return out
+        case Until(lo, hi, l, r_) | Release(lo, hi, l, r_):
+            L, R = rho(l, sig, n), rho(r_, sig, n)
+            until = isinstance(phi, Until)
+            out = np.full((N, n), -INF if until else INF)
+            for k in range(n):
+                for kp in range(k + lo, (n - 1 if hi is None else min(k + hi, n - 1)) + 1):
+                    seg = L[:, k : kp + 1]
+                    val = np.minimum(R[:, kp], seg.min(axis=1)) if until else np.maximum(R[:, kp], seg.max(axis=1))
+                    out[:, k] = np.maximum(out[:, k], val) if until else np.minimum(out[:, k], val)
+            return out
+        case Since(lo, hi, l, r_) | Trigger(lo, hi, l, r_):
+            L, R = rho(l, sig, n), rho(r_, sig, n)
+            since = isinstance(phi, Since)
+            out = np.full((N, n), -INF if since else INF)
+            for k in range(n):
+                for kp in range(0 if hi is None else max(k - hi, 0), k - lo + 1):
+                    seg = L[:, kp : k + 1]
+                    val = np.minimum(R[:, kp], seg.min(axis=1)) if since else np.maximum(R[:, kp], seg.max(axis=1))
+                    out[:, k] = np.maximum(out[:, k], val) if since else np.minimum(out[:, k], val)
+            return out
+    raise TypeError(phi)
+
+
+# -- random formulas over every operator ------------------------------------------------
+
+def _interval(draw, future: bool):
+    lo = draw(st.integers(0, 2))
+    hi = draw(st.one_of(st.none(), st.integers(lo, lo + 3)))
+    return lo, hi
+
+
+@st.composite
+def preds(draw, signals=("y0", "y1")):
+    s = draw(st.sampled_from(signals))
+    sign = draw(st.sampled_from([-1.0, 1.0]))
+    terms = ((s, sign),)
+    if draw(st.booleans()):
+        other = draw(st.sampled_from([x for x in signals if x != s]))
+        terms = terms + ((other, draw(st.sampled_from([-0.5, 0.5]))),)
+    const = draw(st.floats(-1.5, 1.5, allow_nan=False).map(lambda x: round(x, 3)))
+    return Pred(terms, const)
+
+
+@st.composite
+def formulas(draw, depth: int = 3):
+    if depth == 0 or draw(st.integers(0, 3)) == 0:
+        return draw(preds())
+    kind = draw(st.sampled_from(["and", "or", "G", "F", "H", "O", "U", "R", "S", "T"]))
+    if kind in ("and", "or"):
+        args = tuple(draw(formulas(depth - 1)) for _ in range(draw(st.integers(2, 3))))
+        return And(args) if kind == "and" else Or(args)
+    lo, hi = _interval(draw, True)
+    if kind in "GFHO":
+        cls = {"G": Always, "F": Eventually, "H": Historically, "O": Once}[kind]
+        return cls(lo, hi, draw(formulas(depth - 1)))
+    cls = {"U": Until, "R": Release, "S": Since, "T": Trigger}[kind]
+    return cls(lo, hi, draw(formulas(depth - 1)), draw(formulas(depth - 1)))

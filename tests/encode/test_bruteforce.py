@@ -1,0 +1,111 @@
+"""(b) On small random plants and specs over every operator, the MILP optimum is the brute-force
+optimum over all schedules, and the MILP's schedule is one the definitions accept."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from stlc.compiler import compile_schedule
+from stlc.encode import GUARD, build_model
+from stlc.logic.formula import CoreSpec, Requirement
+from stlc.monitor import reference
+from stlc.solve import Status, backend
+from stlc_fixtures import random_plant
+from stlc_oracle import all_schedules, batch_cost, batch_signals, formulas, rho
+
+SIZES = [(2, 6), (2, 7), (2, 8), (3, 6)]
+
+
+@st.composite
+def cases(draw):
+    m, T = draw(st.sampled_from(SIZES))
+    seed = draw(st.integers(0, 2**31 - 1))
+    plant = random_plant(np.random.default_rng(seed), m, T)
+    reqs = tuple(Requirement(f"r{i}", draw(formulas())) for i in range(draw(st.integers(1, 2))))
+    margin = draw(st.sampled_from([0.0, 0.0, 0.1, -0.2]))
+    return plant, CoreSpec(reqs, plant.ts), margin
+
+
+def brute(plant, spec):
+    b = all_schedules(len(plant.inputs), plant.steps)
+    sig = batch_signals(plant, b)
+    rob = np.min([rho(r.formula, sig, plant.steps + 1)[:, 0] for r in spec.requirements], axis=0)
+    return b, sig, rob, batch_cost(plant, b)
+
+
+def _check_reference(spec, sig, rob, picks):
+    """The batch oracle agrees with the monitor's reference semantics on sampled schedules."""
+    for i in picks:
+        one = {k: v[i] for k, v in sig.items()}
+        ref = min(reference.robustness(r.formula, one) for r in spec.requirements)
+        assert ref == pytest.approx(rob[i], abs=1e-9) or (math.isinf(ref) and ref == rob[i])
+
+
+@settings(max_examples=40)
+@given(cases())
+def test_optimum_equals_brute_force(case):
+    plant, spec, margin = case
+    b, sig, rob, cost = brute(plant, spec)
+    _check_reference(spec, sig, rob, np.random.default_rng(0).integers(0, len(b), 8))
+    ok0 = rob >= margin  # what the spec asks
+    ok2 = rob >= margin + 2 * GUARD  # what the MILP surely sees (it requires margin + GUARD)
+    res = compile_schedule(spec, plant, margins=margin)
+    if not ok0.any():
+        assert res.status is Status.INFEASIBLE
+        return
+    if ok2.any():
+        assert res.status is Status.OPTIMAL, res.solve.detail
+    if res.status is Status.INFEASIBLE:  # only possible when every feasible schedule is within GUARD
+        assert not ok2.any()
+        return
+    best0, best2 = cost[ok0].min(), (cost[ok2].min() if ok2.any() else math.inf)
+    assert best0 - 1e-9 <= res.schedule.objective <= best2 + 1e-9
+    if best0 == best2:
+        assert res.schedule.objective == pytest.approx(best0)
+    # (a) the returned schedule meets the spec by the definitions, with the reported robustness
+    idx = int(np.flatnonzero((b == res.schedule.matrix([u.name for u in plant.inputs])).all(axis=(1, 2)))[0])
+    assert rob[idx] >= margin
+    assert min(res.schedule.robustness.values()) == pytest.approx(rob[idx], abs=1e-9)
+    assert cost[idx] == pytest.approx(res.schedule.objective)
+
+
+@settings(max_examples=15)
+@given(cases())
+def test_maximize_robustness_equals_brute_force(case):
+    plant, spec, _ = case
+    b, sig, rob, cost = brute(plant, spec)
+    if not np.isfinite(rob).all():
+        return  # +-inf robustness (a constant verdict) has no finite maximiser to compare
+    res = compile_schedule(spec, plant, maximize_robustness=True)
+    assert res.status is Status.OPTIMAL
+    got = min(res.schedule.robustness.values())
+    # r is maximised over predicates tightened by GUARD; CP-SAT-free, so exact up to it
+    assert got <= rob.max() + 1e-9
+    assert got >= rob.max() - 2 * GUARD - 1e-6
+
+
+@settings(max_examples=15)
+@given(cases())
+def test_backends_agree_on_small_cases(case):
+    """(c) HiGHS, SCIP and CP-SAT find the same optimum (or all prove infeasibility)."""
+    plant, spec, margin = case
+    enc = build_model(spec, plant, margins=margin)
+    results = {name: backend(name).solve(enc.model, time_limit_s=30, threads=1, progress=None) for name in ("highs", "scip", "cpsat")}
+    statuses = {r.status for r in results.values()}
+    if Status.INFEASIBLE in statuses:
+        # CP-SAT rounds rows conservatively by <= 1e-7: it may lose schedules within that of the
+        # bound, which the brute force decides
+        b, sig, rob, cost = brute(plant, spec)
+        for name, r in results.items():
+            if r.status is Status.INFEASIBLE:
+                assert not (rob >= margin + 2 * GUARD).any(), name
+        return
+    objs = {name: r.objective for name, r in results.items()}
+    assert all(r.status is Status.OPTIMAL for r in results.values()), {n: r.status for n, r in results.items()}
+    ref = objs["highs"]
+    assert all(o == pytest.approx(ref, abs=1e-6) for o in objs.values()), objs
