@@ -5,13 +5,12 @@ from __future__ import annotations
 import difflib
 import json
 import sys
-from pathlib import Path
 
 import click
 
 from stlc.cli import main
 from stlc.cli.common import guarded, out, set_option, split_sets
-from stlc.dsl import format_spec, read_spec
+from stlc.dsl import format_spec, read_spec, read_spec_text
 from stlc.dsl.check import lint_text
 from stlc.fileio import atomic_write_text
 
@@ -25,7 +24,7 @@ from stlc.fileio import atomic_write_text
 def lint(spec: str, plant: str | None, fmt: str, sets: tuple[str, ...]) -> None:
     """Report errors and warnings in SPEC (exit 1 if there is an error)."""
     params, keys = split_sets(sets)
-    text = Path(spec).read_text(encoding="utf-8")
+    text = read_spec_text(spec)
     ts = horizon = units = None
     if plant is not None:
         from stlc.plant.load import load_plant  # only when asked: lint works without plants

@@ -11,12 +11,27 @@ from stlc.dsl.parse import parse_spec
 from stlc.dsl.printer import format_spec
 from stlc.errors import SpecError
 from stlc.logic import CoreSpec
-from stlc.source import Source
+from stlc.source import Diagnostic, Severity, Source, Span
+
+
+def read_spec_text(path: str | Path) -> str:
+    """A spec file's text; bytes that are not UTF-8 are a SpecError at their line and column."""
+    data = Path(path).read_bytes()
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        # Point at the bad byte: decode what precedes it to find its line and column.
+        before = data[: exc.start].decode("utf-8")
+        line, col = Source(before).position(len(before))
+        shown = Source(data.decode("utf-8", errors="replace"), str(path))
+        msg = f"byte 0x{data[exc.start]:02x} is not UTF-8 text; save the spec as UTF-8"
+        diag = Diagnostic(Severity.ERROR, "E001", msg, Span(line, col, line, col + 1), str(path))
+        raise SpecError([diag], shown) from None
 
 
 def read_spec(path: str | Path) -> tuple[Source, SpecFile]:
     """Read and parse a spec file; SpecError carries the source for caret rendering."""
-    text = Path(path).read_text(encoding="utf-8")
+    text = read_spec_text(path)
     src = Source(text, str(path))
     try:
         return src, parse_spec(text, path=str(path))
@@ -43,4 +58,4 @@ def load_spec(path: str | Path, *, ts: float, params: Mapping[str, str | float] 
 
 
 __all__ = ["LowerOptions", "SpecFile", "format_spec", "load_spec", "lower_collect", "lower_spec",
-           "lower_text", "parse_spec", "read_spec"]
+           "lower_text", "parse_spec", "read_spec", "read_spec_text"]

@@ -80,3 +80,13 @@ def test_fmt_on_bad_spec_leaves_file_alone(tmp_path: Path) -> None:
     assert r.exit_code == 2
     assert spec.read_text() == "always (df >= \n"
     assert list(tmp_path.iterdir()) == [spec]  # no temporary file left behind
+
+
+def test_spec_that_is_not_utf8_is_a_positioned_error(tmp_path: Path) -> None:
+    spec = tmp_path / "latin1.stl"
+    spec.write_bytes("requirement a: always df <= 1\nrequirement b: \u00e9t\u00e9 >= 0\n".encode("latin-1"))
+    for command in ("lint", "fmt"):
+        r = run(command, str(spec))
+        assert r.exit_code == 2, r.output
+        assert f"{spec}:2:16: error: byte 0xe9 is not UTF-8 text" in r.output
+        assert "^" in r.output and "Traceback" not in r.output
