@@ -59,7 +59,14 @@ def read_trace(path: str | Path, *, time_column: str = "t", resample: bool = Fal
 
 
 def _read_csv(path: Path, time_column: str) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
-    text = path.read_text(encoding="utf-8-sig")
+    data = path.read_bytes()
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        utf16 = " (it looks like UTF-16: save it as UTF-8)" if data[:2] in (b"\xff\xfe", b"\xfe\xff") else ""
+        raise TraceError(f"{path}:{line}: error: byte 0x{data[exc.start]:02x} is not UTF-8 text; "
+                         f"expected a text CSV file in UTF-8{utf16}") from None
     if not text.strip():
         raise TraceError(f"{path}: error: the file is empty; expected a header row such as 't,df'")
     header_line, _, body = text.partition("\n")
@@ -91,8 +98,11 @@ def _check_header(path: Path, names: list[str], time_column: str) -> None:
             continue
         raise TraceError(f"{path}:1: error: the first row {','.join(names)!r} looks like data; expected a header row of column names")
     if time_column not in names:
+        # A one-column header holding ';' or tabs is a CSV with another separator.
+        sep = next((s for s in (";", "\t") if len(names) == 1 and s in names[0]), None)
+        hint = f" (fields must be separated by ',', this header uses {sep!r})" if sep else " (use --time-column to name another)"
         raise TraceError(f"{path}:1: error: no time column {time_column!r}{_did_you_mean(time_column, names)}; "
-                         f"the header has {', '.join(names)} (use --time-column to name another)")
+                         f"the header has {', '.join(names)}{hint}")
 
 
 def _col_of(names: list[str], i: int) -> int:
@@ -262,8 +272,9 @@ def _snap(x: float, fits) -> float:  # type: ignore[no-untyped-def]
 
 
 def _did_you_mean(name: str, options: list[str]) -> str:
-    close = difflib.get_close_matches(name, options, n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
+    folded = {o.lower(): o for o in options}  # a case slip ("dF" for "df") is the commonest typo
+    close = difflib.get_close_matches(name.lower(), list(folded), n=1)
+    return f" (did you mean {folded[close[0]]!r}?)" if close else ""
 
 
 def require_signals(trace: Trace, needed: dict[str, str]) -> None:

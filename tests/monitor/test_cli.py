@@ -273,3 +273,31 @@ def test_bad_npz_scalars_and_arrays(spec, tmp_path):
     bad(run(spec, tmp_path / "n.npz"), "array 'df' is inf at sample 1")
     np.savez(tmp_path / "e.npz")
     bad(run(spec, tmp_path / "e.npz"), "holds no arrays")
+
+
+def test_a_csv_that_is_not_utf8_names_its_line(spec, tmp_path):
+    t, df = simulated()
+    path = write_csv(tmp_path / "t.csv", t, df)
+    path.write_bytes(path.read_bytes().replace(b"\n0.04,", b"\n\xb00.04,", 1))
+    r = run(spec, path)
+    assert r.exit_code == 2 and "Traceback" not in r.output
+    assert f"{path}:4: error: byte 0xb0 is not UTF-8 text" in r.output
+    utf16 = tmp_path / "excel.csv"
+    utf16.write_bytes("t,df\n0,1\n".encode("utf-16"))
+    r = run(spec, utf16)
+    assert r.exit_code == 2 and "looks like UTF-16" in r.output
+
+
+def test_a_semicolon_separated_csv_says_so(spec, tmp_path):
+    path = tmp_path / "semi.csv"
+    path.write_text("t;df\n0;1\n0.02;1\n", encoding="utf-8")
+    r = run(spec, path)
+    assert r.exit_code == 2
+    assert "fields must be separated by ',', this header uses ';'" in r.output
+
+
+def test_did_you_mean_ignores_case(spec, tmp_path):
+    t, df = simulated()
+    r = run(spec, write_csv(tmp_path / "t.csv", t, df, header="t,dF,wtg1.on"))
+    assert r.exit_code == 2
+    assert "(did you mean 'dF'?)" in r.output
