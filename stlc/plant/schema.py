@@ -25,7 +25,7 @@ import numpy.typing as npt
 
 from stlc.errors import PlantError
 
-__all__ = ["MISSING", "Table", "describe", "did_you_mean"]
+__all__ = ["MISSING", "Table", "closest", "describe", "did_you_mean"]
 
 
 class _Missing:
@@ -73,12 +73,17 @@ def describe(value: Any) -> str:
     return f"{name} {value!r}"
 
 
+def closest(name: str, candidates: Iterable[str]) -> str | None:
+    """The candidate closest to `name` (ignoring case), or None when none is close."""
+    folded = {c.lower(): c for c in candidates}  # case slips ("dF", "Tau_d") are the commonest typo
+    close = difflib.get_close_matches(name.lower(), list(folded), n=1, cutoff=0.6)
+    return folded[close[0]] if close else None
+
+
 def did_you_mean(name: str, candidates: Iterable[str]) -> str:
     """``"; did you mean 'x'?"`` for the closest candidate, or ``""``."""
-    cands = list(candidates)
-    folded = {c.lower(): c for c in cands}  # case slips ("dF", "Tau_d") are the commonest typo
-    close = difflib.get_close_matches(name.lower(), list(folded), n=1, cutoff=0.6)
-    return f"; did you mean {folded[close[0]]!r}?" if close else ""
+    close = closest(name, candidates)
+    return f"; did you mean {close!r}?" if close else ""
 
 
 def _is_number(value: Any) -> bool:
@@ -133,8 +138,13 @@ class Table:
         if name in self.data:
             return self.data[name]
         if default is MISSING:
-            raise self.error(name, "missing key")
+            raise self.error(name, f"missing key{self._stray_hint(name)}")
         return MISSING
+
+    def _stray_hint(self, name: str) -> str:
+        """A key not yet read that looks like a misspelling of the missing `name`, or ""."""
+        stray = closest(name, [k for k in self.data if k not in self._read])
+        return f" (the table has {stray!r}: a misspelling?)" if stray else ""
 
     def raw(self, name: str, *, default: Any = MISSING) -> Any:
         """The value as parsed, unchecked (for subtrees another module validates later)."""

@@ -44,6 +44,15 @@ def test_missing_and_default() -> None:
     assert t().int("n", default=3) == 3 and t().str("s", default="a") == "a" and t().bool("b", default=False) is False
 
 
+def test_missing_key_points_at_a_misspelling_of_it() -> None:
+    # A misspelt required key was reported as missing, with no word about the typo beside it.
+    assert str(err(lambda: t(tau_dd=1).float("tau_d"))) == (
+        "f.toml: sec.tau_d: error: missing key (the table has 'tau_dd': a misspelling?)")
+    table = t(tau_d=1, H=2)
+    table.float("tau_d")
+    assert str(err(lambda: table.float("tau_g"))) == "f.toml: sec.tau_g: error: missing key"  # tau_d was read
+
+
 def test_int_str_bool() -> None:
     assert t(n=2).int("n") == 2
     assert "expected an integer, got number 2.0" in str(err(lambda: t(n=2.0).int("n")))
