@@ -42,7 +42,8 @@ class LinearParts:
 def _name(t: Table, taken: dict[str, str], what: str) -> str:
     name = t.str("name")
     if not _NAME.match(name):
-        raise t.error("name", f"a {what} name must be an identifier, dots allowed (wtg1.on), got {name!r}")
+        article = "an" if what[0] in "aeiou" else "a"
+        raise t.error("name", f"{article} {what} name must be an identifier, dots allowed (wtg1.on), got {name!r}")
     if name in taken:
         raise t.error("name", f"duplicate name {name!r} (already used by {taken[name]})")
     taken[name] = t.key
@@ -88,7 +89,7 @@ def parse_linear(root: Table) -> LinearParts:
         d = np.atleast_1d(mat.array("disturbance"))
         if d.ndim != 1 or d.shape[0] != W.shape[1]:
             raise mat.error(
-                "disturbance", f"expected {W.shape[1]} value(s), one per column of {a[0]}{e[1:]}, got shape {d.shape}"
+                "disturbance", f"expected {W.shape[1]} value(s), one per column of {e}, got shape {d.shape}"
             )
     else:
         W, d = np.zeros((n, 0)), np.zeros(0)

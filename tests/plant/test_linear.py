@@ -73,10 +73,11 @@ def test_no_inputs_no_disturbance_minimal_plant() -> None:
     "old,new,key,words",
     [
         ("B = [[0.0, 0.2],\n     [1.0, 0.0]]", "B = [[0.0],\n     [1.0]]", "matrices.B", ["shape 2 x 2", "2 x 1"]),
-        ("disturbance = [0.3]", "disturbance = [0.3, 1.0]", "matrices.disturbance", ["1 value"]),
+        ("disturbance = [0.3]", "disturbance = [0.3, 1.0]", "matrices.disturbance", ["1 value(s), one per column of E,"]),
         ("lo = -1.0\nhi = 1.0", "lo = 1.0\nhi = -1.0", "input[1].hi", [">= lo"]),
         ('name = "z"', 'name = "y"', "state[1].name", ["duplicate name 'y'"]),
         ('name = "out"', 'name = "bad name"', "signal[0].name", ["identifier"]),
+        ('name = "a.on"', 'name = "a on"', "input[0].name", ["an input name must be an identifier"]),
         ("C = [[1.0, 0.0]]", "C = [[1.0, 0.0], [0.0, 1.0]]", "matrices.C", ["shape 1 x 2"]),
         ("boolean = true", "boolean = 1", "input[0].boolean", ["expected a boolean"]),
         ("magnitude = 0.5", "magnitud = 0.5", "input[0].magnitud", ["did you mean 'magnitude'"]),
