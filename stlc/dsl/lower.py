@@ -392,12 +392,17 @@ class _Lowerer:
         steps = seconds / ts
         k = round(steps)
         if abs(steps - k) > STEP_TOLERANCE:
-            self.error("E104", f"{format_number(seconds)} s is not a whole number of samples of "
-                       f"{format_number(ts)} s", span,
-                       f"help: the nearest bounds are {format_number(math.floor(steps) * ts)} s and "
-                       f"{format_number(math.ceil(steps) * ts)} s")
+            self.error("E104", f"{_shown(seconds)} s is not a whole number of samples of "
+                       f"{_shown(ts)} s", span,
+                       f"help: the nearest bounds are {_shown(math.floor(steps) * ts)} s and "
+                       f"{_shown(math.ceil(steps) * ts)} s")
             return None
         return k
+
+
+def _shown(seconds: float) -> str:
+    """A time for a message: 12 significant digits hide float noise (3 * 0.3 is 0.9, not 0.8999...)."""
+    return format_number(float(f"{seconds:.12g}"))
 
 
 def _refs(e: ast.Expr) -> list[str]:

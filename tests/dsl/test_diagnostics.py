@@ -64,3 +64,11 @@ def test_without_a_plant_names_are_signals_and_units_convert_to_base() -> None:
 def test_errors_are_all_collected() -> None:
     report = lint_text("always |dff| <= 0.5\neventually[0, 0.03] dPmm >= 0", ts=0.02, signal_units=UNITS)
     assert [d.code for d in report.diagnostics] == ["E101", "E104", "E101"]
+
+
+def test_nearest_bounds_are_shown_without_float_noise() -> None:
+    # 3 * 0.3 is 0.8999999999999999 in floating point; the help used to print exactly that.
+    report = lint_text("eventually[0, 1] df >= 0", ts=0.3, signal_units=UNITS)
+    (d,) = report.diagnostics
+    assert d.code == "E104" and d.message == "1 s is not a whole number of samples of 0.3 s"
+    assert d.notes == ("help: the nearest bounds are 0.9 s and 1.2 s",)
