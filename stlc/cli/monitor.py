@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import os
 import sys
@@ -14,6 +15,7 @@ from rich.table import Table
 
 from stlc.cli import main
 from stlc.cli.common import err, guarded, out, split_sets
+from stlc.errors import SpecError
 from stlc.logic.formula import CoreSpec, signals_of
 from stlc.monitor import MonitorResult, evaluate
 from stlc.monitor.trace import Trace, read_trace, require_signals
@@ -46,7 +48,10 @@ def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_co
         data = read_trace(trace, time_column=time_column, resample=resample)
     if data.resampled:
         err.print(f"{trace}: resampled linearly onto a step of {data.ts:g} s ({data.samples} samples)", soft_wrap=True, markup=False)
-    core = load_spec(spec, ts=data.ts, params=params)
+    try:
+        core = load_spec(spec, ts=data.ts, params=params)
+    except SpecError as exc:
+        raise _step_noted(exc, data) from None
     require_signals(data, _users(core))
     result = _evaluate(core, data)
     if as_json:
@@ -55,6 +60,15 @@ def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_co
         out.print(f"{spec} on {data.path}: {data.samples} samples, ts = {data.ts:g} s", soft_wrap=True, markup=False)
         out.print(_table(result))
     sys.exit(0 if result.satisfied else 1)
+
+
+def _step_noted(exc: SpecError, data: Trace) -> SpecError:
+    """E104 against a trace: say that the step is the trace's (a time column in ms is a common slip)."""
+    note = f"note: the step {data.ts:g} s is the trace's ({data.path}: {data.samples} samples from t = {data.t0:g} s)"
+    if data.ts >= 1:
+        note += "; its time column must be in seconds"
+    diags = [dataclasses.replace(d, notes=d.notes + (note,)) if d.code == "E104" else d for d in exc.diagnostics]
+    return SpecError(diags, exc.source)
 
 
 def _reading(trace: str) -> ContextManager[object]:

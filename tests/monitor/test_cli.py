@@ -301,3 +301,14 @@ def test_did_you_mean_ignores_case(spec, tmp_path):
     r = run(spec, write_csv(tmp_path / "t.csv", t, df, header="t,dF,wtg1.on"))
     assert r.exit_code == 2
     assert "(did you mean 'dF'?)" in r.output
+
+
+def test_a_step_that_does_not_divide_an_interval_says_it_is_the_traces(spec, tmp_path):
+    t, df = simulated(ts=0.3, n=20)
+    r = run(spec, write_csv(tmp_path / "coarse.csv", t, df))
+    assert r.exit_code == 2 and "[E104]" in r.output
+    assert "note: the step 0.3 s is the trace's" in r.output and "seconds" not in r.output
+    t, df = simulated()
+    r = run(spec, write_csv(tmp_path / "ms.csv", t * 1000, df))
+    assert r.exit_code == 2
+    assert "the step 20 s is the trace's" in r.output and "its time column must be in seconds" in r.output
