@@ -218,7 +218,10 @@ class StlEncoder:
         rhs = t.margin - c0 + drop
         emin = float(pr.lo[k]) - c0
         if guards:  # vacuous on the feasible set is enough
-            emin = max(emin, self._feasible_floor(pred, k) - c0 - drop - 1e-9)
+            fv = self._feasible_floor(pred, k)
+            if t.rvar is None and fv - 2 * drop >= t.margin - 1e-12:
+                return  # implied by the unconditional rows on every feasible schedule
+            emin = max(emin, fv - c0 - drop - 1e-9)
         self.used_preds.add(pred)
         if t.rvar is not None:
             index.append(t.rvar)

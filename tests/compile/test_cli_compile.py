@@ -1,0 +1,60 @@
+"""`stlc compile` end to end on the shipped spec and plant files."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from click.testing import CliRunner
+
+from stlc.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+SPEC1 = str(ROOT / "specs" / "paper_no_tls.stl")
+SPEC2 = str(ROOT / "specs" / "paper.stl")
+PLANT = str(ROOT / "plants" / "microgrid.toml")
+
+
+def run(*args):
+    return CliRunner().invoke(main, ["compile", *args])
+
+
+def test_report_and_schedule_file(tmp_path):
+    out = tmp_path / "s.json"
+    r = run(SPEC1, "--plant", PLANT, "-o", str(out))
+    assert r.exit_code == 0, r.stderr
+    for word in ("variables", "optimal", "objective", "effort", "start-ups", "wtg1.on", "wtg2.on", "nadir", "robustness"):
+        assert word in r.stdout
+    data = json.loads(out.read_text())
+    assert data["status"] == "optimal" and data["objective"] == 87.0
+    assert data["plant"]["sha256"] and data["spec"]["sha256"]
+
+
+def test_json_and_margin(tmp_path):
+    r = run(SPEC1, "--plant", PLANT, "--json", "--margin", "0.005")
+    assert r.exit_code == 0, r.stderr
+    data = json.loads(r.stdout)
+    assert min(data["robustness"].values()) >= 0.005
+    assert data["margins"] == {"nadir": 0.005, "wtg1_speed": 0.005, "wtg2_speed": 0.005}
+
+
+def test_emit_milp():
+    r = run(SPEC1, "--plant", PLANT, "--emit", "milp", "--set", "schedule.horizon=0.2")
+    assert r.exit_code == 0, r.stderr
+    assert r.stdout.startswith("model ") and "subject to" in r.stdout and "wtg1.on[0]" in r.stdout
+
+
+def test_infeasible_is_explained_with_spans_and_steps():
+    r = run(SPEC2, "--plant", PLANT, "--set", "eps=-0.2")
+    assert r.exit_code == 1
+    assert "paper.stl:" in r.stderr and "requirement 'recovery' cannot hold" in r.stderr
+    assert "clashes at steps" in r.stderr
+
+
+def test_bad_input_exits_2():
+    r = run(SPEC1, "--plant", PLANT, "--margin", "lots")
+    assert r.exit_code == 2
+    r = run(SPEC1, "--plant", PLANT, "--cost-cap", "5")
+    assert r.exit_code == 2 and "--maximize-robustness" in r.stderr
+    r = run(SPEC1, "--plant", PLANT, "--set", "schedule.horizon=abc")
+    assert r.exit_code == 2 and "Traceback" not in r.stderr
