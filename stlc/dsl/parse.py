@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import difflib
+import re
 from typing import Any
 
 from lark import Token, Transformer, v_args
@@ -9,6 +11,7 @@ from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedInput, Un
 
 from stlc.dsl import ast
 from stlc.dsl.grammar import comment_sinks, describe_terminal, parser
+from stlc.dsl.units import UNITS
 from stlc.errors import SpecError
 from stlc.source import Diagnostic, Severity, Source, Span
 
@@ -217,10 +220,57 @@ def _syntax_error(src: Source, exc: UnexpectedInput) -> SpecError:
     else:  # pragma: no cover - lark raises only the two kinds above for LALR
         span = src.span_at(0)
         message = str(exc).splitlines()[0]
-    notes: tuple[str, ...] = ()
+    notes: list[str] = []
     if span.line > 1 and src.line_text(span.line).lstrip()[:1] in ("-", "+"):
-        notes = ("help: a line break does not end a statement; put ';' before a statement that starts with a sign",)
-    return SpecError([Diagnostic(Severity.ERROR, "E001", message, span, src.path, notes=notes)], src)
+        notes.append("help: a line break does not end a statement; put ';' before a statement that starts with a sign")
+    if isinstance(exc, UnexpectedToken):
+        notes.extend(_token_hints(str(exc.token), set(exc.expected)))
+    token = str(exc.token) if isinstance(exc, UnexpectedToken) and exc.token.type != "$END" else ""
+    notes.extend(_word_hints(src.text[: span.start], token))
+    return SpecError([Diagnostic(Severity.ERROR, "E001", message, span, src.path, notes=tuple(notes))], src)
+
+
+_KEYWORDS = ("always", "eventually", "historically", "once", "until", "since", "not", "and", "or",
+             "param", "requirement", "true", "false")
+_RESERVED = frozenset(_KEYWORDS) | {"abs", "G", "F", "U"}
+_NAME = re.compile(r"[A-Za-z_]\w*")
+_NAME_AT_END = re.compile(r"(?<![\w.])([A-Za-z_]\w*)\s*$")
+_NUMBER_AT_END = re.compile(r"(?<![\w.])\d+\.?\d*(?:[eE][-+]?\d+)?[ \t]*$")
+
+
+def _token_hints(tok: str, expected: set[str]) -> list[str]:
+    if tok == "<->":
+        return ["help: '<->' does not chain; parenthesise one side: (a <-> b) <-> c"]
+    if tok == "||" and "VBAR" in expected:
+        return ["help: '||' reads as 'or'; write an inner absolute value as abs(...): |x - abs(y)|"]
+    return []
+
+
+def _word_hints(before: str, token: str) -> list[str]:
+    """A misspelt keyword or unit reads as a signal name, so the error comes a little later: say so."""
+    if _NAME.fullmatch(token) and token not in _RESERVED and _NUMBER_AT_END.search(before):
+        return _unit_hint(token)  # `500 msec`: the error is at the would-be unit itself
+    m = _NAME_AT_END.search(before)
+    if m is None:
+        return []
+    word = m.group(1)
+    if word in _RESERVED:
+        return []
+    keyword = difflib.get_close_matches(word, _KEYWORDS, n=1, cutoff=0.65) if len(word) >= 3 else []
+    if keyword and keyword[0] != word:
+        return [f"help: '{word}' is read as a signal name; did you mean '{keyword[0]}'?"]
+    if _NUMBER_AT_END.search(before[: m.start()]):
+        return _unit_hint(word)
+    return []
+
+
+def _unit_hint(word: str) -> list[str]:
+    if word in UNITS:
+        return []
+    folded = {u.lower(): u for u in UNITS}  # `hz`, `MS`: a unit in the wrong case
+    close = difflib.get_close_matches(word.lower(), list(folded), n=1, cutoff=0.6)
+    guess = f"; did you mean '{folded[close[0]]}'?" if close else ""
+    return [f"help: '{word}' after a number is not a unit (units: {', '.join(UNITS)}){guess}"]
 
 
 def parse_spec(text: str, *, path: str = "<string>") -> ast.SpecFile:

@@ -15,6 +15,10 @@ CASES = {
     "equals_sign": ("df = 1", ["E001"]),
     "bad_interval_syntax": ("always[0 1] df >= 0", ["E001"]),
     "stray_character": ("df >= 1 $", ["E001"]),
+    "misspelt_keyword": ("alway |df| <= 0.5", ["E001"]),
+    "misspelt_unit": ("always[0, 500 msec] df <= 0.5 hz", ["E001"]),
+    "iff_chain": ("df >= 0 <-> dPm >= 0 <-> x >= 0", ["E001"]),
+    "nested_bars": ("|df - |dPm|| >= 1", ["E001"]),
     "sign_after_newline": ("param a = 1\n-df >= 0", ["W201", "E001"][1:]),
     "unknown_signal": ("always |dff| <= 0.5", ["E101"]),
     "undefined_param": ("always[0, tb] df >= 0", ["E102"]),
@@ -72,3 +76,9 @@ def test_nearest_bounds_are_shown_without_float_noise() -> None:
     (d,) = report.diagnostics
     assert d.code == "E104" and d.message == "1 s is not a whole number of samples of 0.3 s"
     assert d.notes == ("help: the nearest bounds are 0.9 s and 1.2 s",)
+
+
+@pytest.mark.parametrize("text", ["always df <= 1 and", "always[0, 1 always df <= 1", "df <= 0.5 Hz x", "always (df <= 1"])
+def test_no_misspelling_hint_for_keywords_units_or_plain_names(text: str) -> None:
+    (d,) = lint_text(text).diagnostics
+    assert d.code == "E001" and not any("did you mean" in n or "not a unit" in n for n in d.notes), d.notes
