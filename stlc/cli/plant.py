@@ -282,6 +282,10 @@ def _print_reduction(label: str, red: Any, used: str) -> None:
     bc, ref_bc = red.B * red.C, PAPER_REDUCED["B"] * PAPER_REDUCED["C"]
     ct.add_row("B_rd·C_rd", f"{bc:.5f}", f"{ref_bc:.4f}", f"{100 * (bc - ref_bc) / abs(ref_bc):+.2f} %")
     out.print(ct)
+    # Without this a user reads -89 % and +808 % as a failed reduction; it is a change of state scale.
+    out.print(f"B_rd and C_rd depend on the scale of the reduced state (x' = σ x gives σ B_rd, C_rd / σ); "
+              f"A_rd, D_rd and B_rd·C_rd do not. Here σ = {PAPER_REDUCED['B'] / red.B:.4g} maps the SMA model "
+              f"onto the paper's (docs/nonlinear.md).", soft_wrap=False)
     et = RichTable(title="modes of the linearised DFIG and the rotor-speed participation", title_justify="left")
     for c in ("#", "real", "imag", "ω_r share", ""):
         et.add_column(c, justify="right")

@@ -73,3 +73,5 @@ def test_reduce_prints_coefficients_beside_the_papers() -> None:
     assert "-0.27703" in out and "-2.33455" in out  # SMA column (fact sheet Variant R)
     assert "selected λ_r" in out and "0.989" in out  # participation picks the rotor-speed mode
     assert out.count("SMA first-order model") == 2  # one per WTG
+    # B_rd and C_rd differ from the paper's by a state scale; the output says so and gives it.
+    assert "σ = 9.075" in out and "A_rd, D_rd and B_rd·C_rd do not" in out
