@@ -70,6 +70,22 @@ def _matrix(title: str, M: np.ndarray, rows: tuple[str, ...], cols: tuple[str, .
     return t
 
 
+def _print_matrix(title: str, M: np.ndarray, rows: tuple[str, ...], cols: tuple[str, ...]) -> None:
+    """A matrix in blocks of whole columns that fit the console (as numpy prints wide arrays):
+    rich would otherwise squeeze every entry of a 10-WTG A into an ellipsis at 80 columns."""
+    cells = [[_fmt(float(v)) for v in M[:, j]] for j in range(M.shape[1])]
+    widths = [max([len(c)] + [len(v) for v in col]) + 3 for c, col in zip(cols, cells)]
+    room = out.width - max([len(r) for r in rows] + [0])  # rows: label + (width + 3) per column
+    blocks: list[list[int]] = [[]]
+    for j, w in enumerate(widths):
+        if blocks[-1] and sum(widths[k] for k in blocks[-1]) + w > room:
+            blocks.append([])
+        blocks[-1].append(j)
+    for block in blocks:
+        part = title if len(blocks) == 1 else f"{title}, columns {block[0] + 1}-{block[-1] + 1} of {len(cols)}"
+        out.print(_matrix(part, M[:, block], rows, tuple(cols[j] for j in block)))
+
+
 def _eigen_table(title: str, eig: np.ndarray, discrete: bool) -> RichTable:
     t = RichTable(title=title, title_justify="left", show_edge=False, pad_edge=False)
     for c in ("#", "real", "imag", "|λ|" if discrete else "time constant (s)"):
@@ -136,17 +152,17 @@ def _show_rich(p: LinearPlant, extrema: list[Extremum]) -> None:
     inputs = tuple(u.name for u in p.inputs)
     dcols = tuple(f"d{j}" for j in range(len(p.d)))
     if has_continuous_model(p):
-        out.print(_matrix("A (continuous)", p.A, p.states, p.states))
-        out.print(_matrix("B (continuous)", p.B, p.states, inputs))
-        out.print(_matrix("E (continuous)", p.E, p.states, dcols))
+        _print_matrix("A (continuous)", p.A, p.states, p.states)
+        _print_matrix("B (continuous)", p.B, p.states, inputs)
+        _print_matrix("E (continuous)", p.E, p.states, dcols)
         out.print(f"disturbance d = [{dist}] (ẋ = A x + B u + E d)")
         out.print(_eigen_table("Eigenvalues of A", np.linalg.eigvals(p.A), False))
     else:
         out.print(f"(given in discrete time only; disturbance d = [{dist}])")
         out.print("x(k+1) = Ad x(k) + Bd u(k) + Ed d")
-    out.print(_matrix(f"Ad (zero-order hold, ts = {p.ts:g} s)", p.Ad, p.states, p.states))
-    out.print(_matrix("Bd", p.Bd, p.states, inputs))
-    out.print(_matrix("Ed", p.Ed, p.states, dcols))
+    _print_matrix(f"Ad (zero-order hold, ts = {p.ts:g} s)", p.Ad, p.states, p.states)
+    _print_matrix("Bd", p.Bd, p.states, inputs)
+    _print_matrix("Ed", p.Ed, p.states, dcols)
     out.print(_eigen_table("Eigenvalues of Ad", np.linalg.eigvals(p.Ad), True))
 
     rt = RichTable(title="Unsupported response (all inputs off, from the disturbance)", title_justify="left")

@@ -75,3 +75,20 @@ def test_reduce_prints_coefficients_beside_the_papers() -> None:
     assert out.count("SMA first-order model") == 2  # one per WTG
     # B_rd and C_rd differ from the paper's by a state scale; the output says so and gives it.
     assert "σ = 9.075" in out and "A_rd, D_rd and B_rd·C_rd do not" in out
+
+
+def test_wide_matrices_are_printed_in_column_blocks(tmp_path) -> None:
+    # With 10 WTGs rich squeezed every entry of A into an ellipsis at 80 columns.
+    text = MICROGRID.read_text()
+    head, rest = text.split("[[wtg]]", 1)
+    wtg, tail = "[[wtg]]" + rest.split("[contingency]", 1)[0].split("[[wtg]]")[0], "[contingency]" + rest.split("[contingency]", 1)[1]
+    many = "".join(wtg.replace('"wtg1"', f'"wtg{k}"') for k in range(1, 11))
+    f = tmp_path / "ten.toml"
+    f.write_text(head + many + tail)
+    r = run("plant", "show", str(f))
+    assert r.exit_code == 0, r.output
+    lines = r.stdout.splitlines()
+    assert "…" not in r.stdout and max(len(line.rstrip()) for line in lines) <= 80
+    assert "A (continuous), columns 1-7 of 13" in r.stdout and "A (continuous), columns 8-13 of 13" in r.stdout
+    assert "wtg10.dwr │" in r.stdout and "-0.2771" in r.stdout
+    assert "columns" not in run("plant", "show", str(MICROGRID)).stdout  # the 2-WTG plant fits as one table
