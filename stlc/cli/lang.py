@@ -24,6 +24,8 @@ from stlc.fileio import atomic_write_text
 def lint(spec: str, plant: str | None, fmt: str, sets: tuple[str, ...]) -> None:
     """Report errors and warnings in SPEC (exit 1 if there is an error)."""
     params, keys = split_sets(sets)
+    if keys and plant is None:
+        raise click.BadParameter(f"{', '.join(keys)}: a plant key needs --plant", param_hint="--set")
     text = read_spec_text(spec)
     ts = horizon = units = None
     if plant is not None:

@@ -90,3 +90,9 @@ def test_spec_that_is_not_utf8_is_a_positioned_error(tmp_path: Path) -> None:
         assert r.exit_code == 2, r.output
         assert f"{spec}:2:16: error: byte 0xe9 is not UTF-8 text" in r.output
         assert "^" in r.output and "Traceback" not in r.output
+
+
+def test_plant_key_without_a_plant_is_an_error_not_ignored() -> None:
+    r = run("lint", str(ROOT / "specs" / "paper.stl"), "--set", "schedule.horizon=6")
+    assert r.exit_code == 2
+    assert "schedule.horizon: a plant key needs --plant" in r.output
