@@ -18,11 +18,18 @@ from stlc.fileio import atomic_write_text
 @main.command()
 @click.argument("spec", type=click.Path(dir_okay=False))
 @click.option("--plant", type=click.Path(dir_okay=False), help="Check signals, units, ts and horizon against this plant.")
-@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True)
+@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True,
+              help="text: diagnostics with carets; json: {path, errors, warnings, diagnostics} for scripts.")
+@click.option("--json", "as_json", is_flag=True, help="The same as --format json (as in monitor, verify, plant show).")
 @set_option
 @guarded
-def lint(spec: str, plant: str | None, fmt: str, sets: tuple[str, ...]) -> None:
-    """Report errors and warnings in SPEC (exit 1 if there is an error)."""
+def lint(spec: str, plant: str | None, fmt: str, as_json: bool, sets: tuple[str, ...]) -> None:
+    """Report errors and warnings in SPEC.
+
+    Exit 0 when there is no error (warnings allowed), 1 when there is one, 2 on bad input
+    (a missing file, a bad plant).
+    """
+    fmt = "json" if as_json else fmt
     params, keys = split_sets(sets)
     if keys and plant is None:
         raise click.BadParameter(f"{', '.join(keys)}: a plant key needs --plant", param_hint="--set")
@@ -58,7 +65,12 @@ def lint(spec: str, plant: str | None, fmt: str, sets: tuple[str, ...]) -> None:
 @click.option("-w", "--write", is_flag=True, help="Rewrite SPEC in place (atomically).")
 @guarded
 def fmt(spec: str, check: bool, write: bool) -> None:
-    """Print SPEC in canonical form (comments kept)."""
+    """Print SPEC in canonical form (comments kept).
+
+    Exit 0 on success, 1 when --check finds SPEC unformatted, 2 on a spec error.
+    """
+    if check and write:
+        raise click.UsageError("--check and --write exclude each other: --check never writes")
     src, parsed = read_spec(spec)
     formatted = format_spec(parsed)
     if check:

@@ -96,3 +96,13 @@ def test_plant_key_without_a_plant_is_an_error_not_ignored() -> None:
     r = run("lint", str(ROOT / "specs" / "paper.stl"), "--set", "schedule.horizon=6")
     assert r.exit_code == 2
     assert "schedule.horizon: a plant key needs --plant" in r.output
+
+
+def test_lint_json_flag_is_format_json_and_check_write_conflict(tmp_path: Path) -> None:
+    spec = ROOT / "specs" / "paper.stl"
+    assert json.loads(run("lint", str(spec), "--json").output) == json.loads(run("lint", str(spec), "--format", "json").output)
+    f = tmp_path / "s.stl"
+    f.write_text("G df<=1\n")
+    r = run("fmt", "--check", "--write", str(f))
+    assert r.exit_code == 2 and "exclude each other" in r.output
+    assert f.read_text() == "G df<=1\n"
