@@ -67,7 +67,10 @@ def load_plant(path: str | os.PathLike[str], *, overrides: Mapping[str, str] | N
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise PlantError(f"not UTF-8 text (byte {exc.start})", path=name) from None
+        before = data[: exc.start].decode("utf-8")
+        line, col = before.count("\n") + 1, len(before) - (before.rfind("\n") + 1) + 1
+        raise PlantError(f"byte 0x{data[exc.start]:02x} is not UTF-8 text; save the plant file as UTF-8",
+                         path=f"{name}:{line}:{col}") from None
     return loads_plant(text, path=name, overrides=overrides, sha256=hashlib.sha256(data).hexdigest())
 
 
@@ -82,7 +85,7 @@ def loads_plant(
     try:
         tree = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise _syntax_error(exc, path) from None
+        raise _syntax_error(exc, path, text) from None
     overrides = dict(overrides or {})
     tree = apply_overrides(tree, overrides, path=path)
     digest = sha256 if sha256 is not None else hashlib.sha256(text.encode("utf-8")).hexdigest()
@@ -94,12 +97,15 @@ def loads_plant(
         raise
 
 
-def _syntax_error(exc: tomllib.TOMLDecodeError, path: str) -> PlantError:
-    """tomllib's message, located as ``file:line:col`` when tomllib says where."""
+def _syntax_error(exc: tomllib.TOMLDecodeError, path: str, text: str) -> PlantError:
+    """tomllib's message, located as ``file:line:col`` with the line and a caret when tomllib says where."""
     msg = str(exc)
     m = re.search(r"\s*\(at line (\d+), column (\d+)\)$", msg)
     if m:
-        return PlantError(f"invalid TOML: {msg[: m.start()]}", path=f"{path}:{m.group(1)}:{m.group(2)}")
+        line, col = int(m.group(1)), int(m.group(2))
+        lines = text.splitlines()
+        shown = f"\n  {line:>4} | {lines[line - 1]}\n       | {' ' * (col - 1)}^" if line <= len(lines) else ""
+        return PlantError(f"invalid TOML: {msg[: m.start()]}{shown}", path=f"{path}:{line}:{col}")
     return PlantError(f"invalid TOML: {msg}", path=path)
 
 

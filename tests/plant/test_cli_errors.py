@@ -145,3 +145,20 @@ def test_toml_syntax_error_is_located(tmp_path: Path) -> None:
     result, text = _run(["plant", "show", str(f)])
     assert result.exit_code == 2 and "Traceback" not in text
     assert text.startswith(f"{f}:2:8: error: invalid TOML: ")
+
+
+def test_toml_syntax_error_shows_the_line_and_a_caret(tmp_path: Path) -> None:
+    f = tmp_path / "syntax.toml"
+    f.write_text('kind = "linear"\nH = 4.0 4\n', encoding="utf-8")
+    result, text = _run(["plant", "show", str(f)])
+    assert result.exit_code == 2
+    assert f"{f}:2:9: error: invalid TOML: " in text
+    assert "     2 | H = 4.0 4\n       |         ^" in text
+
+
+def test_plant_that_is_not_utf8_names_line_and_column(tmp_path: Path) -> None:
+    f = tmp_path / "latin1.toml"
+    f.write_bytes('kind = "microgrid"\nname = "caf\u00e9"\n'.encode("latin-1"))
+    result, text = _run(["plant", "show", str(f)])
+    assert result.exit_code == 2 and "Traceback" not in text
+    assert f"{f}:2:12: error: byte 0xe9 is not UTF-8 text" in text
