@@ -201,7 +201,7 @@ class _Lowerer:
             return _Lin(const=base, dim=dim)
         if dim != target.dim:
             unit = f"in {target.unit}" if target.unit else "without a unit"
-            self.error("E105", f"unit mismatch: a {dim} is compared with signal '{target.signal}', which is {unit}", span,
+            self.error("E105", f"unit mismatch: a {dim} quantity is compared with signal '{target.signal}', which is {unit}", span,
                        "help: write the number in the signal's unit, or without a unit")
         return _Lin(const=base / target.scale, dim=dim)
 
