@@ -173,7 +173,8 @@ def _show_rich(p: LinearPlant, extrema: list[Extremum]) -> None:
     out.print(rt)
     if "df" in p.signals:
         df = next(e for e in extrema if e.signal == "df")
-        out.print(f"nadir of df: {df.value:.6f} Hz at t = {df.time:.4f} s; settles to {df.settling if df.settling is None else round(df.settling, 6)} Hz")
+        settles = "does not settle (unstable or an integrator)" if df.settling is None else f"settles to {round(df.settling, 6)} Hz"
+        out.print(f"nadir of df: {df.value:.6f} Hz at t = {df.time:.4f} s; {settles}")
 
 
 def _plant_json(p: LinearPlant, extrema: list[Extremum]) -> dict[str, Any]:

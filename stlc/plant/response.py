@@ -51,13 +51,18 @@ def initial_state(plant: LinearPlant) -> Array:
 
 
 def steady_state(plant: LinearPlant) -> Array | None:
-    """x with 0 = A x + E d (continuous) or x = Ad x + Ed d (discrete); None if singular."""
+    """x with 0 = A x + E d (continuous) or x = Ad x + Ed d (discrete); None if singular or unstable.
+
+    An unstable plant has an equilibrium but never settles there, so it has no settling value.
+    """
     n = len(plant.states)
     if has_continuous_model(plant):
         M, rhs = plant.A, -(plant.E @ plant.d)
+        stable = n == 0 or float(np.max(np.linalg.eigvals(plant.A).real)) < 0
     else:
         M, rhs = np.eye(n) - plant.Ad, plant.Ed @ plant.d
-    if n == 0 or not np.linalg.cond(M) < 1e12:  # singular (an integrator): no finite steady state
+        stable = n == 0 or float(np.max(np.abs(np.linalg.eigvals(plant.Ad)))) < 1
+    if n == 0 or not stable or not np.linalg.cond(M) < 1e12:  # singular (an integrator): no finite steady state
         return None
     return np.linalg.solve(M, rhs)
 

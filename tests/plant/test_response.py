@@ -47,3 +47,16 @@ def test_integrator_has_no_settling_value() -> None:
     (x,) = unsupported_extrema(p)
     assert x.settling is None and steady_state(p) is None
     assert x.value == pytest.approx(2.0) and x.time == pytest.approx(1.0)  # x(t) = 2 t
+
+
+def test_unstable_plant_has_no_settling_value() -> None:
+    # x' = x + d has the equilibrium x = -d but runs away from it: no "settling value" to report.
+    from stlc.plant import loads_plant
+
+    p = loads_plant(
+        'kind = "linear"\n[[state]]\nname = "x"\n[matrices]\nA = 1.0\nE = [[1.0]]\ndisturbance = 2.0\n'
+        "[schedule]\nts = 0.1\nhorizon = 1.0\n"
+    )
+    (x,) = unsupported_extrema(p)
+    assert x.settling is None and steady_state(p) is None
+    assert x.value == pytest.approx(2.0 * (np.e - 1.0))  # x(t) = 2 (e^t - 1), largest at t = 1
