@@ -69,8 +69,10 @@ def _read_csv(path: Path, time_column: str) -> tuple[np.ndarray, dict[str, np.nd
                          f"expected a text CSV file in UTF-8{utf16}") from None
     if not text.strip():
         raise TraceError(f"{path}: error: the file is empty; expected a header row such as 't,df'")
+    if "\n" not in text:
+        text = text.replace("\r", "\n")  # classic Mac line ends
     header_line, _, body = text.partition("\n")
-    names = [c.strip() for c in next(csv.reader([header_line]))]
+    names = [c.strip() for c in _fields(path, 1, header_line)]
     _check_header(path, names, time_column)
     data, lines = _fast_rows(body, len(names))
     if data is None:
@@ -84,6 +86,14 @@ def _read_csv(path: Path, time_column: str) -> tuple[np.ndarray, dict[str, np.nd
         raise TraceError(f"{path}:{lines[row]}: error: column {names[col]!r} is {data[row, col]}; expected a finite number")
     t = columns.pop(time_column)
     return t, columns, lines
+
+
+def _fields(path: Path, lineno: int, line: str) -> list[str]:
+    try:
+        return next(csv.reader([line]))
+    except csv.Error as exc:
+        what = "a carriage return (\\r) inside the line" if "new-line" in str(exc) else str(exc)
+        raise TraceError(f"{path}:{lineno}: error: not a CSV row: {what}; expected one row per line") from None
 
 
 def _check_header(path: Path, names: list[str], time_column: str) -> None:
@@ -130,7 +140,7 @@ def _slow_rows(path: Path, body: str, names: list[str]) -> tuple[np.ndarray, np.
     for lineno, line in enumerate(body.splitlines(), 2):
         if not line.strip():
             continue
-        fields = next(csv.reader([line]))
+        fields = _fields(path, lineno, line)
         if len(fields) != len(names):
             raise TraceError(f"{path}:{lineno}: error: {len(fields)} fields, expected {len(names)} ({', '.join(names)})")
         row: list[float] = []

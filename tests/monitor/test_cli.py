@@ -312,3 +312,18 @@ def test_a_step_that_does_not_divide_an_interval_says_it_is_the_traces(spec, tmp
     r = run(spec, write_csv(tmp_path / "ms.csv", t * 1000, df))
     assert r.exit_code == 2
     assert "the step 20 s is the trace's" in r.output and "its time column must be in seconds" in r.output
+
+
+def test_carriage_returns_mac_line_ends_and_a_stray_one(spec, tmp_path):
+    t, df = simulated()
+    good = write_csv(tmp_path / "good.csv", t, df)
+    mac = tmp_path / "mac.csv"
+    mac.write_bytes(good.read_bytes().replace(b"\n", b"\r"))
+    ok = run(spec, good)
+    r = run(spec, mac)
+    assert r.exit_code == ok.exit_code == 0 and r.output.split("\n", 1)[1] == ok.output.split("\n", 1)[1]
+    stray = tmp_path / "stray.csv"
+    stray.write_bytes(good.read_bytes().replace(b"\n", b"\r", 1))  # was a csv.Error traceback
+    r = run(spec, stray)
+    assert r.exit_code == 2 and "Traceback" not in r.output
+    assert f"{stray}:1: error: not a CSV row: a carriage return (\\r) inside the line" in r.output
