@@ -12,6 +12,7 @@ import csv
 import difflib
 import io
 import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -163,7 +164,8 @@ def _read_npz(path: Path, time_column: str) -> Trace | tuple[np.ndarray, dict[st
     try:
         with np.load(path, allow_pickle=False) as npz:
             arrays = {name: np.asarray(npz[name]) for name in npz.files}
-    except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
+    except (ValueError, OSError, zipfile.BadZipFile, EOFError, NotImplementedError, zlib.error) as exc:
+        # NotImplementedError and zlib.error: a damaged zip header or compressed member
         raise TraceError(f"{path}: error: not a readable .npz file ({exc})") from None
     if not arrays:
         raise TraceError(f"{path}: error: the file holds no arrays")
@@ -198,8 +200,8 @@ def _npz_columns(path: Path, arrays: dict[str, np.ndarray]) -> dict[str, np.ndar
     for name, arr in arrays.items():
         if arr.ndim != 1:
             raise TraceError(f"{path}: error: array {name!r} has shape {arr.shape}; expected one dimension")
-        if not np.issubdtype(arr.dtype, np.number) and arr.dtype != bool:
-            raise TraceError(f"{path}: error: array {name!r} has dtype {arr.dtype}; expected numbers")
+        if (not np.issubdtype(arr.dtype, np.number) and arr.dtype != bool) or np.iscomplexobj(arr):
+            raise TraceError(f"{path}: error: array {name!r} has dtype {arr.dtype}; expected real numbers")
         col = np.ascontiguousarray(arr, dtype=np.float64)
         if length is None:
             length = col.shape[0]

@@ -327,3 +327,15 @@ def test_carriage_returns_mac_line_ends_and_a_stray_one(spec, tmp_path):
     r = run(spec, stray)
     assert r.exit_code == 2 and "Traceback" not in r.output
     assert f"{stray}:1: error: not a CSV row: a carriage return (\\r) inside the line" in r.output
+
+
+def test_damaged_npz_and_complex_arrays(spec, tmp_path):
+    t, df = simulated()
+    np.savez(tmp_path / "c.npz", t=t, df=df.astype(complex))
+    bad(run(spec, tmp_path / "c.npz"), "array 'df' has dtype complex128; expected real numbers")
+    np.savez(tmp_path / "ok.npz", t=t, df=df)
+    raw = bytearray((tmp_path / "ok.npz").read_bytes())
+    central = raw.find(b"PK\x01\x02")
+    raw[central + 10:central + 12] = (99).to_bytes(2, "little")  # an unknown compression method
+    (tmp_path / "damaged.npz").write_bytes(bytes(raw))
+    bad(run(spec, tmp_path / "damaged.npz"), "not a readable .npz file")  # was a NotImplementedError traceback
