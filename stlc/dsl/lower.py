@@ -390,6 +390,9 @@ class _Lowerer:
 
     def _steps(self, seconds: float, span: Span, ts: float) -> int | None:
         steps = seconds / ts
+        if not math.isfinite(steps):  # a subnormal ts (from a trace's time stamps) overflows
+            self.error("E104", f"{_shown(seconds)} s is too many samples of {_shown(ts)} s to count", span)
+            return None
         k = round(steps)
         if abs(steps - k) > STEP_TOLERANCE:
             self.error("E104", f"{_shown(seconds)} s is not a whole number of samples of "

@@ -273,7 +273,8 @@ def step_of(t: np.ndarray) -> float:
 
 def _snap(x: float, fits) -> float:  # type: ignore[no-untyped-def]
     """1/round(1/x) if it fits, else the shortest decimal near x that fits, else x."""
-    rate = round(1.0 / x)
+    inverse = 1.0 / x
+    rate = round(inverse) if np.isfinite(inverse) else 0  # a subnormal step has no rate
     if rate >= 1 and fits(1.0 / rate):
         return 1.0 / rate
     for digits in range(1, 16):

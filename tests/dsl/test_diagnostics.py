@@ -82,3 +82,8 @@ def test_nearest_bounds_are_shown_without_float_noise() -> None:
 def test_no_misspelling_hint_for_keywords_units_or_plain_names(text: str) -> None:
     (d,) = lint_text(text).diagnostics
     assert d.code == "E001" and not any("did you mean" in n or "not a unit" in n for n in d.notes), d.notes
+
+
+def test_a_bound_that_overflows_the_sample_count_is_e104() -> None:
+    (d,) = lint_text("eventually[0, 1] df >= 0", ts=5e-324, signal_units=UNITS).diagnostics
+    assert d.code == "E104" and "too many samples" in d.message

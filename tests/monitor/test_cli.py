@@ -339,3 +339,9 @@ def test_damaged_npz_and_complex_arrays(spec, tmp_path):
     raw[central + 10:central + 12] = (99).to_bytes(2, "little")  # an unknown compression method
     (tmp_path / "damaged.npz").write_bytes(bytes(raw))
     bad(run(spec, tmp_path / "damaged.npz"), "not a readable .npz file")  # was a NotImplementedError traceback
+
+
+def test_a_subnormal_time_step_is_an_error_not_an_overflow(spec, tmp_path):
+    path = tmp_path / "tiny.csv"
+    path.write_text("t,df\n0,0\n5e-324,0\n1e-323,0\n")
+    bad(run(spec, path), "too many samples of 5e-324 s", "[E104]")
