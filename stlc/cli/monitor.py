@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import json
+import math
 import os
 import sys
 from typing import Callable, ContextManager
@@ -59,6 +60,12 @@ def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_co
     else:
         out.print(f"{spec} on {data.path}: {data.samples} samples, ts = {data.ts:g} s", soft_wrap=True, markup=False)
         out.print(_table(result))
+        empty = [name for name, r in result.requirements.items() if not math.isfinite(r.robustness)]
+        if empty:
+            # -inf with no violation time reads like a monitor bug; it is an empty window.
+            err.print(f"note: {', '.join(empty)}: ±inf comes from an empty window (one that starts past the trace's last "
+                      f"sample at {data.t0 + (data.samples - 1) * data.ts:g} s): eventually/once give -inf, "
+                      "always/historically +inf; no sample to point at", soft_wrap=True, markup=False)
     sys.exit(0 if result.satisfied else 1)
 
 

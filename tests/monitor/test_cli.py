@@ -345,3 +345,14 @@ def test_a_subnormal_time_step_is_an_error_not_an_overflow(spec, tmp_path):
     path = tmp_path / "tiny.csv"
     path.write_text("t,df\n0,0\n5e-324,0\n1e-323,0\n")
     bad(run(spec, path), "too many samples of 5e-324 s", "[E104]")
+
+
+def test_an_empty_window_is_explained(tmp_path):
+    spec = tmp_path / "late.stl"
+    spec.write_text("requirement late: eventually[7, 8] df >= 0\nrequirement now: always |df| <= 1\n")
+    t, df = simulated()  # 6 s
+    r = run(spec, write_csv(tmp_path / "t.csv", t, df))
+    assert r.exit_code == 1
+    assert "-inf" in r.stdout
+    assert "note: late: ±inf comes from an empty window (one that starts past the trace's last sample at 5.98 s)" in r.stderr
+    assert "now" not in r.stderr
