@@ -16,7 +16,7 @@ from rich.table import Table
 
 from stlc.cli import main
 from stlc.cli.common import err, guarded, out, split_sets
-from stlc.errors import SpecError
+from stlc.errors import SpecError, TraceError
 from stlc.logic.formula import CoreSpec, signals_of
 from stlc.monitor import MonitorResult, evaluate
 from stlc.monitor.trace import Trace, read_trace, require_signals
@@ -34,8 +34,12 @@ PROGRESS_BYTES = 20_000_000
 @click.option("--json", "as_json", is_flag=True, help="Print {requirement: {robustness, satisfied, worst_time, first_violation}}.")
 @click.option("--time-column", default="t", show_default=True, metavar="NAME", help="The trace's time column.")
 @click.option("--resample", is_flag=True, help="Resample a non-uniform trace linearly onto its median step.")
+@click.option("--prefix", default="", metavar="PREFIX",
+              help="Read signal s from column PREFIXs, e.g. 'nonlinear/' for the nonlinear model's columns of a "
+                   "`stlc verify --csv` trace.")
 @guarded
-def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_column: str, resample: bool) -> None:
+def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_column: str, resample: bool,
+            prefix: str) -> None:
     """Check every requirement of SPEC on TRACE (.csv with a header, or .npz).
 
     Exit 0 when all requirements hold, 1 when one fails, 2 on bad input.
@@ -47,6 +51,8 @@ def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_co
         raise click.BadParameter(f"{', '.join(keys)}: monitor takes spec params only (no plant keys)", param_hint="--set")
     with _reading(trace):
         data = read_trace(trace, time_column=time_column, resample=resample)
+    if prefix:
+        data = _unprefixed(data, prefix)
     if data.resampled:
         err.print(f"{trace}: resampled linearly onto a step of {data.ts:g} s ({data.samples} samples)", soft_wrap=True, markup=False)
     try:
@@ -67,6 +73,15 @@ def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_co
                       f"sample at {data.t0 + (data.samples - 1) * data.ts:g} s): eventually/once give -inf, "
                       "always/historically +inf; no sample to point at", soft_wrap=True, markup=False)
     sys.exit(0 if result.satisfied else 1)
+
+
+def _unprefixed(data: Trace, prefix: str) -> Trace:
+    """The columns named PREFIX<signal>, as <signal>; the others are dropped."""
+    signals = {name[len(prefix):]: col for name, col in data.signals.items() if name.startswith(prefix) and name != prefix}
+    if not signals:
+        raise TraceError(f"{data.path}: error: no column starts with {prefix!r} (--prefix); "
+                         f"the trace has {', '.join(sorted(data.signals))}")
+    return dataclasses.replace(data, signals=signals)
 
 
 def _step_noted(exc: SpecError, data: Trace) -> SpecError:

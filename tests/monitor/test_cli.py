@@ -356,3 +356,16 @@ def test_an_empty_window_is_explained(tmp_path):
     assert "-inf" in r.stdout
     assert "note: late: ±inf comes from an empty window (one that starts past the trace's last sample at 5.98 s)" in r.stderr
     assert "now" not in r.stderr
+
+
+def test_prefix_reads_one_models_columns_of_a_verify_trace(spec, tmp_path):
+    t, df = simulated()
+    rows = ["t,df,nonlinear/df"] + [f"{a:.6g},{b:.9g},{0.5 * b:.9g}" for a, b in zip(t, df)]
+    path = tmp_path / "verify.csv"
+    path.write_text("\n".join(rows) + "\n")
+    plain = json.loads(run(spec, path, "--json").stdout)
+    half = json.loads(run(spec, path, "--json", "--prefix", "nonlinear/").stdout)
+    peak = float(np.max(np.abs(df)))
+    assert plain["nadir"]["robustness"] == pytest.approx(0.5 - peak, abs=1e-8)
+    assert half["nadir"]["robustness"] == pytest.approx(0.5 - 0.5 * peak, abs=1e-8)
+    bad(run(spec, path, "--prefix", "afr/"), "no column starts with 'afr/' (--prefix)")
