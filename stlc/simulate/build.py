@@ -136,8 +136,11 @@ def _initialise(dg_t: Table, nl: NonlinearParams, wtgs: tuple[Wtg, ...], *, f_no
     Efd = Eq + (m.Xd - m.Xd_p) * Id
     Te = Ed * Id + Eq * Iq + (m.Xq_p - m.Xd_p) * Id * Iq
     if not ex.E_min <= Efd <= ex.E_max:
-        raise PlantError(f"the initial field voltage {Efd:.4g} pu is outside [E_min, E_max]", path=path,
-                         key=f"{net_key}.load_q")
+        # Efd follows from the DG's P and Q together, so the error names the operating point, not one key.
+        raise PlantError(f"the initial field voltage {Efd:.4g} pu is outside [E_min, E_max] = [{ex.E_min:g}, "
+                         f"{ex.E_max:g}] pu: the DG cannot excite the operating point P = {P_dg * S_d:.4g} MW, "
+                         f"Q = {Q_dg * S_d:.4g} MVAr at {V0:g} pu (dg_p or load_p, load_q, bus_voltage)",
+                         path=path, key=net_key)
     if not m.P_v_min <= Te <= m.P_v_max:
         raise PlantError(f"the initial DG power {Te:.4g} pu is outside the valve limits [{m.P_v_min}, {m.P_v_max}]",
                          path=path, key=f"{net_key}.dg_p")

@@ -53,3 +53,15 @@ def test_bad_nonlinear_tables(edit, key, message):
     assert info.value.key == key
     assert message in str(info.value)
     assert str(info.value).startswith("m.toml: ")
+
+
+def test_an_operating_point_the_exciter_cannot_reach_names_the_operating_point():
+    # Efd follows from P and Q together; the error used to point at load_q alone.
+    from stlc.plant.load import load_plant
+    from stlc.simulate import make_model
+
+    plant = load_plant(PLANT, overrides={"nonlinear.network.dg_p": "100"})
+    with pytest.raises(PlantError) as info:
+        make_model("nonlinear", plant)
+    assert info.value.key == "nonlinear.network"
+    assert "outside [E_min, E_max] = [-3, 3] pu" in str(info.value) and "P = 100 MW" in str(info.value)
