@@ -99,8 +99,13 @@ class _Lowerer:
         self.diags.append(Diagnostic(Severity.WARNING, code, message, span, self.path, notes=tuple(notes)))
 
     def _suggest(self, name: str, candidates: list[str]) -> tuple[str, ...]:
-        close = difflib.get_close_matches(name, candidates, n=1, cutoff=0.6)
-        return (f"help: did you mean '{close[0]}'?",) if close else ()
+        # Case-folded (`Ta` for `ta`), and one edit away for the short names difflib rates
+        # too low (`tb` for `ta` scores 0.5).
+        folded = {c.lower(): c for c in candidates}
+        close = difflib.get_close_matches(name.lower(), list(folded), n=1, cutoff=0.6)
+        if not close:
+            close = [c for c in folded if _one_edit(name.lower(), c)][:1]
+        return (f"help: did you mean '{folded[close[0]]}'?",) if close else ()
 
     # ---- params ------------------------------------------------------------------------
     def run(self) -> tuple[logic.Requirement, ...]:
@@ -401,6 +406,16 @@ class _Lowerer:
                        f"{_shown(math.ceil(steps) * ts)} s")
             return None
         return k
+
+
+def _one_edit(a: str, b: str) -> bool:
+    """Whether b is a with one character replaced, inserted or deleted."""
+    if abs(len(a) - len(b)) > 1 or a == b:
+        return False
+    if len(a) == len(b):
+        return sum(x != y for x, y in zip(a, b)) == 1
+    short, long = (a, b) if len(a) < len(b) else (b, a)
+    return any(long[:i] + long[i + 1:] == short for i in range(len(long)))
 
 
 def _shown(seconds: float) -> str:

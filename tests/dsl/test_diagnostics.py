@@ -87,3 +87,12 @@ def test_no_misspelling_hint_for_keywords_units_or_plain_names(text: str) -> Non
 def test_a_bound_that_overflows_the_sample_count_is_e104() -> None:
     (d,) = lint_text("eventually[0, 1] df >= 0", ts=5e-324, signal_units=UNITS).diagnostics
     assert d.code == "E104" and "too many samples" in d.message
+
+
+def test_did_you_mean_for_short_and_miscased_names() -> None:
+    # difflib alone rates `tb` against `ta` at 0.5 and is case-sensitive: both went unsuggested.
+    report = lint_text("param ta = 1\nrequirement r: always[0, tb] df >= Ta", ts=0.02, signal_units=UNITS)
+    helps = {d.code: d.notes for d in report.diagnostics if d.code in ("E101", "E102")}
+    assert "help: did you mean 'ta'?" in helps["E102"] and "help: did you mean 'ta'?" in helps["E101"]
+    (d,) = lint_text("param eps = 0\ndf >= eps", params={"Eps": "1"}).diagnostics
+    assert d.code == "E102" and d.notes == ("help: did you mean 'eps'?",)
