@@ -78,6 +78,7 @@ def build_model(
     feasibility: bool = False,
     affine: PlantAffine | None = None,
     states: bool = False,
+    aggregate: bool = True,
 ) -> Encoding:
     """Encode `spec` on `plant`. `only`/`steps` restrict requirements and their top-level steps
     (the infeasibility explainer); `feasibility` drops the objective."""
@@ -123,6 +124,17 @@ def build_model(
         r.name: Target(marg[r.name] + GUARD, rvar, *enc.r_bounds) if rvar is not None else Target(marg[r.name] + GUARD)
         for r in reqs
     }
+    agg: list[tuple[int, ...]] = []
+    if symmetry and aggregate and not states:
+        live = _live_preds(reqs, bounds, targets)
+        agg = [g for g in aggregate_groups(affine, live) if any(affine.rows(p).h[:, g].any() for p in live)]
+        for gi, g in enumerate(agg):
+            nvars = [model.add_var(f"n{gi}[{j}]", VarKind.INTEGER, 0.0, float(len(g))) for j in range(T)]
+            for j, nv in enumerate(nvars):
+                model.add_row("aggregate", [nv] + [b_vars[i * T + j] for i in g], [1.0] + [-1.0] * len(g), 0.0, 0.0,
+                              origin=Origin("aggregate", None, j))
+            for i in g:
+                encoder.agg[i] = (g, nvars)
     for r in reqs:
         if steps is None or r.name not in steps:
             encoder.learn_unconditional(r.formula, targets[r.name])
@@ -130,7 +142,7 @@ def build_model(
         encoder.require(r.name, r.formula, targets[r.name], r.span, None if steps is None else steps.get(r.name))
 
     if symmetry:
-        _break_symmetry(enc, spec, encoder, marg, exact_swaps=only is None and steps is None)
+        _break_symmetry(enc, spec, encoder, marg, exact_swaps=only is None and steps is None, layered=agg if aggregate and not states else None)
 
     cost_idx: list[int] = []
     cost_coef: list[float] = []
@@ -192,10 +204,24 @@ def _add_states(model: Model, affine: PlantAffine, b_vars: list[int]) -> list[li
     return xs
 
 
-def _break_symmetry(enc: Encoding, spec: CoreSpec, encoder: StlEncoder, marg: dict[str, float], *, exact_swaps: bool) -> None:
+def _live_preds(reqs, bounds: RobustnessBounds, targets: dict[str, Target]) -> set[Pred]:
+    """Predicates that may produce a row: not decided (true or false) at every step."""
+    live: set[Pred] = set()
+    for r in reqs:
+        t = targets[r.name]
+        for f in subformulas(r.formula):
+            if isinstance(f, Pred):
+                L, U = bounds.seq(f)
+                if ((L < t.hi) & (U >= t.lo)).any():
+                    live.add(f)
+    return live
+
+
+def _break_symmetry(enc: Encoding, spec: CoreSpec, encoder: StlEncoder, marg: dict[str, float], *, exact_swaps: bool,
+                    layered: list[tuple[int, ...]] | None = None) -> None:
     """Pointwise order for aggregate-only groups, else an effort order for exact swaps."""
     model, T, names = enc.model, enc.T, [u.name for u in enc.affine.plant.inputs]
-    agg = aggregate_groups(enc.affine, encoder.used_preds)
+    agg = aggregate_groups(enc.affine, encoder.used_preds) if layered is None else layered
     for g in agg:
         for a, c in zip(g, g[1:]):
             for j in range(T):

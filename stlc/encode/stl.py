@@ -88,6 +88,8 @@ class StlEncoder:
         self.T = affine.T
         self.b_vars = b_vars
         self.x_vars: list[list[int]] | None = None  # x(k) variables for k = 1..T, if any
+        # aggregated groups: input -> (members, N(j) variables); rows then see n(j) = sum b_i(j)
+        self.agg: dict[int, tuple[tuple[int, ...], list[int]]] = {}
         self._mono: dict[Formula, Mono] = {}
         self._lit: dict[tuple[Target, Formula, int], LitOrConst] = {}
         self._done: set[tuple] = set()  # (target, guards, phi, k) already implied
@@ -204,6 +206,30 @@ class StlEncoder:
                 coefs.append(float(c))
         return index, coefs, c0
 
+    def _aggregate(self, idx, coef) -> tuple[list[int], list[float], float]:
+        """Replace the b_i(j) of an aggregated group by n(j) with the members' mean coefficient;
+        the members' coefficients agree to 1e-12 (checked), their spread is returned so the
+        row can be tightened by it."""
+        T = self.T
+        index: list[int] = []
+        coefs: list[float] = []
+        pooled: dict[int, list[float]] = {}
+        for flat, c in zip(idx, coef):
+            i, j = divmod(int(flat), T)
+            hit = self.agg.get(i)
+            if hit is None:
+                index.append(self.b_vars[flat])
+                coefs.append(float(c))
+            else:
+                pooled.setdefault(hit[1][j], []).append(float(c))
+        dev = 0.0
+        for var, cs in pooled.items():
+            mean = sum(cs) / len(cs)
+            dev += sum(abs(c - mean) for c in cs)
+            index.append(var)
+            coefs.append(mean)
+        return index, coefs, dev
+
     def pred_row(self, guards: tuple[Lit, ...], pred: Pred, k: int) -> None:
         t = self.target
         pr = self.affine.rows(pred)
@@ -213,8 +239,12 @@ class StlEncoder:
         else:
             idx, coef, c0 = self.affine.row(pred, k)
             drop = float(pr.dropped[k])
-            index = [self.b_vars[i] for i in idx]
-            coefs = list(coef)
+            if self.agg:
+                index, coefs, dev = self._aggregate(idx, coef)
+                drop += dev
+            else:
+                index = [self.b_vars[i] for i in idx]
+                coefs = list(coef)
         rhs = t.margin - c0 + drop
         emin = float(pr.lo[k]) - c0
         if guards:  # vacuous on the feasible set is enough

@@ -79,8 +79,10 @@ def paper_spec(n_wtg: int = 2, *, tls: bool = True, eps: float = 0.0, ts: float 
     return CoreSpec(tuple(reqs), ts, path="<paper>")
 
 
-def random_plant(rng: np.random.Generator, m: int, T: int, n: int = 2) -> LinearPlant:
-    """A small stable plant with m Boolean inputs and signals y0..y{n-1} (y0 has feed-through)."""
+def random_plant(rng: np.random.Generator, m: int, T: int, n: int = 2, *, twins: bool = False) -> LinearPlant:
+    """A small stable plant with m Boolean inputs and signals y0..y{n-1} (y0 has feed-through).
+
+    With `twins`, the last two inputs are exact copies (an identical group, like two WTGs)."""
     A = rng.normal(size=(n, n)) * 0.6
     rad = max(abs(np.linalg.eigvals(A)))
     Ad = A / max(1.0, rad * 1.1)
@@ -92,10 +94,16 @@ def random_plant(rng: np.random.Generator, m: int, T: int, n: int = 2) -> Linear
         c[j] = 1.0
         dd = rng.normal(size=m) * 0.5 if j == 0 else np.zeros(m)
         signals[f"y{j}"] = Signal(f"y{j}", "", c, dd)
-    inputs = tuple(Input(f"u{i}", True, float(rng.choice([-1.0, 1.0]) * rng.uniform(0.5, 1.5)), owner=f"u{i}") for i in range(m))
+    mags = [float(rng.choice([-1.0, 1.0]) * rng.uniform(0.5, 1.5)) for _ in range(m)]
+    if twins:
+        Bd[:, m - 1] = Bd[:, m - 2]
+        mags[m - 1] = mags[m - 2]
+        for sig in signals.values():
+            sig.d[m - 1] = sig.d[m - 2]
+    inputs = tuple(Input(f"u{i}", True, mags[i], owner=f"u{i}") for i in range(m))
     return LinearPlant(
         name="rand", states=tuple(f"x{j}" for j in range(n)), state_units=("",) * n, inputs=inputs,
         A=Ad, B=Bd, E=Ed, d=np.array([1.0]), Ad=Ad, Bd=Bd, Ed=Ed, x0=rng.normal(size=n) * 0.3,
         ts=1.0, steps=T, signals=signals, effort_weight=1.0, startup_weight=float(rng.choice([0.0, 0.5, 2.0])),
-        path="<rand>",
+        identical_groups=((m - 2, m - 1),) if twins else (), path="<rand>",
     )

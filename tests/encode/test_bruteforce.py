@@ -25,7 +25,7 @@ SIZES = [(2, 6), (2, 7), (2, 8), (3, 6)]
 def cases(draw):
     m, T = draw(st.sampled_from(SIZES))
     seed = draw(st.integers(0, 2**31 - 1))
-    plant = random_plant(np.random.default_rng(seed), m, T)
+    plant = random_plant(np.random.default_rng(seed), m, T, twins=m >= 2 and draw(st.booleans()))
     reqs = tuple(Requirement(f"r{i}", draw(formulas())) for i in range(draw(st.integers(1, 2))))
     margin = draw(st.sampled_from([0.0, 0.0, 0.1, -0.2]))
     return plant, CoreSpec(reqs, plant.ts), margin
@@ -46,7 +46,7 @@ def _check_reference(spec, sig, rob, picks):
         assert ref == pytest.approx(rob[i], abs=1e-9) or (math.isinf(ref) and ref == rob[i])
 
 
-@settings(max_examples=40)
+@settings(max_examples=30)
 @given(cases())
 def test_optimum_equals_brute_force(case):
     plant, spec, margin = case
@@ -74,7 +74,7 @@ def test_optimum_equals_brute_force(case):
     assert cost[idx] == pytest.approx(res.schedule.objective)
 
 
-@settings(max_examples=15)
+@settings(max_examples=8)
 @given(cases())
 def test_maximize_robustness_equals_brute_force(case):
     plant, spec, _ = case

@@ -1,0 +1,150 @@
+"""Benchmark: build and solve time of `stlc compile` on the paper's cases, per backend, and scaling.
+
+    python bench/compile.py                                   # tables on stdout
+    python bench/compile.py --write docs/performance.md       # also (re)write the "## Compiler" section
+    python bench/compile.py --limit 30 --repeat 1 --skip-scaling   # quicker
+
+Paper cases on plants/microgrid.toml: case 1 specs/paper_no_tls.stl, case 2 specs/paper.stl,
+case 3 specs/paper.stl --set eps=-0.015. For each backend (highs, scip, cpsat): the median over
+--repeat runs of the model build and of the solve (a run that hits --limit is not repeated),
+the status, objective and final gap. Encoding variants (HiGHS): no symmetry rows, state
+variables instead of substituted dynamics. Scaling (default backend, paper.stl with one
+speed requirement per WTG): 2, 5, 10, 20 identical WTGs sharing the paper's 2.22 MVA of wind
+(each of 2.22/n MVA, as bench/verify.py does) at 4 s, and 2 WTGs at 2, 4, 8 s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import platform
+import re
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from stlc.dsl import load_spec, lower_text
+from stlc.encode import build_model
+from stlc.fileio import atomic_write_text
+from stlc.plant.load import load_plant
+from stlc.solve import Status, backend
+
+ROOT = Path(__file__).resolve().parents[1]
+PLANT = ROOT / "plants" / "microgrid.toml"
+CASES = [("case 1", "paper_no_tls.stl", {}), ("case 2", "paper.stl", {}), ("case 3", "paper.stl", {"eps": "-0.015"})]
+HEADING = "## Compiler"
+
+WTG = """[[wtg]]
+name = "wtg{i}"
+base = {base}
+support = -0.05
+
+[wtg.reduced]
+A = -0.2771
+B = 2.5741
+C = 0.2550
+D = -2.3343
+
+"""
+
+
+def plant_with(n: int, horizon: float):
+    """plants/microgrid.toml with n identical WTGs sharing the paper's 2.22 MVA of wind (as in
+    bench/verify.py), the AFR keys only, and the given horizon."""
+    text = PLANT.read_text()
+    head = text[: text.index("[[wtg]]")]
+    tail = text[text.index("[contingency]") : text.index("# Optional: align")]
+    with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as fh:
+        fh.write(head + "".join(WTG.format(i=i + 1, base=f"{2.22 / n:.6g}") for i in range(n)) + tail)
+        path = fh.name
+    try:
+        return load_plant(path, overrides={"schedule.horizon": str(horizon)})
+    finally:
+        os.unlink(path)
+
+
+def spec_for(n: int, ts: float):
+    lines = ["param fc = 0.45 Hz", "requirement nadir: always |df| <= 0.5 Hz"]
+    lines += [f"requirement wtg{i + 1}_speed: always |wtg{i + 1}.dwr| <= 2" for i in range(n)]
+    lines.append("requirement recovery: always (|df| >= fc -> eventually[0, 1 s] always |df| <= fc)")
+    return lower_text("\n".join(lines) + "\n", ts=ts, path=f"<paper.stl, {n} WTGs>")
+
+
+def run(spec, plant, solver: str, limit: float, repeat: int, **kw) -> dict:
+    builds, solves = [], []
+    res = enc = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        enc = build_model(spec, plant, **kw)
+        builds.append(time.perf_counter() - t0)
+        res = backend(solver).solve(enc.model, time_limit_s=limit, threads=2, progress=None)
+        solves.append(res.time_s)
+        if res.status is not Status.OPTIMAL:
+            break
+    st = enc.model.stats()  # type: ignore[union-attr]
+    return {
+        "build": statistics.median(builds), "solve": statistics.median(solves), "runs": len(solves),
+        "status": res.status.value, "objective": res.objective, "gap": res.gap,  # type: ignore[union-attr]
+        "vars": st.variables, "bins": st.binaries, "rows": st.constraints, "nnz": st.nonzeros,
+    }
+
+
+def fmt_row(label: str, r: dict) -> str:
+    obj = "-" if r["objective"] is None else f"{r['objective']:g}"
+    gap = "-" if r["gap"] is None else f"{100 * r['gap']:.1f}%"
+    return (f"| {label} | {r['vars']} / {r['bins']} / {r['rows']} | {r['build']:.2f} | {r['solve']:.2f} | {r['runs']} | "
+            f"{r['status']} | {obj} | {gap} |")
+
+
+HEADER = ("| run | variables / binaries / rows | build [s] | solve [s] | runs | status | objective | gap |\n"
+          "|---|---|---|---|---|---|---|---|")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--limit", type=float, default=60.0, help="time limit per solve [s]")
+    ap.add_argument("--solvers", default="highs,scip,cpsat")
+    ap.add_argument("--skip-scaling", action="store_true")
+    ap.add_argument("--write", type=Path, help=f"replace the '{HEADING}' section of this file")
+    args = ap.parse_args()
+    plant = load_plant(PLANT)
+    out = [HEADING, ""]
+    started = datetime.datetime.now(datetime.timezone.utc)
+    out.append(f"Command: `python bench/compile.py --repeat {args.repeat} --limit {args.limit:g}`. "
+               f"Measured {started:%Y-%m-%d %H:%M} UTC on {platform.machine()}, {os.cpu_count()} cores "
+               f"(shared with other jobs), Python {platform.python_version()}. Medians over up to {args.repeat} runs; "
+               f"a run that ends without a proof is not repeated. Load average at start: "
+               f"{os.getloadavg()[0]:.1f}.")
+    out += ["", "### The paper's cases, per backend", "", HEADER]
+    for label, fname, params in CASES:
+        spec = load_spec(ROOT / "specs" / fname, ts=plant.ts, params=params)
+        for solver in args.solvers.split(","):
+            print(f"{label} {solver} ...", file=sys.stderr, flush=True)
+            out.append(fmt_row(f"{label}, {solver}", run(spec, plant, solver, args.limit, args.repeat)))
+    out += ["", "### Encoding variants (HiGHS)", "", HEADER]
+    for label, fname, params in CASES[:2]:
+        spec = load_spec(ROOT / "specs" / fname, ts=plant.ts, params=params)
+        for vlabel, kw in [("default", {}), ("no symmetry rows", {"symmetry": False}), ("state variables", {"states": True})]:
+            print(f"{label} {vlabel} ...", file=sys.stderr, flush=True)
+            out.append(fmt_row(f"{label}, {vlabel}", run(spec, plant, "highs", args.limit, args.repeat, **kw)))
+    if not args.skip_scaling:
+        out += ["", "### Scaling (HiGHS, paper.stl with eps = 0)", "", HEADER]
+        for n, h in [(2, 4.0), (5, 4.0), (10, 4.0), (20, 4.0), (2, 2.0), (2, 8.0)]:
+            print(f"{n} WTGs x {h:g} s ...", file=sys.stderr, flush=True)
+            p = plant_with(n, h)
+            out.append(fmt_row(f"{n} WTGs x {h:g} s", run(spec_for(n, p.ts), p, "highs", args.limit, args.repeat)))
+    text = "\n".join(out) + "\n"
+    print(text)
+    if args.write:
+        doc = args.write.read_text() if args.write.exists() else "# Performance\n"
+        pattern = re.compile(rf"^{re.escape(HEADING)}\n.*?(?=^## |\Z)", re.S | re.M)
+        doc = pattern.sub(lambda _m: text + "\n", doc, count=1) if pattern.search(doc) else doc.rstrip("\n") + "\n\n" + text
+        atomic_write_text(args.write, doc.rstrip("\n") + "\n")
+
+
+if __name__ == "__main__":
+    main()
