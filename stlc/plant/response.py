@@ -32,6 +32,27 @@ class Extremum:
     settling: float | None  # None when the plant has no finite steady state
 
 
+MAX_GRID = 200_000  # points of the fine grid the extremum search starts from
+
+
+def _fine_grid(A: Array, w: Array, x0: Array, h: float, t_end: float) -> tuple[Array, Array]:
+    """Times and states on a grid of step about h over [0, t_end], at most 2 MAX_GRID points.
+
+    Past MAX_GRID steps of h (long horizons) the rest of the horizon gets a coarser grid of
+    MAX_GRID steps: the fast part of a response (the nadir) stays on the fine grid.
+    """
+    steps = max(1, math.ceil(t_end / h - 1e-9))
+    if steps <= MAX_GRID:
+        h = t_end / steps
+        return h * np.arange(steps + 1), affine_grid(A, w, x0, h, steps)
+    head = affine_grid(A, w, x0, h, MAX_GRID)
+    t1 = MAX_GRID * h
+    h2 = (t_end - t1) / MAX_GRID
+    tail = affine_grid(A, w, head[-1], h2, MAX_GRID)
+    times = np.concatenate([h * np.arange(MAX_GRID + 1), t1 + h2 * np.arange(1, MAX_GRID + 1)])
+    return times, np.vstack([head, tail[1:]])
+
+
 def has_continuous_model(plant: LinearPlant) -> bool:
     return plant.A.size > 0
 
@@ -76,28 +97,27 @@ def unsupported_extrema(plant: LinearPlant, *, t_end: float | None = None, x0: A
     out: list[Extremum] = []
     if has_continuous_model(plant):
         w = plant.E @ plant.d
-        steps = max(1, math.ceil(t_end / (plant.ts / 20) - 1e-9))
-        h = t_end / steps
-        xs = affine_grid(plant.A, w, x0, h, steps)
+        times, xs = _fine_grid(plant.A, w, x0, plant.ts / 20, t_end)
     else:
         w = plant.Ed @ plant.d
-        steps, h = plant.steps, plant.ts
-        xs = np.empty((steps + 1, n))
+        times = plant.ts * np.arange(plant.steps + 1)
+        xs = np.empty((plant.steps + 1, n))
         xs[0] = x0
-        for k in range(steps):
+        for k in range(plant.steps):
             xs[k + 1] = plant.Ad @ xs[k] + w
+    last = times.shape[0] - 1
     for name, sig in plant.signals.items():
         y = xs @ sig.c + sig.offset
         k = int(np.argmax(np.abs(y)))
-        t, v = k * h, float(y[k])
-        if has_continuous_model(plant) and 0 < k < steps:
+        t, v = float(times[k]), float(y[k])
+        if has_continuous_model(plant) and 0 < k < last:
             sign = 1.0 if v >= 0 else -1.0
 
             def neg_mag(tt: float, c: Array = sig.c, s: float = sign, off: float = sig.offset) -> float:
                 return -s * (float(c @ affine_state(plant.A, w, x0, tt)) + off)
 
             res = scipy.optimize.minimize_scalar(
-                neg_mag, bounds=((k - 1) * h, (k + 1) * h), method="bounded", options={"xatol": 1e-10}
+                neg_mag, bounds=(float(times[k - 1]), float(times[k + 1])), method="bounded", options={"xatol": 1e-10}
             )
             if -res.fun >= abs(v):
                 t, v = float(res.x), float(-res.fun * sign)

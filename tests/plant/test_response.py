@@ -60,3 +60,11 @@ def test_unstable_plant_has_no_settling_value() -> None:
     (x,) = unsupported_extrema(p)
     assert x.settling is None and steady_state(p) is None
     assert x.value == pytest.approx(2.0 * (np.e - 1.0))  # x(t) = 2 (e^t - 1), largest at t = 1
+
+
+def test_a_long_horizon_keeps_the_nadir_on_the_fine_grid() -> None:
+    # 400 000 s at ts/20 = 1 ms would be 4e8 grid points (149 GiB); a uniform coarse grid
+    # instead missed the nadir at 1.03 s and reported the settling value as the extreme.
+    p = load_plant(MICROGRID, overrides={"schedule.horizon": "400000"})
+    df = next(e for e in unsupported_extrema(p) if e.signal == "df")
+    assert df.value == pytest.approx(-0.660661, abs=1e-6) and df.time == pytest.approx(1.0304, abs=1e-3)
