@@ -113,8 +113,8 @@ def parse_microgrid(root: Table) -> MicrogridParams:
     """The AFR parameters of a microgrid file (root keys other than the shared ones)."""
     f_nominal = root.float("f_nominal", positive=True)
     dg = parse_dg(root.table("dg"))  # type: ignore[arg-type]
-    wtg_tables = root.tables("wtg")
-    if not wtg_tables:
+    wtg_tables = root.tables("wtg", optional=True)
+    if not wtg_tables:  # absent or `wtg = []`: one message either way
         raise root.error("wtg", "a microgrid needs at least one [[wtg]]")
     wtgs: list[ReducedWtg] = []
     derived: list[bool] = []

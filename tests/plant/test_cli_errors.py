@@ -64,6 +64,8 @@ CASES = [
     ("bad-kind", lambda t: _replace_first(t, 'kind = "microgrid"', 'kind = "microgird"'),
      "kind", ["expected one of", "did you mean 'microgrid'"]),
     ("wtg-not-array", lambda t: _single_wtg(t), "wtg", ["expected an array of tables", "write [[wtg]]"]),
+    ("no-wtg", lambda t: t[: t.index("[[wtg]]")] + t[t.index("[contingency]"):], "wtg",
+     ["a microgrid needs at least one [[wtg]]"]),  # was a bare "missing key"
     ("wtg-without-model", lambda t: _replace_last(t, "\n[wtg.reduced]\n", "\n[wtg.reducd]\n"),
      "wtg[1]", ["needs [wtg.reduced]", "did you mean 'reduced'"]),
     ("duplicate-wtg-name", lambda t: _replace_first(t, 'name = "wtg2"', 'name = "wtg1"'),
