@@ -225,6 +225,8 @@ def _syntax_error(src: Source, exc: UnexpectedInput) -> SpecError:
         notes.append("help: a line break does not end a statement; put ';' before a statement that starts with a sign")
     if isinstance(exc, UnexpectedToken):
         notes.extend(_token_hints(str(exc.token), set(exc.expected)))
+        if "COLON" in exc.expected and re.search(r"\brequirement\s+[A-Za-z_][\w.]*\s+$", src.text[: span.start]):
+            notes.append("help: a requirement name is one word (letters, digits, _, .), then ':'")
     token = str(exc.token) if isinstance(exc, UnexpectedToken) and exc.token.type != "$END" else ""
     notes.extend(_word_hints(src.text[: span.start], token))
     return SpecError([Diagnostic(Severity.ERROR, "E001", message, span, src.path, notes=tuple(notes))], src)
@@ -254,14 +256,26 @@ def _word_hints(before: str, token: str) -> list[str]:
     if m is None:
         return []
     word = m.group(1)
-    if word in _RESERVED:
-        return []
-    keyword = difflib.get_close_matches(word, _KEYWORDS, n=1, cutoff=0.65) if len(word) >= 3 else []
-    if keyword and keyword[0] != word:
+    if word in _RESERVED or re.search(r"\b(requirement|param)\s+$", before[: m.start()]):
+        return []  # a keyword, or the name a requirement or param is being given
+    keyword = [k for k in _KEYWORDS if len(word) >= 3 and _typo_of(word, k)]
+    if keyword:
         return [f"help: '{word}' is read as a signal name; did you mean '{keyword[0]}'?"]
     if _NUMBER_AT_END.search(before[: m.start()]):
         return _unit_hint(word)
     return []
+
+
+def _typo_of(word: str, keyword: str) -> bool:
+    """One slip away: a letter dropped, added, changed or two neighbours swapped (`adn`, `alway`)."""
+    if word == keyword or abs(len(word) - len(keyword)) > 1:
+        return False
+    if len(word) == len(keyword):
+        diff = [i for i, (a, b) in enumerate(zip(word, keyword)) if a != b]
+        return len(diff) == 1 or (len(diff) == 2 and diff[1] == diff[0] + 1
+                                  and word[diff[0]] == keyword[diff[1]] and word[diff[1]] == keyword[diff[0]])
+    short, long = sorted((word, keyword), key=len)
+    return any(long[:i] + long[i + 1:] == short for i in range(len(long)))
 
 
 def _unit_hint(word: str) -> list[str]:

@@ -78,7 +78,8 @@ def test_nearest_bounds_are_shown_without_float_noise() -> None:
     assert d.notes == ("help: the nearest bounds are 0.9 s and 1.2 s",)
 
 
-@pytest.mark.parametrize("text", ["always df <= 1 and", "always[0, 1 always df <= 1", "df <= 0.5 Hz x", "always (df <= 1"])
+@pytest.mark.parametrize("text", ["always df <= 1 and", "always[0, 1 always df <= 1", "df <= 0.5 Hz x", "always (df <= 1",
+                                  "requirement line 3: df >= 0"])  # 'line' is a name, not a 'since' typo
 def test_no_misspelling_hint_for_keywords_units_or_plain_names(text: str) -> None:
     (d,) = lint_text(text).diagnostics
     assert d.code == "E001" and not any("did you mean" in n or "not a unit" in n for n in d.notes), d.notes
@@ -96,3 +97,17 @@ def test_did_you_mean_for_short_and_miscased_names() -> None:
     assert "help: did you mean 'ta'?" in helps["E102"] and "help: did you mean 'ta'?" in helps["E101"]
     (d,) = lint_text("param eps = 0\ndf >= eps", params={"Eps": "1"}).diagnostics
     assert d.code == "E102" and d.notes == ("help: did you mean 'eps'?",)
+
+
+def test_a_requirement_name_with_a_space_says_names_are_one_word() -> None:
+    (d,) = lint_text("requirement line 3: df >= 0").diagnostics
+    assert d.notes == ("help: a requirement name is one word (letters, digits, _, .), then ':'",)
+
+
+@pytest.mark.parametrize("typo,keyword", [("adn", "and"), ("untill", "until"), ("histroically", "historically"),
+                                          ("nto", "not"), ("snice", "since")])
+def test_one_slip_keyword_typos_are_named(typo: str, keyword: str) -> None:
+    text = {"adn": "df >= 0 adn df <= 1", "untill": "df >= 0 untill df <= 1", "snice": "df >= 0 snice[0, 1] df <= 1"}.get(
+        typo, f"{typo} df >= 0")
+    (d,) = lint_text(text).diagnostics
+    assert f"help: '{typo}' is read as a signal name; did you mean '{keyword}'?" in d.notes
