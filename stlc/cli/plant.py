@@ -245,7 +245,9 @@ def show(plant_file: str, sets: tuple[str, ...], as_json: bool) -> None:
 @plant_set_option
 @guarded
 def reduce(plant_file: str, sets: tuple[str, ...]) -> None:
-    """The SMA first-order model of every [wtg.dfig] in PLANT, beside the paper's coefficients."""
+    """The SMA first-order model of every DFIG in PLANT ([wtg.dfig], or the shared
+    [nonlinear.dfig]), beside the paper's coefficients, with the modes and participation factors.
+    """
     from stlc.plant.dfig import parse_dfig, reduce_dfig
     from stlc.plant.schema import Table
 

@@ -92,3 +92,8 @@ def test_wide_matrices_are_printed_in_column_blocks(tmp_path) -> None:
     assert "A (continuous), columns 1-7 of 13" in r.stdout and "A (continuous), columns 8-13 of 13" in r.stdout
     assert "wtg10.dwr │" in r.stdout and "-0.2771" in r.stdout
     assert "columns" not in run("plant", "show", str(MICROGRID)).stdout  # the 2-WTG plant fits as one table
+
+
+def test_reduce_help_names_both_places_a_dfig_can_be() -> None:
+    r = run("plant", "reduce", "--help")
+    assert "[wtg.dfig]" in r.stdout and "[nonlinear.dfig]" in r.stdout  # the shipped microgrid uses the latter
