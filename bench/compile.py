@@ -7,8 +7,9 @@
 Paper cases on plants/microgrid.toml: case 1 specs/paper_no_tls.stl, case 2 specs/paper.stl,
 case 3 specs/paper.stl --set eps=-0.015. For each backend (highs, scip, cpsat): the median over
 --repeat runs of the model build and of the solve (a run that hits --limit is not repeated),
-the status, objective and final gap. Encoding variants (HiGHS): no symmetry rows, state
-variables instead of substituted dynamics. Scaling (default backend, paper.stl with one
+the status, objective and final gap. Encoding variants (HiGHS): without the n(j) aggregation of
+identical WTGs, without any symmetry handling, with state variables instead of substituted
+dynamics. Scaling (default backend, paper.stl with one
 speed requirement per WTG): 2, 5, 10, 20 identical WTGs sharing the paper's 2.22 MVA of wind
 (each of 2.22/n MVA, as bench/verify.py does) at 4 s, and 2 WTGs at 2, 4, 8 s.
 """
@@ -80,7 +81,7 @@ def run(spec, plant, solver: str, limit: float, repeat: int, **kw) -> dict:
         t0 = time.perf_counter()
         enc = build_model(spec, plant, **kw)
         builds.append(time.perf_counter() - t0)
-        res = backend(solver).solve(enc.model, time_limit_s=limit, threads=2, progress=None)
+        res = backend(solver).solve(enc.model, time_limit_s=limit, threads=2, progress=None)  # type: ignore[union-attr]
         solves.append(res.time_s)
         if res.status is not Status.OPTIMAL:
             break
@@ -124,11 +125,14 @@ def main() -> None:
         spec = load_spec(ROOT / "specs" / fname, ts=plant.ts, params=params)
         for solver in args.solvers.split(","):
             print(f"{label} {solver} ...", file=sys.stderr, flush=True)
-            out.append(fmt_row(f"{label}, {solver}", run(spec, plant, solver, args.limit, args.repeat)))
+            kw = {"aggregate": solver != "cpsat"}  # what compile_schedule does
+            out.append(fmt_row(f"{label}, {solver}", run(spec, plant, solver, args.limit, args.repeat, **kw)))
     out += ["", "### Encoding variants (HiGHS)", "", HEADER]
     for label, fname, params in CASES[:2]:
         spec = load_spec(ROOT / "specs" / fname, ts=plant.ts, params=params)
-        for vlabel, kw in [("default", {}), ("no symmetry rows", {"symmetry": False}), ("state variables", {"states": True})]:
+        variants = [("default", {}), ("no n(j) aggregation", {"aggregate": False}),
+                    ("no symmetry rows, no aggregation", {"symmetry": False}), ("state variables", {"states": True})]
+        for vlabel, kw in variants:
             print(f"{label} {vlabel} ...", file=sys.stderr, flush=True)
             out.append(fmt_row(f"{label}, {vlabel}", run(spec, plant, "highs", args.limit, args.repeat, **kw)))
     if not args.skip_scaling:

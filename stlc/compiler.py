@@ -77,8 +77,9 @@ def compile_schedule(
     over the requirements instead, optionally with cost <= `cost_cap`.
     """
     t0 = time.perf_counter()
+    # n(j) aggregation shortens HiGHS's and SCIP's LPs; CP-SAT propagates better on the b's
     enc = build_model(spec, plant, margins=margins, maximize_robustness=maximize_robustness,
-                      cost_cap=cost_cap, symmetry=symmetry)
+                      cost_cap=cost_cap, symmetry=symmetry, aggregate=solver != "cpsat")
     build_s = time.perf_counter() - t0
     res = backend(solver).solve(enc.model, time_limit_s=time_limit_s, threads=threads, progress=progress)
     if res.values is None:

@@ -129,7 +129,7 @@ def build_model(
         live = _live_preds(reqs, bounds, targets)
         agg = [g for g in aggregate_groups(affine, live) if any(affine.rows(p).h[:, g].any() for p in live)]
         for gi, g in enumerate(agg):
-            nvars = [model.add_var(f"n{gi}[{j}]", VarKind.INTEGER, 0.0, float(len(g))) for j in range(T)]
+            nvars = [model.add_var(f"n{gi}[{j}]", VarKind.CONTINUOUS, 0.0, float(len(g)), implied_int=True) for j in range(T)]
             for j, nv in enumerate(nvars):
                 model.add_row("aggregate", [nv] + [b_vars[i * T + j] for i in g], [1.0] + [-1.0] * len(g), 0.0, 0.0,
                               origin=Origin("aggregate", None, j))
@@ -152,7 +152,7 @@ def build_model(
     if plant.startup_weight:
         for i in range(m):
             for j in range(1, T):
-                s = model.add_var(f"start.{plant.inputs[i].name}[{j}]", VarKind.CONTINUOUS, 0.0, 1.0)
+                s = model.add_var(f"start.{plant.inputs[i].name}[{j}]", VarKind.CONTINUOUS, 0.0, 1.0, implied_int=True)
                 enc.s_vars[(i, j)] = s
                 model.add_row("startup", [s, b_vars[i * T + j], b_vars[i * T + j - 1]], [1.0, -1.0, 1.0], 0.0, math.inf,
                               origin=Origin("startup", None, j))

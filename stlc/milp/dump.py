@@ -73,7 +73,7 @@ def dump(model: Model) -> str:
     ]
     for v in model.vars:
         kind = {VarKind.BINARY: "bin", VarKind.INTEGER: "int", VarKind.CONTINUOUS: "cont"}[v.kind]
-        dom = "" if v.kind is VarKind.BINARY else f" in [{_num(v.lo)}, {_num(v.hi)}]"
+        dom = "" if v.kind is VarKind.BINARY else f" in [{_num(v.lo)}, {_num(v.hi)}]" + (" (integral)" if v.implied_int else "")
         out.append(f"  {kind} {v.name}{dom}")
     out.append("subject to")
     out.extend(_row(model, r) for r in model.rows)

@@ -29,6 +29,10 @@ class Var:
     kind: VarKind
     lo: float
     hi: float
+    # a continuous variable that some optimal solution has integral (start-up indicators,
+    # aggregated counts n(j) = sum b_i(j)): MILP backends keep it continuous (cheaper to
+    # branch around), CP-SAT makes it integer
+    implied_int: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,12 +84,13 @@ class Model:
     obj_const: float = 0.0
     maximize: bool = False
 
-    def add_var(self, name: str, kind: VarKind = VarKind.BINARY, lo: float = 0.0, hi: float = 1.0) -> int:
+    def add_var(self, name: str, kind: VarKind = VarKind.BINARY, lo: float = 0.0, hi: float = 1.0, *,
+                implied_int: bool = False) -> int:
         if kind is VarKind.BINARY:
             lo, hi = 0.0, 1.0
         if not lo <= hi:
             raise ValueError(f"variable {name}: empty domain [{lo}, {hi}]")
-        self.vars.append(Var(name, kind, float(lo), float(hi)))
+        self.vars.append(Var(name, kind, float(lo), float(hi), implied_int and kind is VarKind.CONTINUOUS))
         return len(self.vars) - 1
 
     def add_row(self, name: str, index, coef, lo: float = -math.inf, hi: float = math.inf, *,

@@ -1,7 +1,7 @@
 """CP-SAT backend: the IR with every variable integer and every row scaled to integers.
 
 States never appear (the encoder writes signals as affine functions of the binaries), start-up
-indicators become Booleans (their optimum is 0/1 anyway), and the robustness variable r (for
+indicators and aggregated counts become integers (IR `implied_int`), and the robustness variable r (for
 --maximize-robustness) is an integer multiple of R_QUANTUM. Rows are rounded conservatively
 (stlc.solve.scaling): a CP-SAT solution satisfies the real rows, and the compiler re-checks
 every schedule in floating point (simulate + monitor) regardless. Enforced rows keep their
@@ -29,8 +29,8 @@ def _domain(model: Model, i: int) -> tuple[int, int, float]:
     """Integer domain of IR variable i and its unit (value = unit * integer)."""
     v = model.vars[i]
     if v.kind is VarKind.CONTINUOUS:
-        if v.lo == 0.0 and v.hi == 1.0:
-            return 0, 1, 1.0  # start-up indicators: 0/1 at every optimum
+        if v.implied_int:  # start-up indicators, aggregated counts
+            return math.ceil(v.lo), math.floor(v.hi), 1.0
         return math.ceil(v.lo / R_QUANTUM), math.floor(v.hi / R_QUANTUM), R_QUANTUM
     return math.ceil(v.lo), math.floor(v.hi), 1.0
 
