@@ -311,4 +311,8 @@ def parse_spec(text: str, *, path: str = "<string>") -> ast.SpecFile:
             raise SpecError(
                 [Diagnostic(Severity.ERROR, "E002", f"param name '{stmt.name}' may not contain '.'", stmt.name_span, path)], src
             )
+        if isinstance(stmt, ast.ParamDef) and stmt.name in _RESERVED:
+            # The lexer is contextual, so `param G = 1` parses, but `G >= 0` would then read as `always`.
+            raise SpecError([Diagnostic(Severity.ERROR, "E002", f"param name '{stmt.name}' is a reserved word",
+                                        stmt.name_span, path, notes=("help: rename it, e.g. 'G_'",))], src)
     return ast.SpecFile(tuple(statements), path, tuple(comments))

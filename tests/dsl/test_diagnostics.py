@@ -111,3 +111,10 @@ def test_one_slip_keyword_typos_are_named(typo: str, keyword: str) -> None:
         typo, f"{typo} df >= 0")
     (d,) = lint_text(text).diagnostics
     assert f"help: '{typo}' is read as a signal name; did you mean '{keyword}'?" in d.notes
+
+
+@pytest.mark.parametrize("name", ["G", "once", "until", "F"])
+def test_a_reserved_word_is_not_a_param_name(name: str) -> None:
+    # `param G = 1` parsed (the lexer is contextual) and `df >= G` worked, but `G >= df` meant always.
+    (d,) = lint_text(f"param {name} = 1\ndf >= {name}").diagnostics
+    assert d.code == "E002" and d.message == f"param name '{name}' is a reserved word"
