@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import difflib
 import io
+import re
 import zipfile
 import zlib
 from dataclasses import dataclass
@@ -284,7 +285,13 @@ def _snap(x: float, fits) -> float:  # type: ignore[no-untyped-def]
     return x
 
 
+_UNIT_SUFFIX = re.compile(r"\s*[\[(][^\])]*[\])]\s*$")  # "df [Hz]", "t (s)": units in a header
+
+
 def _did_you_mean(name: str, options: list[str]) -> str:
+    with_unit = [o for o in options if _UNIT_SUFFIX.sub("", o) == name]
+    if with_unit:
+        return f" (column {with_unit[0]!r} has a unit in its name: rename it {name!r})"
     folded = {o.lower(): o for o in options}  # a case slip ("dF" for "df") is the commonest typo
     close = difflib.get_close_matches(name.lower(), list(folded), n=1)
     return f" (did you mean {folded[close[0]]!r}?)" if close else ""

@@ -369,3 +369,11 @@ def test_prefix_reads_one_models_columns_of_a_verify_trace(spec, tmp_path):
     assert plain["nadir"]["robustness"] == pytest.approx(0.5 - peak, abs=1e-8)
     assert half["nadir"]["robustness"] == pytest.approx(0.5 - 0.5 * peak, abs=1e-8)
     bad(run(spec, path, "--prefix", "afr/"), "no column starts with 'afr/' (--prefix)")
+
+
+def test_a_unit_in_a_column_name_is_pointed_out(spec, tmp_path):
+    t, df = simulated()
+    path = write_csv(tmp_path / "units.csv", t, df, header="t,df [Hz],wtg1.on")
+    bad(run(spec, path), "column 'df [Hz]' has a unit in its name: rename it 'df'")
+    path = write_csv(tmp_path / "tunits.csv", t, df, header="t (s),df,wtg1.on")
+    bad(run(spec, path), "no time column 't' (column 't (s)' has a unit in its name")
