@@ -113,6 +113,8 @@ def _check_header(path: Path, names: list[str], time_column: str) -> None:
         # A one-column header holding ';' or tabs is a CSV with another separator.
         sep = next((s for s in (";", "\t") if len(names) == 1 and s in names[0]), None)
         hint = f" (fields must be separated by ',', this header uses {sep!r})" if sep else " (use --time-column to name another)"
+        if names[0].startswith("#"):
+            hint = " (the first line must be the header: remove the comment lines above it)"
         raise TraceError(f"{path}:1: error: no time column {time_column!r}{_did_you_mean(time_column, names)}; "
                          f"the header has {', '.join(names)}{hint}")
 

@@ -377,3 +377,10 @@ def test_a_unit_in_a_column_name_is_pointed_out(spec, tmp_path):
     bad(run(spec, path), "column 'df [Hz]' has a unit in its name: rename it 'df'")
     path = write_csv(tmp_path / "tunits.csv", t, df, header="t (s),df,wtg1.on")
     bad(run(spec, path), "no time column 't' (column 't (s)' has a unit in its name")
+
+
+def test_comment_lines_above_the_header_are_pointed_out(spec, tmp_path):
+    t, df = simulated()
+    path = write_csv(tmp_path / "pmu.csv", t, df)
+    path.write_text("# exported by PMU 7\n" + path.read_text())
+    bad(run(spec, path), ":1: error: no time column 't'", "remove the comment lines above it")
