@@ -240,7 +240,9 @@ class _Lowerer:
     def _binop(self, op: str, a: _Lin, b: _Lin, e: ast.BinOp) -> _Lin | None:
         if op in "+-":
             if a.dim and b.dim and a.dim != b.dim and a.constant and b.constant:
-                self.error("E105", f"cannot add a {a.dim} quantity and a {b.dim} quantity", e.span)
+                given = [f"{r}={self.opts.params[r]}" for r in dict.fromkeys(_refs(e)) if r in self.opts.params]
+                self.error("E105", f"cannot add a {a.dim} quantity and a {b.dim} quantity", e.span,
+                           *([f"note: from --set {', '.join(given)}"] if given else []))
             return a.plus(b.scaled(-1.0) if op == "-" else b)
         if op == "*":
             if not a.constant and not b.constant:

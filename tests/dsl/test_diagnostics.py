@@ -118,3 +118,8 @@ def test_a_reserved_word_is_not_a_param_name(name: str) -> None:
     # `param G = 1` parsed (the lexer is contextual) and `df >= G` worked, but `G >= df` meant always.
     (d,) = lint_text(f"param {name} = 1\ndf >= {name}").diagnostics
     assert d.code == "E002" and d.message == f"param name '{name}' is a reserved word"
+
+
+def test_a_unit_clash_caused_by_set_says_so() -> None:
+    (d,) = lint_text("param eps = 0\nparam fc = 0.45 Hz + eps\ndf >= fc", params={"eps": "-15ms"}).diagnostics
+    assert d.code == "E105" and d.notes == ("note: from --set eps=-15ms",)
