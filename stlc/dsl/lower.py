@@ -387,11 +387,13 @@ class _Lowerer:
                 self.error("E107", "number is not finite", bound.span)
                 return None
             value, dim = bound.value * unit_scale(bound.unit), unit_dim(bound.unit)
+        given = (f"note: {bound.name} = {self.opts.params[bound.name]} from --set",) \
+            if isinstance(bound, ast.Ref) and bound.name in self.opts.params else ()
         if dim not in (None, "time"):
-            self.error("E105", f"an interval bound must be a time, not a {dim} quantity", bound.span)
+            self.error("E105", f"an interval bound must be a time, not a {dim} quantity", bound.span, *given)
             return None
         if value < 0:
-            self.error("E103", "an interval bound cannot be negative", bound.span)
+            self.error("E103", "an interval bound cannot be negative", bound.span, *given)
             return None
         return value
 

@@ -123,3 +123,10 @@ def test_a_reserved_word_is_not_a_param_name(name: str) -> None:
 def test_a_unit_clash_caused_by_set_says_so() -> None:
     (d,) = lint_text("param eps = 0\nparam fc = 0.45 Hz + eps\ndf >= fc", params={"eps": "-15ms"}).diagnostics
     assert d.code == "E105" and d.notes == ("note: from --set eps=-15ms",)
+
+
+def test_a_bad_bound_from_set_says_so() -> None:
+    (d,) = lint_text("param ta = 1 s\neventually[0, ta] df >= 0", params={"ta": "-1"}).diagnostics
+    assert d.code == "E103" and d.notes == ("note: ta = -1 from --set",)
+    (d,) = lint_text("param ta = 1 s\neventually[0, ta] df >= 0", params={"ta": "1Hz"}).diagnostics
+    assert d.code == "E105" and d.notes == ("note: ta = 1Hz from --set",)
