@@ -368,13 +368,20 @@ class _Lowerer:
             return None, None
         if a > b:
             self.error("E103", f"interval [{format_number(a)} s, {format_number(b)} s] is empty: "
-                       "its lower bound exceeds its upper bound", iv.span)
+                       "its lower bound exceeds its upper bound", iv.span, *self._from_set(iv.lo, iv.hi))
             return None, None
         ts = self.opts.ts
         if ts is None:
             return 0, 0  # nothing to count in: checked, not converted
-        lo, hi = self._steps(a, iv.lo.span, ts), self._steps(b, iv.hi.span, ts)
+        lo = self._steps(a, iv.lo.span, ts, *self._from_set(iv.lo))
+        hi = self._steps(b, iv.hi.span, ts, *self._from_set(iv.hi))
         return (None, None) if lo is None or hi is None else (lo, hi)
+
+    def _from_set(self, *bounds: ast.Num | ast.Ref) -> tuple[str, ...]:
+        """A note naming the bounds whose value came from --set (the span shows only the name)."""
+        given = [f"{b.name} = {self.opts.params[b.name]}" for b in bounds
+                 if isinstance(b, ast.Ref) and b.name in self.opts.params]
+        return (f"note: {', '.join(dict.fromkeys(given))} from --set",) if given else ()
 
     def _seconds(self, bound: ast.Num | ast.Ref) -> float | None:
         if isinstance(bound, ast.Ref):
@@ -387,8 +394,7 @@ class _Lowerer:
                 self.error("E107", "number is not finite", bound.span)
                 return None
             value, dim = bound.value * unit_scale(bound.unit), unit_dim(bound.unit)
-        given = (f"note: {bound.name} = {self.opts.params[bound.name]} from --set",) \
-            if isinstance(bound, ast.Ref) and bound.name in self.opts.params else ()
+        given = self._from_set(bound)
         if dim not in (None, "time"):
             self.error("E105", f"an interval bound must be a time, not a {dim} quantity", bound.span, *given)
             return None
@@ -397,17 +403,17 @@ class _Lowerer:
             return None
         return value
 
-    def _steps(self, seconds: float, span: Span, ts: float) -> int | None:
+    def _steps(self, seconds: float, span: Span, ts: float, *notes: str) -> int | None:
         steps = seconds / ts
         if not math.isfinite(steps):  # a subnormal ts (from a trace's time stamps) overflows
-            self.error("E104", f"{_shown(seconds)} s is too many samples of {_shown(ts)} s to count", span)
+            self.error("E104", f"{_shown(seconds)} s is too many samples of {_shown(ts)} s to count", span, *notes)
             return None
         k = round(steps)
         if abs(steps - k) > STEP_TOLERANCE:
             self.error("E104", f"{_shown(seconds)} s is not a whole number of samples of "
                        f"{_shown(ts)} s", span,
                        f"help: the nearest bounds are {_shown(math.floor(steps) * ts)} s and "
-                       f"{_shown(math.ceil(steps) * ts)} s")
+                       f"{_shown(math.ceil(steps) * ts)} s", *notes)
             return None
         return k
 

@@ -130,3 +130,10 @@ def test_a_bad_bound_from_set_says_so() -> None:
     assert d.code == "E103" and d.notes == ("note: ta = -1 from --set",)
     (d,) = lint_text("param ta = 1 s\neventually[0, ta] df >= 0", params={"ta": "1Hz"}).diagnostics
     assert d.code == "E105" and d.notes == ("note: ta = 1Hz from --set",)
+
+
+def test_a_bound_from_set_that_is_not_whole_samples_says_so() -> None:
+    (d,) = lint_text("param ta = 1 s\neventually[0, ta] df >= 0", ts=0.02, params={"ta": "15ms"}).diagnostics
+    assert d.code == "E104" and d.notes[-1] == "note: ta = 15ms from --set"
+    (d,) = lint_text("param a = 0\nparam b = 1\neventually[a, b] df >= 0", params={"a": "2", "b": "1"}).diagnostics
+    assert d.code == "E103" and d.notes == ("note: a = 2, b = 1 from --set",)
