@@ -34,12 +34,15 @@ PROGRESS_BYTES = 20_000_000
 @click.option("--json", "as_json", is_flag=True, help="Print {requirement: {robustness, satisfied, worst_time, first_violation}}.")
 @click.option("--time-column", default="t", show_default=True, metavar="NAME", help="The trace's time column.")
 @click.option("--resample", is_flag=True, help="Resample a non-uniform trace linearly onto its median step.")
+@click.option("--step", type=click.FloatRange(min=0, min_open=True), metavar="SECONDS",
+              help="Resample the trace linearly onto this step, for a trace whose step does not divide the "
+                   "spec's intervals (extremes between new samples can be missed).")
 @click.option("--prefix", default="", metavar="PREFIX",
               help="Read signal s from column PREFIXs, e.g. 'nonlinear/' for the nonlinear model's columns of a "
                    "`stlc verify --csv` trace.")
 @guarded
 def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_column: str, resample: bool,
-            prefix: str) -> None:
+            step: float | None, prefix: str) -> None:
     """Check every requirement of SPEC on TRACE (.csv with a header, or .npz).
 
     Exit 0 when all requirements hold, 1 when one fails, 2 on bad input.
@@ -50,7 +53,7 @@ def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_co
     if keys:
         raise click.BadParameter(f"{', '.join(keys)}: monitor takes spec params only (no plant keys)", param_hint="--set")
     with _reading(trace):
-        data = read_trace(trace, time_column=time_column, resample=resample)
+        data = read_trace(trace, time_column=time_column, resample=resample, step=step)
     if prefix:
         data = _unprefixed(data, prefix)
     if data.resampled:
@@ -89,6 +92,8 @@ def _step_noted(exc: SpecError, data: Trace) -> SpecError:
     note = f"note: the step {data.ts:g} s is the trace's ({data.path}: {data.samples} samples from t = {data.t0:g} s)"
     if data.ts >= 1:
         note += "; its time column must be in seconds"
+    else:
+        note += "; --step SECONDS resamples it onto a step that divides the intervals"
     diags = [dataclasses.replace(d, notes=d.notes + (note,)) if d.code == "E104" else d for d in exc.diagnostics]
     return SpecError(diags, exc.source)
 

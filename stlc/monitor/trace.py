@@ -40,8 +40,9 @@ class Trace:
         return next(iter(self.signals.values())).shape[0] if self.signals else 0
 
 
-def read_trace(path: str | Path, *, time_column: str = "t", resample: bool = False) -> Trace:
-    """Read a .csv or .npz trace; ``resample`` interpolates a non-uniform one linearly."""
+def read_trace(path: str | Path, *, time_column: str = "t", resample: bool = False, step: float | None = None) -> Trace:
+    """Read a .csv or .npz trace; ``resample`` interpolates a non-uniform one linearly onto its
+    median step, ``step`` any trace onto t0 + k * step (a step that divides the spec's intervals)."""
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix == ".csv":
@@ -49,12 +50,15 @@ def read_trace(path: str | Path, *, time_column: str = "t", resample: bool = Fal
     elif suffix == ".npz":
         npz = _read_npz(p, time_column)
         if isinstance(npz, Trace):
-            return npz
-        t, columns = npz
+            if step is None:
+                return npz
+            t, columns = npz.t0 + npz.ts * np.arange(npz.samples), npz.signals
+        else:
+            t, columns = npz
         lines = None
     else:
         raise TraceError(f"{p}: error: unknown trace format {p.suffix or '(no extension)'!r}; expected .csv or .npz")
-    return _uniform(t, columns, str(p), lines, resample)
+    return _uniform(t, columns, str(p), lines, resample, step)
 
 
 # ---- CSV -------------------------------------------------------------------------------
@@ -226,7 +230,8 @@ def _where(path: str, lines: np.ndarray | None, row: int) -> str:
     return f"{path}:{lines[row]}" if lines is not None else f"{path}: sample {row}"
 
 
-def _uniform(t: np.ndarray, columns: dict[str, np.ndarray], path: str, lines: np.ndarray | None, resample: bool) -> Trace:
+def _uniform(t: np.ndarray, columns: dict[str, np.ndarray], path: str, lines: np.ndarray | None, resample: bool,
+             step: float | None = None) -> Trace:
     n = t.shape[0]
     if n == 1:
         raise TraceError(f"{path}: error: the trace has a single sample, so its step is unknown; expected two or more")
@@ -235,6 +240,8 @@ def _uniform(t: np.ndarray, columns: dict[str, np.ndarray], path: str, lines: np
     if back.size:
         i = int(back[0]) + 1
         raise TraceError(f"{_where(path, lines, i)}: error: time {t[i]:g} does not increase (previous sample: {t[i - 1]:g})")
+    if step is not None:
+        return _onto(t, columns, path, step)
     h = float(np.median(dt))
     off = np.flatnonzero(np.abs(dt - h) > UNIFORM_RTOL * h)
     if off.size == 0:
@@ -244,7 +251,14 @@ def _uniform(t: np.ndarray, columns: dict[str, np.ndarray], path: str, lines: np
         raise TraceError(f"{_where(path, lines, i)}: error: non-uniform sampling: step {dt[i - 1]:g} s from t = {t[i - 1]:g} "
                          f"to t = {t[i]:g}, but the median step is {h:g} s (use --resample to interpolate linearly)")
     h = _snap(h, lambda c: abs(c - h) <= UNIFORM_RTOL * h)  # our grid: a round step if one is close
+    return _onto(t, columns, path, h)
+
+
+def _onto(t: np.ndarray, columns: dict[str, np.ndarray], path: str, h: float) -> Trace:
+    """Linear interpolation onto t0 + k h, k = 0 .. floor((t_last - t0) / h)."""
     count = int(np.floor((float(t[-1]) - float(t[0])) / h * (1 + 1e-12))) + 1
+    if count < 2:
+        raise TraceError(f"{path}: error: a step of {h:g} s is longer than the trace ({float(t[-1]) - float(t[0]):g} s)")
     grid = float(t[0]) + h * np.arange(count)
     grid[-1] = min(grid[-1], float(t[-1]))
     return Trace({name: np.interp(grid, t, y) for name, y in columns.items()}, h, float(t[0]), path, resampled=True)

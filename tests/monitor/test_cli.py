@@ -384,3 +384,20 @@ def test_comment_lines_above_the_header_are_pointed_out(spec, tmp_path):
     path = write_csv(tmp_path / "pmu.csv", t, df)
     path.write_text("# exported by PMU 7\n" + path.read_text())
     bad(run(spec, path), ":1: error: no time column 't'", "remove the comment lines above it")
+
+
+def test_step_resamples_a_trace_whose_step_does_not_divide_the_intervals(spec, tmp_path):
+    t, df = simulated(ts=0.03, n=200)
+    path = write_csv(tmp_path / "coarse.csv", t, df)
+    r = run(spec, path)
+    assert r.exit_code == 2 and "--step SECONDS resamples it" in r.stderr
+    r = run(spec, path, "--step", "0.02", "--json")
+    assert r.exit_code in (0, 1) and "resampled linearly onto a step of 0.02 s" in r.stderr
+    fine = json.loads(r.stdout)
+    grid = np.arange(0, t[-1] + 1e-9, 0.02)
+    expect = 0.5 - float(np.max(np.abs(np.interp(grid, t, df))))
+    assert fine["nadir"]["robustness"] == pytest.approx(expect, abs=1e-8)
+    np.savez(tmp_path / "ts.npz", ts=0.03, df=df)  # a scalar-ts npz is resampled too
+    from_npz = json.loads(run(spec, tmp_path / "ts.npz", "--step", "0.02", "--json").stdout)["nadir"]
+    assert from_npz["robustness"] == pytest.approx(fine["nadir"]["robustness"], abs=1e-8)  # the CSV has 9 digits
+    bad(run(spec, path, "--step", "100"), "a step of 100 s is longer than the trace")
