@@ -35,13 +35,15 @@ def lint(spec: str, plant: str | None, fmt: str, as_json: bool, sets: tuple[str,
         raise click.BadParameter(f"{', '.join(keys)}: a plant key needs --plant", param_hint="--set")
     text = read_spec_text(spec)
     ts = horizon = units = None
+    inputs: frozenset[str] = frozenset()
     if plant is not None:
         from stlc.plant.load import load_plant  # only when asked: lint works without plants
 
         lp = load_plant(plant, overrides=keys)
         ts, horizon = lp.ts, lp.steps
         units = {name: s.unit for name, s in lp.signals.items()}
-    report = lint_text(text, path=spec, ts=ts, horizon_steps=horizon, signal_units=units, params=params)
+        inputs = frozenset(u.name for u in lp.inputs)
+    report = lint_text(text, path=spec, ts=ts, horizon_steps=horizon, signal_units=units, params=params, inputs=inputs)
     if fmt == "json":
         payload = {
             "path": spec,

@@ -33,6 +33,7 @@ def lint_text(
     horizon_steps: int | None = None,
     signal_units: Mapping[str, str] | None = None,
     params: Mapping[str, str | float] | None = None,
+    inputs: frozenset[str] = frozenset(),
 ) -> LintReport:
     """Diagnostics of a spec, sorted by position; a syntax error stops at the first one."""
     src = Source(text, path)
@@ -40,7 +41,8 @@ def lint_text(
         spec = parse_spec(text, path=path)
     except SpecError as exc:
         return LintReport(src, exc.diagnostics)
-    opts = LowerOptions(ts=ts, params=params or {}, signal_units=signal_units, horizon_steps=horizon_steps)
+    opts = LowerOptions(ts=ts, params=params or {}, signal_units=signal_units, horizon_steps=horizon_steps,
+                        inputs=inputs)
     _, diags = lower_collect(spec, opts)
     if not spec.statements:
         diags.append(Diagnostic(Severity.WARNING, "W207", "the spec is empty", path=path))

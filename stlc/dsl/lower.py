@@ -79,6 +79,7 @@ class LowerOptions:
     params: Mapping[str, str | float] = field(default_factory=dict)
     signal_units: Mapping[str, str] | None = None  # None: every non-param name is a signal
     horizon_steps: int | None = None  # for the "reaches past the horizon" warning
+    inputs: frozenset[str] = frozenset()  # the plant's inputs (`wtg1.on`): only to explain an E101
 
 
 class _Lowerer:
@@ -232,6 +233,8 @@ class _Lowerer:
         if units is not None and name not in units:
             known = sorted(units)
             notes = self._suggest(name, known + list(self.param_spans))
+            if name in self.opts.inputs:
+                notes = (f"note: '{name}' is an input the schedule sets, not a signal a spec can constrain",)
             listing = ", ".join(known[:12]) + (", ..." if len(known) > 12 else "")
             self.error("E101", f"unknown signal '{name}'", e.span, *notes, f"note: the plant's signals are {listing}")
             return None

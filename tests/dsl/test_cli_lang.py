@@ -106,3 +106,12 @@ def test_lint_json_flag_is_format_json_and_check_write_conflict(tmp_path: Path) 
     r = run("fmt", "--check", "--write", str(f))
     assert r.exit_code == 2 and "exclude each other" in r.output
     assert f.read_text() == "G df<=1\n"
+
+
+def test_an_input_named_in_a_spec_is_explained(tmp_path: Path) -> None:
+    spec = tmp_path / "on.stl"
+    spec.write_text("requirement a: always wtg1.on <= 0\n")
+    r = run("lint", str(spec), "--plant", str(ROOT / "plants" / "microgrid.toml"))
+    assert r.exit_code == 1
+    assert "'wtg1.on' is an input the schedule sets, not a signal" in r.output
+    assert "did you mean 'wtg1.dwr'" not in r.output  # the old, misleading suggestion
