@@ -115,3 +115,15 @@ def test_an_input_named_in_a_spec_is_explained(tmp_path: Path) -> None:
     assert r.exit_code == 1
     assert "'wtg1.on' is an input the schedule sets, not a signal" in r.output
     assert "did you mean 'wtg1.dwr'" not in r.output  # the old, misleading suggestion
+
+
+def test_fmt_write_keeps_permissions_and_symlinks(tmp_path: Path) -> None:
+    real = tmp_path / "real.stl"
+    real.write_text("G df<=1\n")
+    real.chmod(0o644)
+    link = tmp_path / "link.stl"
+    link.symlink_to(real.name)
+    assert run("fmt", "--write", str(link)).exit_code == 0
+    assert link.is_symlink() and real.read_text() == "always df <= 1\n"  # the link was replaced by a file
+    assert real.stat().st_mode & 0o777 == 0o644  # was 0o600, the temporary file's mode
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link.stl", "real.stl"]
