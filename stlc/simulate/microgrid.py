@@ -144,10 +144,15 @@ class NonlinearMicrogrid:
 
     def _integrate(self, seg: Segment, t0: float, t1: float, y0: Array, events: Any = None) -> Any:
         jac = seg.jac if self.jacobian == "exact" else None
-        sol = solve_ivp(seg.rhs, (t0, t1), y0, method=self.method, jac=jac, rtol=self.rtol, atol=self.atol,
-                        max_step=self.max_step, dense_output=True, events=events)
+        try:
+            sol = solve_ivp(seg.rhs, (t0, t1), y0, method=self.method, jac=jac, rtol=self.rtol, atol=self.atol,
+                            max_step=self.max_step, dense_output=True, events=events)
+        except SimulationError as exc:  # the network solve inside the RHS: say when, and what it usually means
+            raise SimulationError(f"{self.name} model: error: between t = {t0:.6g} s and {t1:.6g} s, {exc}; "
+                                  "the bus has collapsed (a load step or parameter beyond what the DG can carry?)"
+                                  ) from None
         if sol.status < 0:
-            raise SimulationError(f"integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
+            raise SimulationError(f"{self.name} model: error: integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
         return sol
 
     def _until_trigger(self, threshold: float, P_L: float, t_max: float, count: Counter,

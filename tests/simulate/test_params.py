@@ -65,3 +65,20 @@ def test_an_operating_point_the_exciter_cannot_reach_names_the_operating_point()
         make_model("nonlinear", plant)
     assert info.value.key == "nonlinear.network"
     assert "outside [E_min, E_max] = [-3, 3] pu" in str(info.value) and "P = 100 MW" in str(info.value)
+
+
+def test_a_collapsing_bus_says_when_and_why():
+    # The network solve's error reached the user as a bare "did not converge", with no time or model.
+    import numpy as np
+
+    from stlc.errors import SimulationError
+    from stlc.plant.load import load_plant
+    from stlc.simulate import make_model
+
+    plant = load_plant(PLANT, overrides={"contingency.load_step": "30", "schedule.horizon": "0.4"})
+    model = make_model("nonlinear", plant)
+    with pytest.raises(SimulationError) as info:
+        model.run(np.zeros((len(plant.inputs), plant.steps)), ts=plant.ts)
+    text = str(info.value)
+    assert text.startswith("nonlinear model: error: between t = 0 s and 0.4 s, the network equations did not converge")
+    assert "the bus has collapsed" in text
