@@ -86,7 +86,8 @@ def _mismatches(verdicts: list[ModelVerdict]) -> list[Mismatch]:
         mask = a.t <= t_end + 1e-12
         diff = np.abs(a.signals[name][mask] - np.interp(a.t[mask], b.t, b.signals[name]))
         i = int(np.argmax(diff)) if diff.size else 0
-        at_samples = float(np.max(np.abs(a.samples[name] - b.samples[name]))) if name in b.samples else float("nan")
+        # At the first model's sample times: with a trigger, the models may fire at different times.
+        at_samples = float(np.max(np.abs(a.samples[name] - np.interp(a.sample_times, b.t, b.signals[name]))))
         out.append(Mismatch(name, (a.model, b.model), float(diff[i]) if diff.size else 0.0,
                             float(a.t[mask][i]) if diff.size else 0.0, at_samples))
     return out

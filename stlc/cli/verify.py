@@ -5,7 +5,6 @@ from __future__ import annotations
 import hashlib
 import json
 import sys
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -17,46 +16,7 @@ from stlc.cli import main
 from stlc.cli.common import err, guarded, out, set_option, split_sets
 from stlc.errors import ScheduleError
 from stlc.fileio import atomic_open
-
-
-@dataclass(frozen=True)
-class ScheduleFile:
-    """What `stlc verify` needs from a schedule.json written by `stlc compile`."""
-
-    path: str
-    inputs: dict[str, list[int]]
-    ts: float
-    spec_path: str | None
-    spec_sha256: str | None
-    spec_params: dict[str, Any]
-    plant_path: str | None
-    plant_sha256: str | None
-    plant_overrides: dict[str, Any]
-
-
-def read_schedule_file(path: str) -> ScheduleFile:
-    try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise ScheduleError(f"{path}:{exc.lineno}:{exc.colno}: error: not valid JSON: {exc.msg}") from None
-    if not isinstance(data, dict):
-        raise ScheduleError(f"{path}: error: expected a JSON object (a schedule written by stlc compile)")
-    inputs = data.get("inputs")
-    if not isinstance(inputs, dict) or not inputs:
-        raise ScheduleError(f"{path}: inputs: error: missing or empty (expected {{input name: [0/1, ...]}})")
-    for name, seq in inputs.items():
-        if not isinstance(seq, list) or not all(v in (0, 1) for v in seq):
-            raise ScheduleError(f"{path}: inputs.{name}: error: expected a list of 0 and 1")
-    ts = data.get("ts")
-    if not isinstance(ts, (int, float)) or ts <= 0:
-        raise ScheduleError(f"{path}: ts: error: expected a positive number of seconds")
-    spec = data.get("spec") or {}
-    plant = data.get("plant") or {}
-    return ScheduleFile(
-        path, {k: list(v) for k, v in inputs.items()}, float(ts),
-        spec.get("path"), spec.get("sha256"), dict(spec.get("params") or {}),
-        plant.get("path"), plant.get("sha256"), dict(plant.get("overrides") or {}),
-    )
+from stlc.schedule import Schedule, read_schedule
 
 
 def _resolve(recorded: str | None, given: str | None, what: str, schedule: str) -> str:
@@ -82,13 +42,14 @@ def _warn_if_changed(path: str, sha: str | None, what: str) -> None:
 @click.argument("schedule", type=click.Path(dir_okay=False))
 @click.option("--plant", "plant_path", type=click.Path(dir_okay=False), help="Plant file (default: the schedule's).")
 @click.option("--spec", "spec_path", type=click.Path(dir_okay=False), help="Spec file (default: the schedule's).")
-@click.option("--model", type=click.Choice(["nonlinear", "afr", "both"]), default="both", show_default=True)
+@click.option("--model", type=click.Choice(["nonlinear", "afr", "both"]), default=None,
+              help="Model(s) to replay on [default: both for a microgrid plant, afr for a linear one].")
 @click.option("--plot", type=click.Path(dir_okay=False), help="Write a figure (.png, .svg or .pdf).")
 @click.option("--csv", "csv_path", type=click.Path(dir_okay=False), help="Write the trace as CSV (readable by stlc monitor).")
 @click.option("--json", "as_json", is_flag=True, help="Print the verdicts as JSON.")
 @set_option
 @guarded
-def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: str, plot: str | None,
+def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: str | None, plot: str | None,
            csv_path: str | None, as_json: bool, sets: tuple[str, ...]) -> None:
     """Replay SCHEDULE on the chosen model(s) and report each requirement's robustness.
 
@@ -100,18 +61,23 @@ def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: 
 
     if plot is not None and Path(plot).suffix.lower() not in (".png", ".svg", ".pdf"):
         raise click.BadParameter("the plot file must end in .png, .svg or .pdf", param_hint="--plot")
-    sf = read_schedule_file(schedule)
+    sf = read_schedule(schedule)
+    if not sf.inputs:
+        raise ScheduleError(f"{schedule}: inputs: error: the schedule is empty (status {sf.status}): nothing to verify")
     params, keys = split_sets(sets)
-    spec_file = _resolve(sf.spec_path, spec_path, "spec", schedule)
-    plant_file = _resolve(sf.plant_path, plant_path, "plant", schedule)
+    spec_file = _resolve(sf.spec.get("path"), spec_path, "spec", schedule)
+    plant_file = _resolve(sf.plant.get("path"), plant_path, "plant", schedule)
     if spec_path is None:
-        _warn_if_changed(spec_file, sf.spec_sha256, "spec")
+        _warn_if_changed(spec_file, sf.spec.get("sha256"), "spec")
     if plant_path is None:
-        _warn_if_changed(plant_file, sf.plant_sha256, "plant")
-    plant = load_plant(plant_file, overrides={**{k: str(v) for k, v in sf.plant_overrides.items()}, **keys})
-    spec = load_spec(spec_file, ts=plant.ts, params={**sf.spec_params, **params},
+        _warn_if_changed(plant_file, sf.plant.get("sha256"), "plant")
+    recorded_keys = {k: str(v) for k, v in (sf.plant.get("overrides") or {}).items()}
+    plant = load_plant(plant_file, overrides={**recorded_keys, **keys})
+    spec = load_spec(spec_file, ts=plant.ts, params={**(sf.spec.get("params") or {}), **params},
                      signal_units={n: s.unit for n, s in plant.signals.items()})
-    inputs = _inputs_for(plant, sf)
+    inputs = _inputs_for(plant, sf, schedule)
+    if model is None:
+        model = "both" if plant.config.get("kind") == "microgrid" else "afr"
     with err.status("simulating ...") as status:
         ver = verify_schedule(spec, plant, inputs, make_models(plant, model),
                               on_model=lambda name: status.update(f"simulating the {name} model ..."))
@@ -129,19 +95,19 @@ def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: 
     sys.exit(0 if ok else 1)
 
 
-def _inputs_for(plant: Any, sf: ScheduleFile) -> np.ndarray:
+def _inputs_for(plant: Any, sf: Schedule, path: str) -> np.ndarray:
     names = [u.name for u in plant.inputs]
     missing = [n for n in names if n not in sf.inputs]
     extra = [n for n in sf.inputs if n not in names]
     if missing or extra:
-        raise ScheduleError(f"{sf.path}: inputs: error: the schedule's inputs {sorted(sf.inputs)} do not match "
+        raise ScheduleError(f"{path}: inputs: error: the schedule's inputs {sorted(sf.inputs)} do not match "
                             f"the plant's {names}")
     rows = [sf.inputs[n] for n in names]
     if any(len(r) != plant.steps for r in rows):
-        raise ScheduleError(f"{sf.path}: inputs: error: expected {plant.steps} steps per input (the plant's horizon "
+        raise ScheduleError(f"{path}: inputs: error: expected {plant.steps} steps per input (the plant's horizon "
                             f"{plant.horizon:g} s at ts {plant.ts:g} s), got {sorted({len(r) for r in rows})}")
     if abs(sf.ts - plant.ts) > 1e-12:
-        raise ScheduleError(f"{sf.path}: ts: error: the schedule has ts {sf.ts:g} s, the plant {plant.ts:g} s")
+        raise ScheduleError(f"{path}: ts: error: the schedule has ts {sf.ts:g} s, the plant {plant.ts:g} s")
     return np.array(rows, dtype=float)
 
 

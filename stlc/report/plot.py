@@ -85,7 +85,12 @@ def plot_verification(
             if key in sim.signals:
                 ax_p.plot(sim.t, sim.signals[key], color=color, lw=1.0, ls=["-", "--", ":", "-."][k % 4],
                           label=f"{name} {key}")
-    for level in thresholds(spec):
+    levels = thresholds(spec)
+    if levels:
+        lo, hi = ax_f.get_ylim()
+        pad = 0.04 * (max(hi, max(levels)) - min(lo, min(levels)))
+        ax_f.set_ylim(min(lo, min(levels)) - pad, max(hi, max(levels)) + pad)
+    for level in levels:
         ax_f.axhline(level, color="0.35", ls="--", lw=0.8)
         ax_f.annotate(f"{level:g} Hz", (first.t[0], level), fontsize=7, ha="left", va="bottom", color="0.3")
     if t0 > 0:
