@@ -17,7 +17,9 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def schedule(tmp_path: Path, on_steps: int, *, steps: int = 200, **extra) -> Path:
     b = [1] * on_steps + [0] * (steps - on_steps)
-    data = {"status": "optimal", "ts": 0.02, "horizon": steps * 0.02, "inputs": {"wtg1.on": b, "wtg2.on": b},
+    data = {"status": "optimal", "objective": 0, "effort": 2 * on_steps, "startups": 0, "ts": 0.02,
+            "horizon": steps * 0.02, "inputs": {"wtg1.on": b, "wtg2.on": b}, "signals": {}, "robustness": {},
+            "solver": {}, "model": {}, "margins": {},
             "spec": {"path": str(ROOT / "specs" / "paper.stl"), "params": {}},
             "plant": {"path": str(ROOT / "plants" / "microgrid.toml"), "overrides": {}}}
     data.update(extra)
