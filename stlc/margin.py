@@ -33,6 +33,7 @@ class Step:
     objective: float | None
     robustness: dict[str, float]  # on the verifying model; empty when infeasible
     passed: bool
+    note: str = ""  # what the compile step says of its result (e.g. optimal, timeout)
 
 
 @dataclass(frozen=True)
@@ -55,7 +56,7 @@ class MarginResult(Generic[C]):
 
 def search_margin(
     requirements: Sequence[str],
-    compile_fn: Callable[[dict[str, float]], tuple[C | None, float | None]],
+    compile_fn: Callable[[dict[str, float]], tuple[C | None, float | None, str]],
     verify_fn: Callable[[C], dict[str, float]],
     *,
     start: dict[str, float] | None = None,
@@ -66,17 +67,17 @@ def search_margin(
 ) -> MarginResult[C]:
     """Find the smallest per-requirement margins whose schedule passes `verify_fn`.
 
-    `compile_fn(margins)` returns (result, objective), or (None, None) when infeasible;
+    `compile_fn(margins)` returns (result, objective, note), with result None when infeasible;
     `verify_fn(result)` returns each requirement's robustness on the verifying model.
     """
     slack = tol if step is None else step
     steps: list[Step] = []
 
     def attempt(phase: str, margins: dict[str, float]) -> tuple[C | None, float | None, dict[str, float], bool]:
-        result, objective = compile_fn(dict(margins))
+        result, objective, note = compile_fn(dict(margins))
         rho = verify_fn(result) if result is not None else {}
         passed = result is not None and all(rho.get(r, 0.0) >= 0.0 for r in requirements)
-        s = Step(phase, dict(margins), result is not None, objective, rho, passed)
+        s = Step(phase, dict(margins), result is not None, objective, rho, passed, note)
         steps.append(s)
         if on_step is not None:
             on_step(s)

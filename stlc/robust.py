@@ -41,11 +41,11 @@ def auto_margin(
     sim_model = make_model(model, plant)
     names = [u.name for u in plant.inputs]
 
-    def compile_fn(margins: dict[str, float]) -> tuple[CompileResult | None, float | None]:
+    def compile_fn(margins: dict[str, float]) -> tuple[CompileResult | None, float | None, str]:
         res = compile_schedule(spec, plant, margins=margins, **compile_options)
         if res.schedule is None or res.status is Status.INFEASIBLE:
-            return None, None
-        return res, res.schedule.objective
+            return None, None, res.status.value
+        return res, res.schedule.objective, res.status.value
 
     def verify_fn(res: CompileResult) -> dict[str, float]:
         assert res.schedule is not None

@@ -42,10 +42,16 @@ def _parse_margins(values: tuple[str, ...]) -> tuple[float, dict[str, float]]:
 @click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write schedule.json here.")
 @click.option("--json", "as_json", is_flag=True, help="Print the schedule JSON instead of the report.")
 @click.option("--emit", type=click.Choice(["milp"]), help="Print the MILP (text dump) and stop.")
+@click.option("--verify", "verify_model", type=click.Choice(["nonlinear", "afr", "both"]),
+              help="Replay the schedule on this model and report each requirement there (exit 1 if one fails).")
+@click.option("--auto-margin", is_flag=True,
+              help="With --verify: tighten the margins until the verifying model meets the spec (docs/verify.md).")
+@click.option("--margin-tol", type=click.FloatRange(min=0, min_open=True), default=1e-3, show_default=True,
+              metavar="R", help="With --auto-margin: how closely to bracket the smallest margin.")
 @guarded
 def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time_limit: float | None,
             margin: tuple[str, ...], maximize_robustness: bool, cost_cap: float | None, output: str | None,
-            as_json: bool, emit: str | None) -> None:
+            as_json: bool, emit: str | None, verify_model: str | None, auto_margin: bool, margin_tol: float) -> None:
     """Compile SPEC into the cheapest Boolean support schedule for PLANT.
 
     Exit 0 with a schedule (optimal, or timeout with the best found), 1 when the spec cannot
@@ -61,6 +67,8 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
 
     if cost_cap is not None and not maximize_robustness:
         raise click.UsageError("--cost-cap needs --maximize-robustness")
+    if auto_margin and (verify_model is None or verify_model == "both" or maximize_robustness):
+        raise click.UsageError("--auto-margin needs --verify nonlinear (or afr), without --maximize-robustness")
     params, keys = split_sets(sets)
     plant = load_plant(plant_path, overrides=keys)
     core = load_spec(spec, ts=plant.ts, params=params, signal_units={n: s.unit for n, s in plant.signals.items()})
@@ -82,10 +90,19 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
         bound = "-" if p.bound is None else f"{p.bound:g}"
         err.print(f"  {p.time_s:7.1f} s  incumbent {inc}  bound {bound}  gap {gap}", markup=False, highlight=False)
 
-    err.print(f"{solver}: solving ...", markup=False)
-    res = compile_schedule(core, plant, solver=solver, time_limit_s=time_limit, margins=margins,
-                           maximize_robustness=maximize_robustness, cost_cap=cost_cap, progress=progress,
-                           spec_params=dict(params), plant_overrides=dict(keys))
+    if auto_margin:
+        from stlc.cli.robust import run_auto_margin
+
+        search = run_auto_margin(core, plant, model=str(verify_model), tol=margin_tol, solver=solver,
+                                 time_limit_s=time_limit, spec_params=dict(params), plant_overrides=dict(keys))
+        if search.best is None:
+            sys.exit(1)
+        res = search.best
+    else:
+        err.print(f"{solver}: solving ...", markup=False)
+        res = compile_schedule(core, plant, solver=solver, time_limit_s=time_limit, margins=margins,
+                               maximize_robustness=maximize_robustness, cost_cap=cost_cap, progress=progress,
+                               spec_params=dict(params), plant_overrides=dict(keys))
     st = res.model
     err.print(f"model: {st['variables']} variables ({st['binaries']} binary), {st['constraints']} constraints", markup=False)
     if res.schedule is None:
@@ -114,3 +131,8 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
         out.print(render(res.schedule))
         if output:
             out.print(f"wrote {output}", markup=False)
+    if verify_model is not None and not auto_margin:
+        from stlc.cli.robust import verify_compiled
+
+        if not verify_compiled(core, plant, res.schedule, verify_model):
+            sys.exit(1)

@@ -91,7 +91,10 @@ def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: 
     if as_json:
         click.echo(json.dumps(_as_json(ver), indent=2))
     else:
-        _print(ver, spec_file, plant_file, plot, csv_path)
+        print_verification(ver, spec_file, plant_file)
+        for label, path in (("plot", plot), ("trace", csv_path)):
+            if path:
+                out.print(f"{label} written to {path}")
     sys.exit(0 if ok else 1)
 
 
@@ -130,7 +133,7 @@ def _fmt(x: float) -> str:
     return f"{x:+.4f}" if np.isfinite(x) else str(x)
 
 
-def _print(ver: Any, spec_file: str, plant_file: str, plot: str | None, csv_path: str | None) -> None:
+def print_verification(ver: Any, spec_file: str, plant_file: str) -> None:
     table = Table(title=f"{spec_file} on {plant_file}")
     table.add_column("requirement")
     for name in ver.verdicts:
@@ -159,9 +162,6 @@ def _print(ver: Any, spec_file: str, plant_file: str, plot: str | None, csv_path
         if m.signal == "df":
             out.print(f"mismatch {m.models[0]} vs {m.models[1]}: max |df| difference {m.max_abs:.4f} Hz at {m.at_time:.3f} s "
                       f"({m.max_abs_samples:.4f} Hz at the schedule's samples)")
-    for label, path in (("plot", plot), ("trace", csv_path)):
-        if path:
-            out.print(f"{label} written to {path}")
 
 
 def _as_json(ver: Any) -> dict[str, Any]:

@@ -12,8 +12,8 @@ def make(error: dict[str, float], infeasible_above: float = 1.0):
     def compile_fn(m):
         calls.append(m)
         if any(v > infeasible_above for v in m.values()):
-            return None, None
-        return dict(m), 10 + 100 * sum(m.values())  # cost grows with the margin
+            return None, None, "infeasible"
+        return dict(m), 10 + 100 * sum(m.values()), "optimal"  # cost grows with the margin
 
     def verify_fn(m):
         return {r: m[r] - error[r] for r in m}
