@@ -79,6 +79,7 @@ def build_model(
     affine: PlantAffine | None = None,
     states: bool = False,
     aggregate: bool = True,
+    forced: bool = True,
 ) -> Encoding:
     """Encode `spec` on `plant`. `only`/`steps` restrict requirements and their top-level steps
     (the infeasibility explainer); `feasibility` drops the objective."""
@@ -138,6 +139,8 @@ def build_model(
     for r in reqs:
         if steps is None or r.name not in steps:
             encoder.learn_unconditional(r.formula, targets[r.name])
+            if forced:
+                encoder.learn_forced(r.formula, targets[r.name])
     for r in reqs:
         encoder.require(r.name, r.formula, targets[r.name], r.span, None if steps is None else steps.get(r.name))
 

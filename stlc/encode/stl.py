@@ -93,6 +93,7 @@ class StlEncoder:
         self._mono: dict[Formula, Mono] = {}
         self._lit: dict[tuple[Target, Formula, int], LitOrConst] = {}
         self._done: set[tuple] = set()  # (target, guards, phi, k) already implied
+        self._forced: set[tuple[Target, Formula, int]] = set()  # hold on every feasible schedule
         self.requirement: str | None = None
         self.req_span: Span | None = None
         self.target = Target(0.0)
@@ -136,6 +137,47 @@ class StlEncoder:
             case Historically(lo, hi, a):
                 for j in past_window(k, lo, hi):
                     self.learn_unconditional(a, target, j)
+
+    def learn_forced(self, phi: Formula, target: Target, k: int = 0) -> None:
+        """Mark the subformulas that the unconditional rows of a requirement will enforce.
+
+        This follows exactly the decomposition `imply((), phi, k)` takes: conjunctions,
+        window elements (or the deciding endpoint), and disjunctions with one undecided
+        argument. Such a subformula holds on every feasible schedule, so a literal for it is
+        the constant True and an implication of it is vacuous.
+        """
+        self.target = target
+        stack = [(phi, k)]
+        while stack:
+            f, j = stack.pop()
+            key = (target, f, j)
+            if key in self._forced or self.static(f, j) is not None:
+                continue
+            self._forced.add(key)
+            mono = self.mono(f)  # a monotone truth sequence that holds at j holds beyond it
+            if mono is Mono.UP and j + 1 <= self.T:
+                stack.append((f, j + 1))
+            elif mono is Mono.DOWN and j - 1 >= 0:
+                stack.append((f, j - 1))
+            match f:
+                case And(args):
+                    stack.extend((a, j) for a in args)
+                case Or(args):
+                    live = [a for a in args if self.static(a, j) is not False]
+                    if len(live) == 1:
+                        stack.append((live[0], j))
+                case Always(lo, hi, a) | Historically(lo, hi, a):
+                    win = future_window(j, lo, hi, self.T) if isinstance(f, Always) else past_window(j, lo, hi)
+                    end = self._endpoint(f, a, win)
+                    stack.extend([(a, end)] if end is not None else [(a, i) for i in win])
+                case Eventually(lo, hi, a) | Once(lo, hi, a):
+                    win = future_window(j, lo, hi, self.T) if isinstance(f, Eventually) else past_window(j, lo, hi)
+                    end = self._endpoint(f, a, win)
+                    live_w = [i for i in win if self.static(a, i) is not False] if end is None else [end]
+                    if len(live_w) == 1:
+                        stack.append((a, live_w[0]))
+                case Until() | Release() | Since() | Trigger():
+                    stack.append((expand_binary(f, j, self.T), j))
 
     def _feasible_floor(self, pred: Pred, k: int) -> float:
         """A lower bound of pred's value at k on the feasible set (-inf if none known)."""
@@ -266,6 +308,8 @@ class StlEncoder:
         key = (self.target, guards, phi, k)
         if key in self._done:
             return
+        if guards and (self.target, phi, k) in self._forced:
+            return  # phi(k) holds on every feasible schedule (its rows are unconditional)
         self._done.add(key)
         st = self.static(phi, k)
         if st is True:
@@ -296,7 +340,9 @@ class StlEncoder:
                 end = self._endpoint(phi, a, win)
                 if end is not None:
                     self.imply(guards, a, end)
-                elif hi is None and len(win) > 1:
+                elif guards and hi is None and len(win) > 1:
+                    # the chain literal; never unguarded, where phi may be "forced" and its
+                    # literal the constant True (see learn_forced)
                     self._guard_to(guards, phi, k)
                 else:
                     self.imply_any(guards, [(a, j) for j in win], k, phi)
@@ -371,6 +417,9 @@ class StlEncoder:
         if st is not None:
             self._lit[key] = st
             return st
+        if key in self._forced:
+            self._lit[key] = True
+            return True
         out: LitOrConst
         match phi:
             case Always(lo, None, a) | Eventually(lo, None, a):
@@ -408,7 +457,7 @@ class StlEncoder:
         is_always = isinstance(phi, Always)
         for kk in range(top, k - 1, -1):
             key = (t, phi, kk)
-            st = self.static(phi, kk)
+            st = True if key in self._forced else self.static(phi, kk)
             if st is not None:
                 self._lit[key] = st
                 continue
@@ -438,7 +487,7 @@ class StlEncoder:
         is_hist = isinstance(phi, Historically)
         for kk in range(bottom, k + 1):
             key = (t, phi, kk)
-            st = self.static(phi, kk)
+            st = True if key in self._forced else self.static(phi, kk)
             if st is not None:
                 self._lit[key] = st
                 continue
