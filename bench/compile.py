@@ -7,7 +7,7 @@
 Paper cases on plants/microgrid.toml: case 1 specs/paper_no_tls.stl, case 2 specs/paper.stl,
 case 3 specs/paper.stl --set eps=-0.015. For each backend (highs, scip, cpsat): the median over
 --repeat runs of the model build and of the solve (a run that hits --limit is not repeated),
-the status, objective and final gap. Encoding variants (HiGHS): without the n(j) aggregation of
+the status, objective and final gap. Encoding variants (HiGHS): without forced facts, without the n(j) aggregation of
 identical WTGs, without any symmetry handling, with state variables instead of substituted
 dynamics. Scaling (default backend, paper.stl with one
 speed requirement per WTG): 2, 5, 10, 20 identical WTGs sharing the paper's 2.22 MVA of wind
@@ -120,6 +120,10 @@ def main() -> None:
                f"(shared with other jobs), Python {platform.python_version()}. Medians over up to {args.repeat} runs; "
                f"a run that ends without a proof is not repeated. Load average at start: "
                f"{os.getloadavg()[0]:.1f}.")
+    out += ["", "Targets (issue 5): each paper case proven optimal with the default backend in < 2 s; 10 WTGs x 4 s "
+            "proven optimal in < 60 s. `solve` is the backend's wall time for one solve (model transfer included), "
+            "`build` the encoding (spec + plant -> IR). A status other than `optimal` means the time limit ended the "
+            "search with the incumbent and gap shown. docs/compiler.md explains the encoding choices measured here."]
     out += ["", "### The paper's cases, per backend", "", HEADER]
     for label, fname, params in CASES:
         spec = load_spec(ROOT / "specs" / fname, ts=plant.ts, params=params)
@@ -130,7 +134,7 @@ def main() -> None:
     out += ["", "### Encoding variants (HiGHS)", "", HEADER]
     for label, fname, params in CASES[:2]:
         spec = load_spec(ROOT / "specs" / fname, ts=plant.ts, params=params)
-        variants = [("default", {}), ("no n(j) aggregation", {"aggregate": False}),
+        variants = [("default", {}), ("no forced facts", {"forced": False}), ("no n(j) aggregation", {"aggregate": False}),
                     ("no symmetry rows, no aggregation", {"symmetry": False}), ("state variables", {"states": True})]
         for vlabel, kw in variants:
             print(f"{label} {vlabel} ...", file=sys.stderr, flush=True)

@@ -10,7 +10,7 @@ from rich.text import Text
 
 from stlc.schedule import Schedule
 
-STRIP_WIDTH = 50
+STRIP_WIDTH = 40
 
 
 def strip(seq: list[int], width: int = STRIP_WIDTH) -> str:
@@ -57,7 +57,8 @@ def render(s: Schedule, *, nadir_signal: str = "df") -> Group:
     strips.add_column("input")
     strips.add_column("on")
     strips.add_column("intervals [s]")
-    strips.add_column("")
+    per = max(1, math.ceil(len(next(iter(s.inputs.values()), [])) / STRIP_WIDTH))
+    strips.add_column(f"1 char = {per * s.ts:g} s", no_wrap=True)
     for name, seq in s.inputs.items():
         runs = ", ".join(f"{a * s.ts:g}-{(b + 1) * s.ts:g}" for a, b in s.on_intervals()[name]) or "never"
         strips.add_row(name, str(sum(seq)), runs, Text(strip(seq), style="green"))

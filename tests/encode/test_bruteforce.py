@@ -4,6 +4,7 @@ optimum over all schedules, and the MILP's schedule is one the definitions accep
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -19,6 +20,8 @@ from stlc_fixtures import random_plant
 from stlc_oracle import all_schedules, batch_cost, batch_signals, formulas, rho
 
 SIZES = [(2, 6), (2, 7), (2, 8), (3, 6)]
+# examples per test; STLC_COMPILE_EXAMPLES=10 multiplies them for a thorough run by hand
+SCALE = int(os.environ.get("STLC_COMPILE_EXAMPLES", "1"))
 
 
 @st.composite
@@ -46,7 +49,7 @@ def _check_reference(spec, sig, rob, picks):
         assert ref == pytest.approx(rob[i], abs=1e-9) or (math.isinf(ref) and ref == rob[i])
 
 
-@settings(max_examples=30)
+@settings(max_examples=30 * SCALE)
 @given(cases())
 def test_optimum_equals_brute_force(case):
     plant, spec, margin = case
@@ -74,7 +77,7 @@ def test_optimum_equals_brute_force(case):
     assert cost[idx] == pytest.approx(res.schedule.objective)
 
 
-@settings(max_examples=8)
+@settings(max_examples=8 * SCALE)
 @given(cases())
 def test_maximize_robustness_equals_brute_force(case):
     plant, spec, _ = case
@@ -89,7 +92,7 @@ def test_maximize_robustness_equals_brute_force(case):
     assert got >= rob.max() - 2 * GUARD - 1e-6
 
 
-@settings(max_examples=15)
+@settings(max_examples=15 * SCALE)
 @given(cases())
 def test_backends_agree_on_small_cases(case):
     """(c) HiGHS, SCIP and CP-SAT find the same optimum (or all prove infeasibility)."""
