@@ -38,10 +38,10 @@ def _round_side(coef, lo_x, hi_x, S: float, bound: float, lower: bool) -> tuple[
         e_lo += min(e * xl, e * xh)
         e_hi += max(e * xl, e * xh)
     if lower:
-        rhs = math.ceil(S * bound - e_lo - 1e-9 * max(1.0, abs(S * bound)))
+        rhs = math.ceil(S * bound - e_lo)
         err = (e_hi - e_lo + 1.0) / S
     else:
-        rhs = math.floor(S * bound - e_hi + 1e-9 * max(1.0, abs(S * bound)))
+        rhs = math.floor(S * bound - e_hi)
         err = (e_hi - e_lo + 1.0) / S
     return ints, rhs, err
 
