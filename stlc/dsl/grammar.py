@@ -38,6 +38,9 @@ def parser() -> Lark:
         propagate_positions=True,
         maybe_placeholders=False,
         lexer_callbacks={"COMMENT": _on_comment},
+        # Building the LALR tables takes 0.2 s; lark keeps them in a temp file keyed by the
+        # grammar's hash, so every later run loads them in about 10 ms.
+        cache=True,
     )
 
 
