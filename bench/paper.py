@@ -35,18 +35,8 @@ CASES = [
 ]
 
 
-def intervals(row: list[int], ts: float) -> str:
-    out, k = [], 0
-    while k < len(row):
-        if row[k]:
-            j = k
-            while j + 1 < len(row) and row[j + 1]:
-                j += 1
-            out.append(f"{k * ts:.2f}-{(j + 1) * ts:.2f} s")
-            k = j + 1
-        else:
-            k += 1
-    return ", ".join(out) or "never"
+def intervals(runs: list[tuple[int, int]], ts: float) -> str:
+    return ", ".join(f"{a * ts:.2f}-{(b + 1) * ts:.2f} s" for a, b in runs) or "never"
 
 
 def main() -> None:
@@ -73,8 +63,9 @@ def main() -> None:
         results.append((label, spec, sch, b, ver, wall))
         print(f"## {label}: {sch.status}, objective {sch.objective:g} (effort {sch.effort}, start-ups {sch.startups}), "
               f"solve {sch.solver.get('time_s', float('nan')):.2f} s, wall {wall:.2f} s, gap {sch.solver.get('gap')}")
-        for i, n in enumerate(names):
-            print(f"   {n}: {intervals(b[i].tolist(), plant.ts)}")
+        runs = sch.on_intervals()
+        for n in names:
+            print(f"   {n}: {intervals(runs[n], plant.ts)}")
         for model, v in ver.verdicts.items():
             rob = {k: round(r.robustness, 4) for k, r in v.monitor.requirements.items()}
             print(f"   {model} vs the original spec: {'holds' if v.satisfied else 'fails'} {rob}")
