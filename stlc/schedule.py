@@ -94,51 +94,137 @@ def _num(x: Any) -> float:
     return float(x)
 
 
+class _Reader:
+    """Checks one parsed schedule tree; every failure is `file: key.path: error: expected ...`."""
+
+    def __init__(self, path: str, data: dict[str, Any]):
+        self.path = path
+        self.data = data
+
+    def fail(self, key: str, what: str) -> ScheduleError:
+        return ScheduleError(f"{self.path}: {key}: error: {what}")
+
+    @staticmethod
+    def _kind(v: Any) -> str:
+        # JSON's names, not Python's: the user wrote JSON.
+        if v is None:
+            return "null"
+        if isinstance(v, bool):
+            return "a boolean"
+        if isinstance(v, (int, float)):
+            return "a number"
+        if isinstance(v, str):
+            return "a string"
+        if isinstance(v, list):
+            return "a list"
+        return "an object"
+
+    def get(self, key: str, *, optional: bool = False, default: Any = None) -> Any:
+        if key not in self.data:
+            if optional:
+                return default
+            raise self.fail(key, "missing")
+        return self.data[key]
+
+    def number(self, key: str, v: Any, *, positive: bool = False, infinite_ok: bool = False) -> float:
+        """A JSON number (never a boolean); "inf"/"-inf" strings where `infinite_ok`."""
+        if infinite_ok and v in ("inf", "-inf"):
+            return _num(v)
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            extra = ' or "inf"/"-inf"' if infinite_ok else ""
+            raise self.fail(key, f"expected a number{extra}, got {self._kind(v)} {json.dumps(v)[:40]}")
+        x = float(v)
+        # json.loads accepts NaN and Infinity; neither is a valid time or cost.
+        if math.isnan(x) or (math.isinf(x) and not infinite_ok):
+            raise self.fail(key, f"expected a finite number, got {v}")
+        if positive and not x > 0:
+            raise self.fail(key, f"expected a positive number of seconds, got {v:g}")
+        return x
+
+    def integer(self, key: str, v: Any) -> int:
+        if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+            raise self.fail(key, f"expected a non-negative integer, got {self._kind(v)} {json.dumps(v)[:40]}")
+        return v
+
+    def string(self, key: str, v: Any) -> str:
+        if not isinstance(v, str):
+            raise self.fail(key, f"expected a string, got {self._kind(v)} {json.dumps(v)[:40]}")
+        return v
+
+    def obj(self, key: str, v: Any) -> dict[str, Any]:
+        if not isinstance(v, dict):
+            raise self.fail(key, f"expected an object, got {self._kind(v)}")
+        return v
+
+    def number_map(self, key: str, *, infinite_ok: bool = False) -> dict[str, float]:
+        return {k: self.number(f"{key}.{k}", v, infinite_ok=infinite_ok)
+                for k, v in self.obj(key, self.get(key)).items()}
+
+    def inputs(self) -> dict[str, list[int]]:
+        out = {}
+        for name, seq in self.obj("inputs", self.get("inputs")).items():
+            if not isinstance(seq, list) or not all(v in (0, 1) and not isinstance(v, bool) for v in seq):
+                raise self.fail(f"inputs.{name}", "expected a list of 0 and 1")
+            out[name] = list(seq)
+        return out
+
+    def signals(self) -> dict[str, list[float]]:
+        out = {}
+        for name, seq in self.obj("signals", self.get("signals")).items():
+            if not isinstance(seq, list):
+                raise self.fail(f"signals.{name}", f"expected a list of numbers, got {self._kind(seq)}")
+            out[name] = [self.number(f"signals.{name}[{i}]", v) for i, v in enumerate(seq)]
+        return out
+
+    def source(self, key: str, table: str) -> dict[str, Any]:
+        """`spec` / `plant`: where the schedule came from; `verify` reads path, sha256, params/overrides."""
+        d = dict(self.obj(key, self.get(key)))
+        for sub in ("path", "sha256"):
+            if d.get(sub) is not None:
+                self.string(f"{key}.{sub}", d[sub])
+        if d.get(table) is not None:
+            for k, v in self.obj(f"{key}.{table}", d[table]).items():
+                if isinstance(v, (dict, list)) or v is None:
+                    raise self.fail(f"{key}.{table}.{k}", f"expected a string or a number, got {self._kind(v)}")
+        return d
+
+
 def read_schedule(path: str | Path) -> Schedule:
-    """Read a schedule.json; ScheduleError (with the key path) on anything malformed."""
+    """Read a schedule.json; ScheduleError (`file: key.path: error: ...`) on anything malformed."""
     p = str(path)
+    raw = Path(path).read_bytes()
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScheduleError(f"{p}: error: not UTF-8 text (byte {exc.start}); expected a schedule.json "
+                            "written by stlc compile") from None
+    try:
+        data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ScheduleError(f"{p}:{exc.lineno}:{exc.colno}: error: not valid JSON: {exc.msg}") from None
     if not isinstance(data, dict):
         raise ScheduleError(f"{p}: error: expected a JSON object (a schedule written by stlc compile)")
-
-    def need(key: str, kind: type | tuple[type, ...]) -> Any:
-        if key not in data:
-            raise ScheduleError(f"{p}: {key}: error: missing")
-        if not isinstance(data[key], kind):
-            raise ScheduleError(f"{p}: {key}: error: expected {getattr(kind, '__name__', kind)}, got {type(data[key]).__name__}")
-        return data[key]
-
-    status = need("status", str)
+    r = _Reader(p, data)
+    status = r.string("status", r.get("status"))
     if status not in STATUSES:
-        raise ScheduleError(f"{p}: status: error: expected one of {', '.join(STATUSES)}, got {status!r}")
-    inputs = need("inputs", dict)
-    for name, seq in inputs.items():
-        if not isinstance(seq, list) or not all(v in (0, 1) and not isinstance(v, bool) for v in seq):
-            raise ScheduleError(f"{p}: inputs.{name}: error: expected a list of 0 and 1")
-    ts = need("ts", (int, float))
-    if ts <= 0:
-        raise ScheduleError(f"{p}: ts: error: expected a positive number of seconds")
-    try:
-        return Schedule(
-            status=status,
-            objective=None if data.get("objective") is None else _num(data["objective"]),
-            effort=int(need("effort", int)),
-            startups=int(need("startups", int)),
-            ts=float(ts),
-            horizon=float(need("horizon", (int, float))),
-            inputs={k: list(v) for k, v in inputs.items()},
-            signals={k: [float(x) for x in v] for k, v in need("signals", dict).items()},
-            robustness={k: _num(v) for k, v in need("robustness", dict).items()},
-            solver=dict(need("solver", dict)),
-            model=dict(need("model", dict)),
-            spec=dict(need("spec", dict)),
-            plant=dict(need("plant", dict)),
-            margins={k: float(v) for k, v in need("margins", dict).items()},
-            owners=dict(data.get("owners") or {}),
-            mode=str(data.get("mode", "min-cost")),
-        )
-    except (TypeError, ValueError) as exc:
-        raise ScheduleError(f"{p}: error: malformed value: {exc}") from None
+        raise r.fail("status", f"expected one of {', '.join(STATUSES)}, got {status!r}")
+    objective = r.get("objective", optional=True)
+    owners = r.obj("owners", r.get("owners", optional=True, default={}))
+    return Schedule(
+        status=status,
+        objective=None if objective is None else r.number("objective", objective, infinite_ok=True),
+        effort=r.integer("effort", r.get("effort")),
+        startups=r.integer("startups", r.get("startups")),
+        ts=r.number("ts", r.get("ts"), positive=True),
+        horizon=r.number("horizon", r.get("horizon"), positive=True),
+        inputs=r.inputs(),
+        signals=r.signals(),
+        robustness=r.number_map("robustness", infinite_ok=True),
+        solver=dict(r.obj("solver", r.get("solver"))),
+        model=dict(r.obj("model", r.get("model"))),
+        spec=r.source("spec", "params"),
+        plant=r.source("plant", "overrides"),
+        margins=r.number_map("margins"),
+        owners={k: r.string(f"owners.{k}", v) for k, v in owners.items()},
+        mode=r.string("mode", r.get("mode", optional=True, default="min-cost")),
+    )

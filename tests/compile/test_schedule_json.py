@@ -62,3 +62,35 @@ def test_not_json(tmp_path):
     path.write_text("{\n  oops")
     with pytest.raises(ScheduleError, match=r"bad\.json:2:3: error: not valid JSON"):
         read_schedule(path)
+
+
+@pytest.mark.parametrize("mutate, message", [
+    (lambda d: d["plant"].update(overrides=["dg.tau=1"]), "plant.overrides: error: expected an object, got a list"),
+    (lambda d: d["spec"].update(path=3), "spec.path: error: expected a string, got a number"),
+    (lambda d: d.update(ts=float("nan")), "ts: error: expected a finite number"),
+    (lambda d: d.update(horizon=float("nan")), "horizon: error: expected a finite number"),
+    (lambda d: d.update(ts=True), "ts: error: expected a number, got a boolean"),
+    (lambda d: d.update(effort="x"), "effort: error: expected a non-negative integer, got a string"),
+    (lambda d: d["margins"].update(phi="big"), "margins.phi: error: expected a number"),
+    (lambda d: d["robustness"].update(phi=[1]), "robustness.phi: error: expected a number"),
+    (lambda d: d["signals"].update(df=["a"]), r"signals.df[0]: error: expected a number"),
+    (lambda d: d["signals"].update(df=3), "signals.df: error: expected a list of numbers"),
+    (lambda d: d.update(owners=[]), "owners: error: expected an object"),
+])
+def test_wrong_types_give_the_key_path_once(schedule, tmp_path, mutate, message):
+    data = json.loads(to_json(schedule))
+    mutate(data)
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(data))  # json.dumps writes NaN as NaN, which json.loads accepts
+    with pytest.raises(ScheduleError) as info:
+        read_schedule(path)
+    text = str(info.value)
+    assert text.startswith(f"{path}: ") and message in text
+    assert text.count(str(path)) == 1
+
+
+def test_not_utf8(tmp_path):
+    path = tmp_path / "bad.json"
+    path.write_bytes(b'{"status": "\xff\xfe"}')
+    with pytest.raises(ScheduleError, match=r"bad\.json: error: not UTF-8"):
+        read_schedule(path)
