@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import hashlib
+import re
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -14,7 +16,7 @@ from rich.table import Table
 
 from stlc.cli import main
 from stlc.cli.common import err, guarded, out, set_option, split_sets
-from stlc.errors import ScheduleError
+from stlc.errors import PlantError, ScheduleError, SpecError
 from stlc.fileio import atomic_open
 from stlc.schedule import Schedule, read_schedule
 
@@ -31,6 +33,38 @@ def _resolve(recorded: str | None, given: str | None, what: str, schedule: str) 
         if beside.exists():
             return str(beside)
     return recorded
+
+
+def _recorded_plant_error(exc: PlantError, recorded: dict[str, str], schedule: str) -> PlantError:
+    """The loader blames `--set` for every override; say so only for the ones typed on the command line."""
+    if exc.key not in recorded:
+        return exc
+    value = recorded[exc.key]
+    detail = exc.detail.replace(f" (from --set {exc.key}={value})", "")
+    if detail.startswith("--set: "):
+        detail = detail[len("--set: "):]
+    where = f"from {schedule}: plant.overrides.{exc.key} = {value!r}"
+    return PlantError(f"{detail} ({where}; give --set {exc.key}=VALUE to replace it)", path=exc.path, key=exc.key)
+
+
+def _recorded_spec_error(exc: SpecError, recorded: list[str], schedule: str) -> SpecError:
+    """As `_recorded_plant_error`, for spec params recorded in the schedule (spec.params)."""
+    if not recorded:
+        return exc
+    diags = []
+    for d in exc.diagnostics:
+        text = " ".join((d.message, *d.notes))
+        named = [n for n in recorded if f"--set {n}" in text or re.search(rf"\b{re.escape(n)}\b.*from --set", text)]
+        if not named:
+            diags.append(d)
+            continue
+        message = d.message
+        for n in named:
+            message = message.replace(f"--set {n}", f"{schedule}: spec.params.{n}")
+        note = (f"note: {', '.join(named)} came from {schedule} (spec.params), not from the command line; "
+                f"give --set NAME=VALUE to replace {'it' if len(named) == 1 else 'them'}")
+        diags.append(replace(d, message=message, notes=(*d.notes, note)))
+    return SpecError(diags, exc.source)
 
 
 def _warn_if_changed(path: str, sha: str | None, what: str) -> None:
@@ -72,9 +106,16 @@ def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: 
     if plant_path is None:
         _warn_if_changed(plant_file, sf.plant.get("sha256"), "plant")
     recorded_keys = {k: str(v) for k, v in (sf.plant.get("overrides") or {}).items()}
-    plant = load_plant(plant_file, overrides={**recorded_keys, **keys})
-    spec = load_spec(spec_file, ts=plant.ts, params={**(sf.spec.get("params") or {}), **params},
-                     signal_units={n: s.unit for n, s in plant.signals.items()})
+    recorded_params = {k: str(v) for k, v in (sf.spec.get("params") or {}).items()}
+    try:
+        plant = load_plant(plant_file, overrides={**recorded_keys, **keys})
+    except PlantError as exc:
+        raise _recorded_plant_error(exc, {k: v for k, v in recorded_keys.items() if k not in keys}, schedule) from None
+    try:
+        spec = load_spec(spec_file, ts=plant.ts, params={**recorded_params, **params},
+                         signal_units={n: s.unit for n, s in plant.signals.items()})
+    except SpecError as exc:
+        raise _recorded_spec_error(exc, [k for k in recorded_params if k not in params], schedule) from None
     inputs = _inputs_for(plant, sf, schedule)
     if model is None:
         model = "both" if plant.config.get("kind") == "microgrid" else "afr"

@@ -90,3 +90,29 @@ def test_bad_plot_extension_fails_before_simulating(tmp_path: Path) -> None:
     r = run("verify", str(schedule(tmp_path, 10)), "--plot", str(tmp_path / "fig.jpg"))
     assert r.exit_code == 2 and ".png, .svg or .pdf" in r.output
     assert not (tmp_path / "fig.jpg").exists()
+
+
+def test_a_bad_recorded_override_is_blamed_on_the_schedule_not_on_set(tmp_path: Path) -> None:
+    path = schedule(tmp_path, 100, plant={"path": str(ROOT / "plants" / "microgrid.toml"),
+                                          "overrides": {"dg.tau_g": "-1"}})
+    r = run("verify", str(path))
+    assert r.exit_code == 2
+    assert f"from {path}: plant.overrides.dg.tau_g" in r.output and "--set dg.tau_g=-1" not in r.output
+    # The same key typed on the command line is still blamed on --set.
+    r = run("verify", str(path), "--set", "dg.tau_g=-2")
+    assert r.exit_code == 2 and "(from --set dg.tau_g=-2)" in r.output
+
+
+def test_a_bad_recorded_param_is_blamed_on_the_schedule(tmp_path: Path) -> None:
+    path = schedule(tmp_path, 100, spec={"path": str(ROOT / "specs" / "paper.stl"), "params": {"eps": "abc"}})
+    r = run("verify", str(path))
+    assert r.exit_code == 2 and "Traceback" not in r.output
+    assert f"{path}: spec.params.eps=abc" in r.output and "--set eps" not in r.output
+    assert "came from" in r.output
+
+
+def test_a_schedule_with_wrong_types_is_a_clean_error(tmp_path: Path) -> None:
+    path = schedule(tmp_path, 100, plant={"path": str(ROOT / "plants" / "microgrid.toml"), "overrides": ["x"]})
+    r = run("verify", str(path))
+    assert r.exit_code == 2 and isinstance(r.exception, SystemExit)  # not a traceback
+    assert f"{path}: plant.overrides: error: expected an object" in r.output
