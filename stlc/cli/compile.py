@@ -128,7 +128,7 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     else:
         from stlc.report.compile import render
 
-        out.print(render(res.schedule))
+        out.print(render(res.schedule, units={n: sig.unit for n, sig in plant.signals.items()}, width=out.width))
         if output:
             out.print(f"wrote {output}", markup=False)
     if verify_model is not None and not auto_margin:

@@ -34,7 +34,31 @@ def _fmt(x: float | None, digits: int = 6) -> str:
     return f"{x:.{digits}g}"
 
 
-def render(s: Schedule, *, nadir_signal: str = "df") -> Group:
+# Rich's table chrome for 4 columns: 5 rules and one space of padding either side of each cell.
+_CHROME = 5 + 4 * 2
+MIN_STRIP = 10
+
+
+def strip_width(s: Schedule, width: int) -> int:
+    """Characters for the on/off strips so the whole table fits in `width` columns.
+
+    The input names and the widest single interval never wrap; the interval list wraps at its
+    commas; what is left (up to STRIP_WIDTH) goes to the strip, which must not be cut.
+    """
+    names = max((len(n) for n in s.inputs), default=5)
+    on = max((len(str(sum(v))) for v in s.inputs.values()), default=1)
+    tokens = [len(_interval(a, b, s.ts)) + 1 for runs in s.on_intervals().values() for a, b in runs] or [5]
+    fixed = _CHROME + max(names, 5) + max(on, 2) + max(tokens)
+    return max(MIN_STRIP, min(STRIP_WIDTH, width - fixed))
+
+
+def _interval(a: int, b: int, ts: float) -> str:
+    return f"{a * ts:g}-{(b + 1) * ts:g}"
+
+
+def render(s: Schedule, *, nadir_signal: str = "df", units: dict[str, str] | None = None,
+           width: int = 80) -> Group:
+    """The report for a console `width` columns wide; `units` names each signal's unit (from the plant)."""
     head = Table(show_header=False, box=None, pad_edge=False)
     head.add_column(style="bold")
     head.add_column()
@@ -51,17 +75,20 @@ def render(s: Schedule, *, nadir_signal: str = "df") -> Group:
     if nadir_signal in s.signals and s.signals[nadir_signal]:
         sig = s.signals[nadir_signal]
         k = min(range(len(sig)), key=sig.__getitem__)
-        head.add_row("nadir", f"{nadir_signal} = {sig[k]:.4f} at t = {k * s.ts:g} s")
+        unit = (units or {}).get(nadir_signal, "")
+        head.add_row("nadir", f"{nadir_signal} = {sig[k]:.4f}{' ' + unit if unit else ''} at t = {k * s.ts:g} s"
+                     " (predicted, linear model)")
 
     strips = Table(title=f"schedule (0 .. {s.horizon:g} s, ts = {s.ts:g} s)", title_justify="left")
-    strips.add_column("input")
-    strips.add_column("on")
-    strips.add_column("intervals [s]")
-    per = max(1, math.ceil(len(next(iter(s.inputs.values()), [])) / STRIP_WIDTH))
-    strips.add_column(f"1 char = {per * s.ts:g} s", no_wrap=True)
+    chars = strip_width(s, width)
+    strips.add_column("input", no_wrap=True)
+    strips.add_column("on", no_wrap=True)
+    strips.add_column("intervals [s]", overflow="fold")
+    per = max(1, math.ceil(len(next(iter(s.inputs.values()), [])) / chars))
+    strips.add_column(f"1 char = {per * s.ts:g} s", no_wrap=True, min_width=len(strip([0] * len(next(iter(s.inputs.values()), [])), chars)))
     for name, seq in s.inputs.items():
-        runs = ", ".join(f"{a * s.ts:g}-{(b + 1) * s.ts:g}" for a, b in s.on_intervals()[name]) or "never"
-        strips.add_row(name, str(sum(seq)), runs, Text(strip(seq), style="green"))
+        runs = ", ".join(_interval(a, b, s.ts) for a, b in s.on_intervals()[name]) or "never"
+        strips.add_row(name, str(sum(seq)), runs, Text(strip(seq, chars), style="green"))
 
     rob = Table(title="robustness on the predicted trajectory (monitor)", title_justify="left")
     rob.add_column("requirement")
