@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import difflib
+import math
 import sys
 import time
 
@@ -13,18 +15,34 @@ from stlc.cli.common import err, guarded, out, set_option, split_sets
 PROGRESS_EVERY_S = 0.5
 
 
-def _parse_margins(values: tuple[str, ...]) -> tuple[float, dict[str, float]]:
-    """`--margin R` for all requirements, or `--margin NAME=R` per requirement (repeatable)."""
+def _parse_margins(values: tuple[str, ...], requirements: list[str]) -> tuple[float, dict[str, float]]:
+    """`--margin R` for all requirements, or `--margin NAME=R` per requirement (repeatable).
+
+    Checked before any solve: a finite number, a requirement the spec has, each given once.
+    """
     overall: float | None = None
     per: dict[str, float] = {}
     for v in values:
         name, eq, num = v.rpartition("=")
+        name = name.strip()
         try:
             x = float(num)
         except ValueError:
             raise click.BadParameter(f"expected a number or NAME=NUMBER, got {v!r}", param_hint="--margin") from None
+        if not math.isfinite(x):
+            raise click.BadParameter(f"expected a finite number, got {v!r}", param_hint="--margin")
+        if eq and not name:
+            raise click.BadParameter(f"expected NAME=NUMBER, got {v!r} (no requirement name)", param_hint="--margin")
+        if eq and name not in requirements:
+            hint = difflib.get_close_matches(name, requirements, n=1)
+            raise click.BadParameter(f"the spec has no requirement {name!r}"
+                                     + (f"; did you mean {hint[0]!r}?" if hint else "")
+                                     + f" (it has {', '.join(requirements)})", param_hint="--margin")
+        if (name in per) if eq else (overall is not None):
+            raise click.BadParameter(f"{'margin for ' + repr(name) if eq else 'the overall margin'} given twice",
+                                     param_hint="--margin")
         if eq:
-            per[name.strip()] = x
+            per[name] = x
         else:
             overall = x
     return overall or 0.0, per
@@ -69,10 +87,12 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
         raise click.UsageError("--cost-cap needs --maximize-robustness")
     if auto_margin and (verify_model is None or verify_model == "both" or maximize_robustness):
         raise click.UsageError("--auto-margin needs --verify nonlinear (or afr), without --maximize-robustness")
+    if auto_margin and margin:
+        raise click.UsageError("--auto-margin chooses the margins itself; drop --margin (or drop --auto-margin)")
     params, keys = split_sets(sets)
     plant = load_plant(plant_path, overrides=keys)
     core = load_spec(spec, ts=plant.ts, params=params, signal_units={n: s.unit for n, s in plant.signals.items()})
-    base, per = _parse_margins(margin)
+    base, per = _parse_margins(margin, [r.name for r in core.requirements])
     margins: dict[str, float] | float = {r.name: base for r in core.requirements} | per if per else base
     if emit == "milp":
         enc = build_model(core, plant, margins=margins, maximize_robustness=maximize_robustness, cost_cap=cost_cap)
@@ -94,7 +114,8 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
         from stlc.cli.robust import run_auto_margin
 
         search = run_auto_margin(core, plant, model=str(verify_model), tol=margin_tol, solver=solver,
-                                 time_limit_s=time_limit, spec_params=dict(params), plant_overrides=dict(keys))
+                                 time_limit_s=time_limit, spec_params=dict(params), plant_overrides=dict(keys),
+                                 console=err if as_json else None)
         if search.best is None:
             sys.exit(1)
         res = search.best
@@ -134,5 +155,6 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     if verify_model is not None and not auto_margin:
         from stlc.cli.robust import verify_compiled
 
-        if not verify_compiled(core, plant, res.schedule, verify_model):
+        # With --json, stdout carries only the schedule JSON; the human verdicts go to stderr.
+        if not verify_compiled(core, plant, res.schedule, verify_model, err if as_json else None):
             sys.exit(1)

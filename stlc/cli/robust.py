@@ -11,15 +11,16 @@ from stlc.cli.common import err, out
 from stlc.margin import MarginResult, Step
 
 
-def verify_compiled(core: Any, plant: Any, schedule: Any, model: str) -> bool:
-    """Replay a compiled schedule on `model`, print the verdict table; True when all hold."""
+def verify_compiled(core: Any, plant: Any, schedule: Any, model: str, console: Any = None) -> bool:
+    """Replay a compiled schedule on `model`, print the verdict table (on `console`, default
+    stdout); True when all hold."""
     from stlc.cli.verify import print_verification
     from stlc.verify import make_models, verify_schedule
 
     inputs = schedule.matrix([u.name for u in plant.inputs])
     with err.status(f"simulating the {model} model ..."):
         ver = verify_schedule(core, plant, inputs, make_models(plant, model))
-    print_verification(ver, core.path, plant.path)
+    print_verification(ver, core.path, plant.path, console)
     return all(v.satisfied for v in ver.verdicts.values())
 
 
@@ -40,12 +41,13 @@ def _on_step(counter: list[int]) -> Any:
     return report
 
 
-def run_auto_margin(core: Any, plant: Any, *, model: str, tol: float, **compile_options: Any) -> MarginResult[Any]:
+def run_auto_margin(core: Any, plant: Any, *, model: str, tol: float, console: Any = None,
+                    **compile_options: Any) -> MarginResult[Any]:
     from stlc.robust import auto_margin
 
     err.print(f"auto-margin: compile, verify on the {model} model, tighten (tolerance {tol:g}) ...", markup=False)
     result = auto_margin(core, plant, model=model, tol=tol, on_step=_on_step([0]), **compile_options)
-    out.print(margin_table(result))
+    (out if console is None else console).print(margin_table(result))
     return result
 
 

@@ -174,7 +174,9 @@ def _fmt(x: float) -> str:
     return f"{x:+.4f}" if np.isfinite(x) else str(x)
 
 
-def print_verification(ver: Any, spec_file: str, plant_file: str) -> None:
+def print_verification(ver: Any, spec_file: str, plant_file: str, console: Any = None) -> None:
+    """The verdict table; on `console` (default stdout; stderr when stdout carries JSON)."""
+    console = out if console is None else console
     table = Table(title=f"{spec_file} on {plant_file}")
     table.add_column("requirement")
     for name in ver.verdicts:
@@ -189,7 +191,7 @@ def print_verification(ver: Any, spec_file: str, plant_file: str) -> None:
             row += [_fmt(r.robustness), "[green]pass[/]" if r.satisfied else "[red]FAIL[/]",
                     "-" if r.worst_time is None else f"{r.worst_time:.3f}"]
         table.add_row(*row)
-    out.print(table)
+    console.print(table)
     for v in ver.verdicts.values():
         d = v.sim.diagnostics
         extra = []
@@ -198,10 +200,10 @@ def print_verification(ver: Any, spec_file: str, plant_file: str) -> None:
         if "wall_time" in d:
             extra.append(f"{d['wall_time']:.2f} s")
         trig = f", trigger at {v.sim.t_trigger:.4f} s" if v.sim.t_trigger > 0 else ""
-        out.print(f"{v.sim.model}: {'holds' if v.satisfied else 'fails'}{trig}" + (f" ({', '.join(extra)})" if extra else ""))
+        console.print(f"{v.sim.model}: {'holds' if v.satisfied else 'fails'}{trig}" + (f" ({', '.join(extra)})" if extra else ""))
     for m in ver.mismatches:
         if m.signal == "df":
-            out.print(f"mismatch {m.models[0]} vs {m.models[1]}: max |df| difference {m.max_abs:.4f} Hz at {m.at_time:.3f} s "
+            console.print(f"mismatch {m.models[0]} vs {m.models[1]}: max |df| difference {m.max_abs:.4f} Hz at {m.at_time:.3f} s "
                       f"({m.max_abs_samples:.4f} Hz at the schedule's samples)")
 
 

@@ -58,3 +58,29 @@ def test_bad_input_exits_2():
     assert r.exit_code == 2 and "--maximize-robustness" in r.stderr
     r = run(SPEC1, "--plant", PLANT, "--set", "schedule.horizon=abc")
     assert r.exit_code == 2 and "Traceback" not in r.stderr
+
+
+FAST = ("--set", "schedule.horizon=2", "--set", "schedule.ts=0.05")
+
+
+def test_margin_mistakes_are_caught_before_solving():
+    cases = {
+        "nan": "expected a finite number", "inf": "expected a finite number",
+        "nadr=0.1": "did you mean 'nadir'?", "=0.1": "no requirement name",
+    }
+    for value, message in cases.items():
+        r = run(SPEC2, "--plant", PLANT, *FAST, "--margin", value)
+        assert r.exit_code == 2 and message in r.stderr, (value, r.stderr)
+        assert "solving" not in r.stderr
+    r = run(SPEC2, "--plant", PLANT, *FAST, "--margin", "0.1", "--margin", "0.2")
+    assert r.exit_code == 2 and "given twice" in r.stderr
+    r = run(SPEC2, "--plant", PLANT, *FAST, "--margin", "0.1", "--verify", "afr", "--auto-margin")
+    assert r.exit_code == 2 and "drop --margin" in r.stderr
+
+
+def test_json_stays_valid_with_verify():
+    r = run(SPEC2, "--plant", PLANT, *FAST, "--json", "--verify", "afr")
+    assert r.exit_code == 0, r.stderr
+    data = json.loads(r.stdout)  # the verdict table goes to stderr
+    assert data["status"] == "optimal"
+    assert "afr: holds" in r.stderr
