@@ -11,6 +11,7 @@ import click
 
 from stlc.cli import main
 from stlc.cli.common import err, guarded, out, set_option, split_sets
+from stlc.cli.verify import check_output, writing
 
 PROGRESS_EVERY_S = 0.5
 
@@ -57,7 +58,7 @@ def _parse_margins(values: tuple[str, ...], requirements: list[str]) -> tuple[fl
 @click.option("--margin", "margin", multiple=True, metavar="R|NAME=R", help="Require robustness >= R (may be negative); NAME=R for one requirement. Repeatable.")
 @click.option("--maximize-robustness", is_flag=True, help="Maximise the smallest robustness (above its margin) instead of minimising cost.")
 @click.option("--cost-cap", type=float, metavar="C", help="With --maximize-robustness: cost at most C.")
-@click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write schedule.json here.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write schedule.json here (with --emit: the MILP).")
 @click.option("--json", "as_json", is_flag=True, help="Print the schedule JSON instead of the report.")
 @click.option("--emit", type=click.Choice(["milp"]), help="Print the MILP (text dump) and stop.")
 @click.option("--verify", "verify_model", type=click.Choice(["nonlinear", "afr", "both"]),
@@ -87,8 +88,14 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
         raise click.UsageError("--cost-cap needs --maximize-robustness")
     if auto_margin and (verify_model is None or verify_model == "both" or maximize_robustness):
         raise click.UsageError("--auto-margin needs --verify nonlinear (or afr), without --maximize-robustness")
+    if emit is not None and (as_json or verify_model is not None):
+        raise click.UsageError("--emit milp prints the model and stops; it does not go with --json or --verify")
+    if (click.get_current_context().get_parameter_source("margin_tol") is not click.core.ParameterSource.DEFAULT
+            and not auto_margin):
+        raise click.UsageError("--margin-tol only applies with --auto-margin")
     if auto_margin and margin:
         raise click.UsageError("--auto-margin chooses the margins itself; drop --margin (or drop --auto-margin)")
+    check_output(output, "-o")
     params, keys = split_sets(sets)
     plant = load_plant(plant_path, overrides=keys)
     core = load_spec(spec, ts=plant.ts, params=params, signal_units={n: s.unit for n, s in plant.signals.items()})
@@ -96,7 +103,15 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     margins: dict[str, float] | float = {r.name: base for r in core.requirements} | per if per else base
     if emit == "milp":
         enc = build_model(core, plant, margins=margins, maximize_robustness=maximize_robustness, cost_cap=cost_cap)
-        click.echo(dump(enc.model), nl=False)
+        text = dump(enc.model)
+        if output:  # -o with --emit: the dump goes to the file, not a schedule
+            from stlc.fileio import atomic_write_text
+
+            with writing(output):
+                atomic_write_text(output, text)
+            err.print(f"wrote the MILP to {output}", markup=False)
+        else:
+            click.echo(text, nl=False)
         return
     last = [0.0]
 
@@ -140,10 +155,15 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
                 click.echo(json.dumps({"status": "infeasible", "requirements": ex.requirements,
                                        "windows": {k: list(v) for k, v in ex.windows.items()}}, indent=1))
         else:
-            err.print(f"no schedule found within the time limit of {time_limit:g} s", markup=False)
+            if time_limit is None:
+                err.print(f"the solver stopped without a schedule (status {res.status.value})", markup=False)
+            else:
+                err.print(f"no schedule found within the time limit of {time_limit:g} s; give a larger --time-limit",
+                          markup=False)
         sys.exit(1)
     if output:
-        write_schedule(output, res.schedule)
+        with writing(output):
+            write_schedule(output, res.schedule)
     if as_json:
         click.echo(to_json(res.schedule), nl=False)
     else:

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import os
 import re
 import json
 import sys
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import click
 import numpy as np
@@ -16,9 +18,37 @@ from rich.table import Table
 
 from stlc.cli import main
 from stlc.cli.common import err, guarded, out, set_option, split_sets
-from stlc.errors import PlantError, ScheduleError, SpecError
+from stlc.errors import PlantError, ScheduleError, SpecError, StlcError
 from stlc.fileio import atomic_open
 from stlc.schedule import Schedule, read_schedule
+
+
+def check_output(path: str | None, option: str) -> None:
+    """Fail before any solve or simulation if `path` cannot be written (the work would be lost).
+
+    Missing folders are fine (atomic_open creates them); a file where a folder must be, or a
+    folder we may not write into, is bad input.
+    """
+    if path is None:
+        return
+    parent = Path(path).absolute().parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise click.BadParameter(f"cannot write {path}: {parent} is a file, not a folder", param_hint=option)
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise click.BadParameter(f"cannot write {path}: no permission to write in {parent}", param_hint=option)
+
+
+@contextlib.contextmanager
+def writing(path: str) -> Iterator[None]:
+    """Turn an OS error while writing `path` into `path: error: cannot write: ...` (exit 2)."""
+    try:
+        yield
+    except (IsADirectoryError, PermissionError, FileNotFoundError, NotADirectoryError, FileExistsError) as exc:
+        raise StlcError(f"{path}: error: cannot write: {exc.strerror}") from None
+    except OSError as exc:
+        raise StlcError(f"{path}: error: cannot write: {exc.strerror or exc}") from None
 
 
 def _resolve(recorded: str | None, given: str | None, what: str, schedule: str) -> str:
@@ -95,6 +125,8 @@ def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: 
 
     if plot is not None and Path(plot).suffix.lower() not in (".png", ".svg", ".pdf"):
         raise click.BadParameter("the plot file must end in .png, .svg or .pdf", param_hint="--plot")
+    check_output(plot, "--plot")
+    check_output(csv_path, "--csv")
     sf = read_schedule(schedule)
     if not sf.inputs:
         raise ScheduleError(f"{schedule}: inputs: error: the schedule is empty (status {sf.status}): nothing to verify")
@@ -125,9 +157,12 @@ def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: 
     if plot is not None:
         from stlc.report.plot import plot_verification
 
-        plot_verification(plot, spec, ver, inputs, [u.name for u in plant.inputs], title=f"{Path(schedule).name} on {plant.name}")
+        with writing(plot):
+            plot_verification(plot, spec, ver, inputs, [u.name for u in plant.inputs],
+                              title=f"{Path(schedule).name} on {plant.name}")
     if csv_path is not None:
-        write_trace_csv(csv_path, ver)
+        with writing(csv_path):
+            write_trace_csv(csv_path, ver)
     ok = all(v.satisfied for v in ver.verdicts.values())
     if as_json:
         click.echo(json.dumps(_as_json(ver), indent=2))

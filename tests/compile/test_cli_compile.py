@@ -84,3 +84,30 @@ def test_json_stays_valid_with_verify():
     data = json.loads(r.stdout)  # the verdict table goes to stderr
     assert data["status"] == "optimal"
     assert "afr: holds" in r.stderr
+
+
+def test_output_that_cannot_be_written_fails_before_solving(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    r = run(SPEC2, "--plant", PLANT, *FAST, "-o", str(blocker / "s.json"))
+    assert r.exit_code == 2 and "is a file, not a folder" in r.stderr
+    assert "solving" not in r.stderr and blocker.read_text() == "x"
+    # A missing folder is created.
+    r = run(SPEC2, "--plant", PLANT, *FAST, "-o", str(tmp_path / "new" / "s.json"))
+    assert r.exit_code == 0 and json.loads((tmp_path / "new" / "s.json").read_text())["status"] == "optimal"
+
+
+def test_emit_milp_with_output_and_misuse(tmp_path):
+    out = tmp_path / "m.txt"
+    r = run(SPEC2, "--plant", PLANT, *FAST, "--emit", "milp", "-o", str(out))
+    assert r.exit_code == 0 and out.read_text().startswith("model ") and r.stdout == ""
+    r = run(SPEC2, "--plant", PLANT, *FAST, "--emit", "milp", "--json")
+    assert r.exit_code == 2 and "--emit milp" in r.stderr
+    r = run(SPEC2, "--plant", PLANT, *FAST, "--margin-tol", "0.01")
+    assert r.exit_code == 2 and "only applies with --auto-margin" in r.stderr
+
+
+def test_tiny_time_limit_says_what_to_do():
+    r = run(SPEC2, "--plant", PLANT, *FAST, "--time-limit", "1e-9")
+    assert r.exit_code == 1
+    assert "Traceback" not in r.stderr and ("larger --time-limit" in r.stderr or "timeout" in r.stdout)

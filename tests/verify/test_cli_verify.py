@@ -116,3 +116,11 @@ def test_a_schedule_with_wrong_types_is_a_clean_error(tmp_path: Path) -> None:
     r = run("verify", str(path))
     assert r.exit_code == 2 and isinstance(r.exception, SystemExit)  # not a traceback
     assert f"{path}: plant.overrides: error: expected an object" in r.output
+
+
+def test_output_under_a_file_fails_before_simulating(tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    for option in ("--csv", "--plot"):
+        r = run("verify", str(schedule(tmp_path, 100)), option, str(blocker / "t.png"))
+        assert r.exit_code == 2 and "is a file, not a folder" in r.output and isinstance(r.exception, SystemExit)
