@@ -15,6 +15,7 @@ from typing import Any, Iterator
 import click
 import numpy as np
 from rich.table import Table
+from rich.text import Text
 
 from stlc.cli import main
 from stlc.cli.common import err, guarded, out, set_option, split_sets
@@ -159,7 +160,8 @@ def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: 
 
         with writing(plot):
             plot_verification(plot, spec, ver, inputs, [u.name for u in plant.inputs],
-                              title=f"{Path(schedule).name} on {plant.name}")
+                              title=f"{Path(schedule).name} on {plant.name}",
+                              units={n: sig.unit for n, sig in plant.signals.items()})
     if csv_path is not None:
         with writing(csv_path):
             write_trace_csv(csv_path, ver)
@@ -217,7 +219,7 @@ def print_verification(ver: Any, spec_file: str, plant_file: str, console: Any =
     for name in ver.verdicts:
         table.add_column(f"{name} robustness", justify="right")
         table.add_column("", justify="center")
-        table.add_column("worst at [s]", justify="right")
+        table.add_column(Text("worst at [s]"), justify="right")  # Text: "[s]" is not markup
     reqs = next(iter(ver.verdicts.values())).monitor.requirements
     for req in reqs:
         row = [req]

@@ -83,7 +83,7 @@ def render(s: Schedule, *, nadir_signal: str = "df", units: dict[str, str] | Non
     chars = strip_width(s, width)
     strips.add_column("input", no_wrap=True)
     strips.add_column("on", no_wrap=True)
-    strips.add_column("intervals [s]", overflow="fold")
+    strips.add_column(Text("intervals [s]"), overflow="fold")  # Text: "[s]" is not markup
     per = max(1, math.ceil(len(next(iter(s.inputs.values()), [])) / chars))
     strips.add_column(f"1 char = {per * s.ts:g} s", no_wrap=True, min_width=len(strip([0] * len(next(iter(s.inputs.values()), [])), chars)))
     for name, seq in s.inputs.items():

@@ -26,6 +26,19 @@ def thresholds(spec: logic.CoreSpec, signal: str = "df") -> list[float]:
     return sorted(levels)
 
 
+def main_signal(spec: logic.CoreSpec, available: Sequence[str], preferred: str = "df") -> str:
+    """The signal the top panel shows: `df` on a microgrid, else the first one the spec bounds."""
+    if preferred in available:
+        return preferred
+    for req in spec.requirements:
+        for f in logic.subformulas(req.formula):
+            if isinstance(f, logic.Pred):
+                for name, _ in f.terms:
+                    if name in available:
+                        return name
+    return next(iter(available))
+
+
 def violation_runs(req: logic.Requirement, samples: dict[str, np.ndarray]) -> list[tuple[int, int]]:
     """Sample ranges [i, j] where the requirement's body fails (the body of a top-level always)."""
     f = req.formula
@@ -58,8 +71,13 @@ def plot_verification(
     input_names: Sequence[str],
     *,
     title: str = "",
+    units: dict[str, str] | None = None,
 ) -> None:
-    """Write the verification figure (png, svg or pdf by the file's extension) atomically."""
+    """Write the verification figure (png, svg or pdf by the file's extension) atomically.
+
+    The top panel shows `df` when the plant has it, else the first signal the spec bounds
+    (`main_signal`); `units` labels it.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -70,10 +88,12 @@ def plot_verification(
     ax_f, ax_u, ax_p = axes
     first = next(iter(ver.verdicts.values())).sim
     ts, t0, T = first.ts, first.t_trigger, first.steps
+    shown = main_signal(spec, list(first.signals))
+    unit = (units or {}).get(shown, "Hz" if shown == "df" else "")
     for name, verdict in ver.verdicts.items():
         sim = verdict.sim
         color = _COLORS.get(name, None)
-        ax_f.plot(sim.t, sim.signals["df"], color=color, lw=1.4, label=f"{name} df")
+        ax_f.plot(sim.t, sim.signals[shown], color=color, lw=1.4, label=f"{name} {shown}")
         label = f"{name}: a requirement fails"
         for req in spec.requirements:
             for i, j in violation_runs(req, sim.samples):
@@ -85,19 +105,19 @@ def plot_verification(
             if key in sim.signals:
                 ax_p.plot(sim.t, sim.signals[key], color=color, lw=1.0, ls=["-", "--", ":", "-."][k % 4],
                           label=f"{name} {key}")
-    levels = thresholds(spec)
+    levels = thresholds(spec, shown)
     if levels:
         lo, hi = ax_f.get_ylim()
         pad = 0.04 * (max(hi, max(levels)) - min(lo, min(levels)))
         ax_f.set_ylim(min(lo, min(levels)) - pad, max(hi, max(levels)) + pad)
     for level in levels:
         ax_f.axhline(level, color="0.35", ls="--", lw=0.8)
-        ax_f.annotate(f"{level:g} Hz", (first.t[0], level), fontsize=7, ha="left", va="bottom", color="0.3")
+        ax_f.annotate(f"{level:g} {unit}".rstrip(), (first.t[0], level), fontsize=7, ha="left", va="bottom", color="0.3")
     if t0 > 0:
         for ax in axes:
             ax.axvline(t0, color="0.5", lw=0.8, ls=":")
         ax_f.annotate("trigger", (t0, ax_f.get_ylim()[1]), fontsize=7, va="top", color="0.4")
-    ax_f.set_ylabel("frequency deviation df [Hz]")
+    ax_f.set_ylabel("frequency deviation df [Hz]" if shown == "df" else f"{shown}" + (f" [{unit}]" if unit else ""))
     ax_f.legend(loc="upper right", fontsize=8)
     ax_f.grid(alpha=0.3)
     if title:
@@ -109,7 +129,14 @@ def plot_verification(
     ax_u.set_yticks([i + 0.5 for i in range(m)], list(input_names), fontsize=8)
     ax_u.set_ylim(0, m)
     ax_u.set_ylabel("support on")
-    ax_p.set_ylabel("WTG power change dPg [pu]")
+    if ax_p.lines:
+        ax_p.set_ylabel("WTG power change dPg [pu]")
+    else:  # not a microgrid: the plant's other signals instead of WTG power
+        for name, verdict in ver.verdicts.items():
+            for k, sig in enumerate(n for n in verdict.sim.signals if n != shown):
+                ax_p.plot(verdict.sim.t, verdict.sim.signals[sig], color=_COLORS.get(name), lw=1.0,
+                          ls=["-", "--", ":", "-."][k % 4], label=f"{name} {sig}")
+        ax_p.set_ylabel("other signals")
     ax_p.set_xlabel("time after the disturbance [s]")
     ax_p.grid(alpha=0.3)
     if ax_p.lines:

@@ -124,3 +124,39 @@ def test_output_under_a_file_fails_before_simulating(tmp_path: Path) -> None:
     for option in ("--csv", "--plot"):
         r = run("verify", str(schedule(tmp_path, 100)), option, str(blocker / "t.png"))
         assert r.exit_code == 2 and "is a file, not a folder" in r.output and isinstance(r.exception, SystemExit)
+
+
+def boolean_linear_plant(tmp_path: Path) -> Path:
+    """plants/linear_example.toml without its continuous input (stlc compile schedules Boolean ones only)."""
+    text = (ROOT / "plants" / "linear_example.toml").read_text()
+    start = text.index('[[input]]\nname = "v"')
+    end = text.index("[[signal]]")
+    text = text[:start] + text[end:]
+    text = text.replace("B = [[0.0, 0.2],\n     [1.0, 0.0]]", "B = [[0.0],\n     [1.0]]").replace("D = [[0.5, 0.0]]", "D = [[0.5]]")
+    path = tmp_path / "lin.toml"
+    path.write_text(text)
+    return path
+
+
+def test_linear_plant_compile_verify_and_plot(tmp_path: Path) -> None:
+    spec = tmp_path / "lin.stl"
+    spec.write_text("param lim = 0.2 Hz\nrequirement low: always (y >= -lim)\n"
+                    "requirement band: eventually[0, 1 s] always (z <= 0.6 pu)\n")
+    out = tmp_path / "s.json"
+    r = run("compile", str(spec), "--plant", str(boolean_linear_plant(tmp_path)), "-o", str(out))
+    assert r.exit_code == 0, r.output
+    png = tmp_path / "fig.png"
+    r = run("verify", str(out), "--plot", str(png))  # no df on this plant: the plot shows y
+    assert r.exit_code == 0, r.output
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    assert "worst at [s]" in r.output  # "[s]" printed, not eaten as rich markup
+
+
+def test_main_signal_of_the_plot():
+    from stlc.logic.formula import Always, CoreSpec, Pred, Requirement
+    from stlc.report.plot import main_signal
+
+    spec = CoreSpec(requirements=(Requirement("r", Always(0, None, Pred((("z", 1.0),), 0.5))),), ts=0.1)
+    assert main_signal(spec, ["y", "z"]) == "z"
+    assert main_signal(spec, ["df", "z"]) == "df"
+    assert main_signal(spec, ["y", "w"]) == "y"
