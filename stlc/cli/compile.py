@@ -12,6 +12,7 @@ import click
 from stlc.cli import main
 from stlc.cli.common import err, guarded, out, set_option, split_sets
 from stlc.cli.verify import check_output, writing
+from stlc.errors import PlantError
 
 PROGRESS_EVERY_S = 0.5
 
@@ -98,6 +99,13 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     check_output(output, "-o")
     params, keys = split_sets(sets)
     plant = load_plant(plant_path, overrides=keys)
+    continuous = [(i, u.name) for i, u in enumerate(plant.inputs) if not u.boolean]
+    if continuous:  # say so before the spec and the solver, with the key to look at
+        i, name = continuous[0]
+        raise PlantError(f"input {name!r} is continuous (boolean = false); stlc compile schedules Boolean "
+                         f"inputs only, so a plant to compile must have only boolean inputs"
+                         + (f" ({len(continuous)} continuous: {', '.join(n for _, n in continuous)})" if len(continuous) > 1 else ""),
+                         path=plant.path, key=f"input[{i}]")
     core = load_spec(spec, ts=plant.ts, params=params, signal_units={n: s.unit for n, s in plant.signals.items()})
     base, per = _parse_margins(margin, [r.name for r in core.requirements])
     margins: dict[str, float] | float = {r.name: base for r in core.requirements} | per if per else base

@@ -111,3 +111,11 @@ def test_tiny_time_limit_says_what_to_do():
     r = run(SPEC2, "--plant", PLANT, *FAST, "--time-limit", "1e-9")
     assert r.exit_code == 1
     assert "Traceback" not in r.stderr and ("larger --time-limit" in r.stderr or "timeout" in r.stdout)
+
+
+def test_continuous_input_is_refused_before_solving():
+    spec = str(ROOT / "specs" / "paper.stl")
+    r = run(spec, "--plant", str(ROOT / "plants" / "linear_example.toml"))
+    assert r.exit_code == 2
+    assert "linear_example.toml: input[1]: error: input 'v' is continuous" in r.stderr
+    assert "solving" not in r.stderr
