@@ -27,6 +27,8 @@ class Explanation:
     windows: dict[str, tuple[int, int]] = field(default_factory=dict)  # requirement -> (first, last) step
     checks: int = 0  # feasibility problems solved
     undecided: list[str] = field(default_factory=list)  # kept because a check timed out
+    margins: dict[str, float] = field(default_factory=dict)  # the nonzero margins the clash was found with
+    holds_without_margins: bool | None = None  # the same requirements, margins 0: feasible? (None: not checked)
 
     def diagnostics(self, spec: CoreSpec, ts: float) -> list[Diagnostic]:
         out = []
@@ -38,11 +40,19 @@ class Explanation:
             notes = []
             if name in self.windows:
                 a, b = self.windows[name]
-                notes.append(f"it clashes at steps {a}..{b} (t = {a * ts:g} .. {b * ts:g} s)")
+                notes.append(f"it clashes at step {a} (t = {a * ts:g} s)" if a == b else
+                             f"it clashes at steps {a}..{b} (t = {a * ts:g} .. {b * ts:g} s)")
+            if self.margins.get(name):
+                notes.append(f"with margin {self.margins[name]:g} (robustness >= {self.margins[name]:g}, from --margin)")
             if name in self.undecided:
                 notes.append("a feasibility check without it hit the time limit, so it may not be needed")
             kw = {"span": req.span} if req.span is not None else {}
             out.append(Diagnostic(Severity.ERROR, "infeasible", msg, path=spec.path, notes=tuple(notes), **kw))
+        if out and self.holds_without_margins:
+            last = out[-1]
+            out[-1] = Diagnostic(last.severity, last.code, last.message, last.span, last.path, last.label,
+                                 (*last.notes, "with every margin 0 these requirements can hold: the margins make "
+                                  "the spec infeasible; try a smaller --margin"))
         return out
 
     def render(self, spec: CoreSpec, ts: float) -> str:
@@ -112,4 +122,12 @@ def explain_infeasible(spec: CoreSpec, plant: LinearPlant, *, margins: dict[str,
             else:
                 hi = mid - 1
         windows[name] = (win[lo], win[last])
-    return Explanation(keep, windows, checks, undecided)
+    given = margins if isinstance(margins, dict) else {r.name: float(margins) for r in spec.requirements}
+    used = {k: v for k, v in given.items() if v and k in keep}
+    without = None
+    if used:  # is it the margins, or the requirements themselves?
+        enc = build_model(spec, plant, margins=0.0, only=set(keep), feasibility=True, symmetry=False, affine=affine)
+        res = be.solve(enc.model, time_limit_s=time_limit_s, threads=2, progress=None)
+        checks += 1
+        without = True if res.values is not None else (False if res.status is Status.INFEASIBLE else None)
+    return Explanation(keep, windows, checks, undecided, used, without)

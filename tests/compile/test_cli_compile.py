@@ -48,7 +48,7 @@ def test_infeasible_is_explained_with_spans_and_steps():
     r = run(SPEC2, "--plant", PLANT, "--set", "eps=-0.2")
     assert r.exit_code == 1
     assert "paper.stl:" in r.stderr and "requirement 'recovery' cannot hold" in r.stderr
-    assert "clashes at steps" in r.stderr
+    assert "clashes at step" in r.stderr
 
 
 def test_bad_input_exits_2():

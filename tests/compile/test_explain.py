@@ -28,7 +28,7 @@ def test_minimal_subset_and_window():
     assert 0 <= first <= last <= 60
     text = ex.render(spec, plant.ts)
     assert "clash.stl:1:1: error: requirement 'nadir' cannot hold together with 'still'" in text
-    assert "clashes at steps" in text
+    assert "clashes at step" in text
 
 
 def test_single_impossible_requirement():
@@ -37,3 +37,19 @@ def test_single_impossible_requirement():
     ex = explain_infeasible(spec, plant)
     assert ex.requirements == ["never"]
     assert ex.windows["never"] == (0, 0)  # df(0) = 0 < 0.1 already
+
+
+def test_a_margin_that_makes_the_spec_infeasible_is_named():
+    plant = afr_plant(horizon=2.0)
+    nadir = Requirement("nadir", Always(0, None, absle("df", 0.5)), Span(1, 1, 1, 30))
+    spec = CoreSpec((nadir,), plant.ts, path="m.stl")
+    assert compile_schedule(spec, plant).status is Status.OPTIMAL
+    assert compile_schedule(spec, plant, margins=0.3).status is Status.INFEASIBLE
+    ex = explain_infeasible(spec, plant, margins=0.3)
+    assert ex.requirements == ["nadir"] and ex.margins == {"nadir": 0.3} and ex.holds_without_margins is True
+    text = ex.render(spec, plant.ts)
+    assert "with margin 0.3" in text and "the margins make the spec infeasible" in text
+    # Without a margin nothing is said about margins.
+    never = CoreSpec((Requirement("never", Always(0, None, Pred((("df", 1.0),), -0.1))),), plant.ts)
+    plain = explain_infeasible(never, plant)
+    assert plain.holds_without_margins is None and "margin" not in plain.render(never, plant.ts)
