@@ -215,12 +215,13 @@ def print_verification(ver: Any, spec_file: str, plant_file: str, console: Any =
     """The verdict table; on `console` (default stdout; stderr when stdout carries JSON)."""
     console = out if console is None else console
     table = Table(title=f"{spec_file} on {plant_file}")
-    table.add_column("requirement")
+    reqs = next(iter(ver.verdicts.values())).monitor.requirements
+    # Names never cut; with both models at 80 columns the headers wrap instead.
+    table.add_column("requirement", no_wrap=True, min_width=max(len("requirement"), *(len(r) for r in reqs)))
     for name in ver.verdicts:
         table.add_column(f"{name} robustness", justify="right")
-        table.add_column("", justify="center")
+        table.add_column("", justify="center", no_wrap=True)
         table.add_column(Text("worst at [s]"), justify="right")  # Text: "[s]" is not markup
-    reqs = next(iter(ver.verdicts.values())).monitor.requirements
     for req in reqs:
         row = [req]
         for v in ver.verdicts.values():

@@ -160,3 +160,14 @@ def test_main_signal_of_the_plot():
     assert main_signal(spec, ["y", "z"]) == "z"
     assert main_signal(spec, ["df", "z"]) == "df"
     assert main_signal(spec, ["y", "w"]) == "y"
+
+
+def test_both_models_table_fits_80_columns_without_cutting_names(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.setenv("COLUMNS", "80")
+    r = run("verify", str(schedule(tmp_path, 100)))
+    assert r.exit_code == 1
+    table = [line for line in r.output.splitlines() if line.startswith(("┃", "│"))]
+    assert table and max(len(line) for line in table) <= 80
+    assert "…" not in r.output
+    for name in ("requirement", "wtg1_speed", "wtg2_speed", "recovery"):
+        assert name in r.output
