@@ -57,8 +57,8 @@ def _parse_margins(values: tuple[str, ...], requirements: list[str]) -> tuple[fl
 @click.option("--solver", type=click.Choice(["highs", "scip", "cpsat"]), default="highs", show_default=True)
 @click.option("--time-limit", "time_limit", type=click.FloatRange(min=0, min_open=True), metavar="S", help="Stop after S seconds with the best schedule (status timeout).")
 @click.option("--margin", "margin", multiple=True, metavar="R|NAME=R", help="Require robustness >= R (may be negative); NAME=R for one requirement. Repeatable.")
-@click.option("--maximize-robustness", is_flag=True, help="Maximise the smallest robustness (above its margin) instead of minimising cost.")
-@click.option("--cost-cap", type=float, metavar="C", help="With --maximize-robustness: cost at most C.")
+@click.option("--maximize-robustness", is_flag=True, help="Maximise the smallest (robustness - margin) instead of minimising cost; exit 1 if even the best falls short.")
+@click.option("--cost-cap", type=click.FloatRange(min=0), metavar="C", help="With --maximize-robustness: cost at most C.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write schedule.json here (with --emit: the MILP).")
 @click.option("--json", "as_json", is_flag=True, help="Print the schedule JSON instead of the report.")
 @click.option("--emit", type=click.Choice(["milp"]), help="Print the MILP (text dump) and stop.")
@@ -85,6 +85,8 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     from stlc.schedule import to_json, write_schedule
     from stlc.solve import Progress
 
+    if cost_cap is not None and not math.isfinite(cost_cap):
+        raise click.BadParameter(f"expected a finite cost, got {cost_cap}", param_hint="--cost-cap")
     if cost_cap is not None and not maximize_robustness:
         raise click.UsageError("--cost-cap needs --maximize-robustness")
     if auto_margin and (verify_model is None or verify_model == "both" or maximize_robustness):
@@ -180,6 +182,12 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
         out.print(render(res.schedule, units={n: sig.unit for n, sig in plant.signals.items()}, width=out.width))
         if output:
             out.print(f"wrote {output}", markup=False)
+    short = {q: r for q, r in res.schedule.robustness.items() if r < res.schedule.margins.get(q, 0.0) - 1e-9}
+    if short:  # only --maximize-robustness returns such a schedule: the best one, but it fails the spec
+        err.print(f"the spec is not met: {', '.join(f'{q} {r:+.4g} < margin {res.schedule.margins.get(q, 0.0):g}' for q, r in short.items())}"
+                  + (f" (the most robust schedule within --cost-cap {cost_cap:g})" if cost_cap is not None else ""),
+                  markup=False)
+        sys.exit(1)
     if verify_model is not None and not auto_margin:
         from stlc.cli.robust import verify_compiled
 

@@ -119,3 +119,19 @@ def test_continuous_input_is_refused_before_solving():
     assert r.exit_code == 2
     assert "linear_example.toml: input[1]: error: input 'v' is continuous" in r.stderr
     assert "solving" not in r.stderr
+
+
+def test_maximize_robustness_that_falls_short_exits_1_with_the_schedule(tmp_path):
+    out = tmp_path / "s.json"
+    r = run(SPEC2, "--plant", PLANT, *FAST, "--maximize-robustness", "--cost-cap", "5", "-o", str(out))
+    assert r.exit_code == 1
+    assert "the spec is not met: nadir" in r.stderr and "--cost-cap 5" in r.stderr
+    assert json.loads(out.read_text())["mode"] == "max-robustness"  # the best schedule is still written
+    r = run(SPEC2, "--plant", PLANT, *FAST, "--maximize-robustness", "--cost-cap", "100")
+    assert r.exit_code == 0 and "not met" not in r.stderr
+
+
+def test_cost_cap_must_be_a_finite_non_negative_number():
+    for value in ("nan", "inf", "-5"):
+        r = run(SPEC2, "--plant", PLANT, *FAST, "--maximize-robustness", "--cost-cap", value)
+        assert r.exit_code == 2 and "--cost-cap" in r.stderr and "solving" not in r.stderr, value
