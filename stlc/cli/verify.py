@@ -63,6 +63,9 @@ def _resolve(recorded: str | None, given: str | None, what: str, schedule: str) 
         beside = Path(schedule).parent / p
         if beside.exists():
             return str(beside)
+    if not p.exists():
+        raise ScheduleError(f"{schedule}: {what}.path: error: the recorded {what} file {recorded} does not exist"
+                            + ("" if p.is_absolute() else " (here or beside the schedule)") + f"; give --{what} FILE")
     return recorded
 
 

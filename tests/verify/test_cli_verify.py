@@ -171,3 +171,13 @@ def test_both_models_table_fits_80_columns_without_cutting_names(tmp_path: Path,
     assert "…" not in r.output
     for name in ("requirement", "wtg1_speed", "wtg2_speed", "recovery"):
         assert name in r.output
+
+
+def test_a_recorded_spec_that_is_gone_says_give_spec(tmp_path: Path) -> None:
+    path = schedule(tmp_path, 100, spec={"path": "gone/paper.stl", "params": {}})
+    r = run("verify", str(path))
+    assert r.exit_code == 2
+    assert f"{path}: spec.path: error: the recorded spec file gone/paper.stl does not exist" in r.output
+    assert "give --spec FILE" in r.output
+    r = run("verify", str(path), "--spec", str(ROOT / "specs" / "paper.stl"), "--model", "afr")
+    assert r.exit_code == 1 and "afr: fails" in r.output  # the second dip, as in the first test
