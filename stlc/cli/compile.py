@@ -140,7 +140,7 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
 
         search = run_auto_margin(core, plant, model=str(verify_model), tol=margin_tol, solver=solver,
                                  time_limit_s=time_limit, spec_params=dict(params), plant_overrides=dict(keys),
-                                 console=err if as_json else None)
+                                 console=err if as_json else None, progress=progress)
         if search.best is None:
             sys.exit(1)
         res = search.best

@@ -135,3 +135,10 @@ def test_cost_cap_must_be_a_finite_non_negative_number():
     for value in ("nan", "inf", "-5"):
         r = run(SPEC2, "--plant", PLANT, *FAST, "--maximize-robustness", "--cost-cap", value)
         assert r.exit_code == 2 and "--cost-cap" in r.stderr and "solving" not in r.stderr, value
+
+
+def test_auto_margin_shows_solver_progress():
+    # Each iteration is a full solve (minutes on long horizons): the user must see it move.
+    r = run(SPEC2, "--plant", PLANT, *FAST, "--verify", "afr", "--auto-margin")
+    assert r.exit_code == 0, r.stderr
+    assert "iteration 1" in r.stderr and "incumbent" in r.stderr
