@@ -12,6 +12,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from stlc.errors import PlantError
 from stlc.logic import CoreSpec
 from stlc.monitor import MonitorResult, evaluate
 from stlc.plant.model import LinearPlant
@@ -97,5 +98,15 @@ def make_models(plant: LinearPlant, which: str) -> list[Model]:
     """The models `--model afr|nonlinear|both` names, AFR first."""
     from stlc.simulate import make_model
 
+    check_model_choice(plant, which)
     kinds = ["afr", "nonlinear"] if which == "both" else [which]
     return [make_model(kind, plant) for kind in kinds]
+
+
+def check_model_choice(plant: LinearPlant, which: str, option: str = "--model") -> None:
+    """PlantError, with what to do instead, when `--model which` cannot run on this plant."""
+    if which in ("nonlinear", "both") and plant.config.get("kind") != "microgrid":
+        # Checked here so the message can say what to do (the builder only says what is wrong).
+        raise PlantError(f'{option} {which}: the nonlinear model needs a kind = "microgrid" plant, got '
+                         f'{plant.config.get("kind")!r}; use afr (the plant\'s own linear model)',
+                         path=plant.path, key="kind")

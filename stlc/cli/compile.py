@@ -101,6 +101,10 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     check_output(output, "-o")
     params, keys = split_sets(sets)
     plant = load_plant(plant_path, overrides=keys)
+    if verify_model is not None:
+        from stlc.verify import check_model_choice
+
+        check_model_choice(plant, verify_model, "--verify")  # before the solve, not after it
     continuous = [(i, u.name) for i, u in enumerate(plant.inputs) if not u.boolean]
     if continuous:  # say so before the spec and the solver, with the key to look at
         i, name = continuous[0]

@@ -181,3 +181,16 @@ def test_a_recorded_spec_that_is_gone_says_give_spec(tmp_path: Path) -> None:
     assert "give --spec FILE" in r.output
     r = run("verify", str(path), "--spec", str(ROOT / "specs" / "paper.stl"), "--model", "afr")
     assert r.exit_code == 1 and "afr: fails" in r.output  # the second dip, as in the first test
+
+
+def test_nonlinear_model_on_a_linear_plant_says_use_afr(tmp_path: Path) -> None:
+    spec = tmp_path / "lin.stl"
+    spec.write_text("requirement low: always (y >= -0.2)\n")
+    plant = boolean_linear_plant(tmp_path)
+    r = run("compile", str(spec), "--plant", str(plant), "--verify", "nonlinear")
+    assert r.exit_code == 2 and "--verify nonlinear: the nonlinear model needs" in r.output and "use afr" in r.output
+    assert "solving" not in r.output  # refused before the solve
+    out = tmp_path / "s.json"
+    assert run("compile", str(spec), "--plant", str(plant), "-o", str(out)).exit_code == 0
+    r = run("verify", str(out), "--model", "both")
+    assert r.exit_code == 2 and "lin.toml: kind: error: --model both" in r.output and "use afr" in r.output
