@@ -98,7 +98,7 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
         raise click.UsageError("--margin-tol only applies with --auto-margin")
     if auto_margin and margin:
         raise click.UsageError("--auto-margin chooses the margins itself; drop --margin (or drop --auto-margin)")
-    check_output(output, "-o")
+    check_output(output, "-o", (spec, plant_path))
     params, keys = split_sets(sets)
     plant = load_plant(plant_path, overrides=keys)
     if verify_model is not None:

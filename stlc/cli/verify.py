@@ -24,14 +24,18 @@ from stlc.fileio import atomic_open
 from stlc.schedule import Schedule, read_schedule
 
 
-def check_output(path: str | None, option: str) -> None:
+def check_output(path: str | None, option: str, inputs: tuple[str | None, ...] = ()) -> None:
     """Fail before any solve or simulation if `path` cannot be written (the work would be lost).
 
-    Missing folders are fine (atomic_open creates them); a file where a folder must be, or a
-    folder we may not write into, is bad input.
+    Missing folders are fine (atomic_open creates them); a file where a folder must be, a
+    folder we may not write into, or one of the command's own input files is bad input.
     """
     if path is None:
         return
+    for given in inputs:
+        if given is not None and Path(path).exists() and Path(given).exists() and os.path.samefile(path, given):
+            raise click.BadParameter(f"{path} is an input of this command ({given}); write somewhere else",
+                                     param_hint=option)
     parent = Path(path).absolute().parent
     while not parent.exists():
         parent = parent.parent
@@ -129,14 +133,14 @@ def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: 
 
     if plot is not None and Path(plot).suffix.lower() not in (".png", ".svg", ".pdf"):
         raise click.BadParameter("the plot file must end in .png, .svg or .pdf", param_hint="--plot")
-    check_output(plot, "--plot")
-    check_output(csv_path, "--csv")
     sf = read_schedule(schedule)
     if not sf.inputs:
         raise ScheduleError(f"{schedule}: inputs: error: the schedule is empty (status {sf.status}): nothing to verify")
     params, keys = split_sets(sets)
     spec_file = _resolve(sf.spec.get("path"), spec_path, "spec", schedule)
     plant_file = _resolve(sf.plant.get("path"), plant_path, "plant", schedule)
+    for option, path in (("--plot", plot), ("--csv", csv_path)):  # before the simulation
+        check_output(path, option, (schedule, spec_file, plant_file))
     if spec_path is None:
         _warn_if_changed(spec_file, sf.spec.get("sha256"), "spec")
     if plant_path is None:

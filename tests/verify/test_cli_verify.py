@@ -194,3 +194,20 @@ def test_nonlinear_model_on_a_linear_plant_says_use_afr(tmp_path: Path) -> None:
     assert run("compile", str(spec), "--plant", str(plant), "-o", str(out)).exit_code == 0
     r = run("verify", str(out), "--model", "both")
     assert r.exit_code == 2 and "lin.toml: kind: error: --model both" in r.output and "use afr" in r.output
+
+
+def test_outputs_never_overwrite_the_inputs(tmp_path: Path) -> None:
+    spec = tmp_path / "lin.stl"
+    spec.write_text("requirement low: always (y >= -0.2)\n")
+    plant = boolean_linear_plant(tmp_path)
+    before = spec.read_text()
+    r = run("compile", str(spec), "--plant", str(plant), "-o", str(spec))
+    assert r.exit_code == 2 and "is an input of this command" in r.output and spec.read_text() == before
+    out = tmp_path / "s.json"
+    assert run("compile", str(spec), "--plant", str(plant), "-o", str(out)).exit_code == 0
+    plant_text = plant.read_text()
+    # The plant is only recorded in the schedule, not given: still protected.
+    r = run("verify", str(out), "--csv", str(plant))
+    assert r.exit_code == 2 and "is an input of this command" in r.output and plant.read_text() == plant_text
+    r = run("verify", str(out), "--csv", str(out))
+    assert r.exit_code == 2 and json.loads(out.read_text())["status"] == "optimal"
