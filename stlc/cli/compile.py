@@ -167,7 +167,10 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
                 import json
 
                 click.echo(json.dumps({"status": "infeasible", "requirements": ex.requirements,
-                                       "windows": {k: list(v) for k, v in ex.windows.items()}}, indent=1))
+                                       "windows": {k: list(v) for k, v in ex.windows.items()},
+                                       "windows_s": {k: [a * plant.ts, b * plant.ts] for k, (a, b) in ex.windows.items()},
+                                       "margins": ex.margins, "holds_without_margins": ex.holds_without_margins,
+                                       "undecided": ex.undecided}, indent=1))
         else:
             if time_limit is None:
                 err.print(f"the solver stopped without a schedule (status {res.status.value})", markup=False)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
 from click.testing import CliRunner
 
 from stlc.cli import main
@@ -142,3 +143,13 @@ def test_auto_margin_shows_solver_progress():
     r = run(SPEC2, "--plant", PLANT, *FAST, "--verify", "afr", "--auto-margin")
     assert r.exit_code == 0, r.stderr
     assert "iteration 1" in r.stderr and "incumbent" in r.stderr
+
+
+def test_infeasible_json_names_margins_and_times():
+    r = run(SPEC2, "--plant", PLANT, *FAST, "--margin", "0.1", "--json")
+    assert r.exit_code == 1
+    data = json.loads(r.stdout)
+    assert data["status"] == "infeasible" and data["requirements"] == ["recovery"]
+    assert data["margins"] == {"recovery": 0.1} and data["holds_without_margins"] is True
+    a, b = data["windows"]["recovery"]
+    assert data["windows_s"]["recovery"] == pytest.approx([a * 0.05, b * 0.05])
