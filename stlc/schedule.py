@@ -179,7 +179,7 @@ class _Reader:
     def source(self, key: str, table: str) -> dict[str, Any]:
         """`spec` / `plant`: where the schedule came from; `verify` reads path, sha256, params/overrides."""
         d = dict(self.obj(key, self.get(key)))
-        for sub in ("path", "sha256"):
+        for sub in ("path", "sha256", "abspath"):
             if d.get(sub) is not None:
                 self.string(f"{key}.{sub}", d[sub])
         if d.get(table) is not None:

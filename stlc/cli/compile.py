@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import math
+import os
 import sys
 import time
 
@@ -178,6 +180,10 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
                 err.print(f"no schedule found within the time limit of {time_limit:g} s; give a larger --time-limit",
                           markup=False)
         sys.exit(1)
+    # Paths are recorded as typed; the absolute ones let `stlc verify` run from any folder.
+    res = dataclasses.replace(res, schedule=dataclasses.replace(
+        res.schedule, spec={**res.schedule.spec, "abspath": os.path.abspath(spec)},
+        plant={**res.schedule.plant, "abspath": os.path.abspath(plant_path)}))
     if output:
         with writing(output):
             write_schedule(output, res.schedule)

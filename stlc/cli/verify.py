@@ -56,17 +56,17 @@ def writing(path: str) -> Iterator[None]:
         raise StlcError(f"{path}: error: cannot write: {exc.strerror or exc}") from None
 
 
-def _resolve(recorded: str | None, given: str | None, what: str, schedule: str) -> str:
+def _resolve(recorded: str | None, given: str | None, what: str, schedule: str, abspath: str | None = None) -> str:
     if given is not None:
         return given
     if recorded is None:
         raise click.UsageError(f"{schedule} records no {what}; give --{what}")
     p = Path(recorded)
     if not p.is_absolute() and not p.exists():
-        # Paths are recorded relative to where compile ran; try beside the schedule too.
-        beside = Path(schedule).parent / p
-        if beside.exists():
-            return str(beside)
+        # Paths are recorded relative to where compile ran: try where that was, then beside the schedule.
+        for candidate in ((Path(abspath),) if abspath else ()) + (Path(schedule).parent / p,):
+            if candidate.exists():
+                return str(candidate)
     if not p.exists():
         raise ScheduleError(f"{schedule}: {what}.path: error: the recorded {what} file {recorded} does not exist"
                             + ("" if p.is_absolute() else " (here or beside the schedule)") + f"; give --{what} FILE")
@@ -137,8 +137,8 @@ def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: 
     if not sf.inputs:
         raise ScheduleError(f"{schedule}: inputs: error: the schedule is empty (status {sf.status}): nothing to verify")
     params, keys = split_sets(sets)
-    spec_file = _resolve(sf.spec.get("path"), spec_path, "spec", schedule)
-    plant_file = _resolve(sf.plant.get("path"), plant_path, "plant", schedule)
+    spec_file = _resolve(sf.spec.get("path"), spec_path, "spec", schedule, sf.spec.get("abspath"))
+    plant_file = _resolve(sf.plant.get("path"), plant_path, "plant", schedule, sf.plant.get("abspath"))
     for option, path in (("--plot", plot), ("--csv", csv_path)):  # before the simulation
         check_output(path, option, (schedule, spec_file, plant_file))
     if spec_path is None:

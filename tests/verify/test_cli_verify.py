@@ -211,3 +211,18 @@ def test_outputs_never_overwrite_the_inputs(tmp_path: Path) -> None:
     assert r.exit_code == 2 and "is an input of this command" in r.output and plant.read_text() == plant_text
     r = run("verify", str(out), "--csv", str(out))
     assert r.exit_code == 2 and json.loads(out.read_text())["status"] == "optimal"
+
+
+def test_relative_paths_resolve_from_another_folder(tmp_path: Path, monkeypatch) -> None:
+    work = tmp_path / "work"
+    work.mkdir()
+    (work / "lin.stl").write_text("requirement low: always (y >= -0.2)\n")
+    boolean_linear_plant(work)
+    monkeypatch.chdir(work)
+    assert run("compile", "lin.stl", "--plant", "lin.toml", "-o", "out/s.json").exit_code == 0
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    r = run("verify", str(work / "out" / "s.json"))
+    assert r.exit_code == 0, r.output
+    assert "afr: holds" in r.output
