@@ -56,14 +56,19 @@ def _interval(a: int, b: int, ts: float) -> str:
     return f"{a * ts:g}-{(b + 1) * ts:g}"
 
 
+def _sets(values: dict | None) -> str:
+    """`--set` values as the user typed them, not as a Python dict."""
+    return f"  (--set {', '.join(f'{k}={v}' for k, v in values.items())})" if values else ""
+
+
 def render(s: Schedule, *, nadir_signal: str = "df", units: dict[str, str] | None = None,
            width: int = 80) -> Group:
     """The report for a console `width` columns wide; `units` names each signal's unit (from the plant)."""
     head = Table(show_header=False, box=None, pad_edge=False)
     head.add_column(style="bold")
     head.add_column()
-    head.add_row("spec", f"{s.spec.get('path')}" + (f"  (params {s.spec['params']})" if s.spec.get("params") else ""))
-    head.add_row("plant", f"{s.plant.get('path')}" + (f"  (overrides {s.plant['overrides']})" if s.plant.get("overrides") else ""))
+    head.add_row("spec", f"{s.spec.get('path')}" + _sets(s.spec.get("params")))
+    head.add_row("plant", f"{s.plant.get('path')}" + _sets(s.plant.get("overrides")))
     m = s.model
     head.add_row("model", f"{m['variables']} variables ({m['binaries']} binary), {m['constraints']} constraints, {m.get('nonzeros', 0)} nonzeros")
     sv = s.solver
@@ -90,7 +95,7 @@ def render(s: Schedule, *, nadir_signal: str = "df", units: dict[str, str] | Non
         runs = ", ".join(_interval(a, b, s.ts) for a, b in s.on_intervals()[name]) or "never"
         strips.add_row(name, str(sum(seq)), runs, Text(strip(seq, chars), style="green"))
 
-    rob = Table(title="robustness on the predicted trajectory (monitor)", title_justify="left")
+    rob = Table(title="robustness (monitor, predicted)", title_justify="left")
     rob.add_column("requirement")
     rob.add_column("robustness", justify="right")
     rob.add_column("margin", justify="right")

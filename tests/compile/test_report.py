@@ -52,3 +52,12 @@ def test_nadir_has_its_unit():
     s = schedule({"wtg1.on": [1, 0]})
     assert "df = -0.4952 Hz at t = 0.02 s" in text(s, units={"df": "Hz"})
     assert "df = -0.4952 at" in text(dataclasses.replace(s), units={})
+
+
+def test_sets_are_shown_as_typed_and_titles_do_not_wrap():
+    s = dataclasses.replace(schedule({"wtg1.on": [1, 0]}),
+                            plant={"path": "plants/microgrid.toml", "overrides": {"schedule.ts": "0.05"}},
+                            spec={"path": "specs/paper.stl", "params": {"eps": "-0.015"}})
+    out = text(s)
+    assert "(--set schedule.ts=0.05)" in out and "(--set eps=-0.015)" in out and "{" not in out
+    assert "robustness (monitor, predicted)" in out
