@@ -52,6 +52,24 @@ def _parse_margins(values: tuple[str, ...], requirements: list[str]) -> tuple[fl
     return overall or 0.0, per
 
 
+def _without_schedule(res, core, plant, spec: str, plant_path: str, solver: str, params: dict, keys: dict):
+    """The schedule.json of a solve that found no schedule: its status, the model and solver, where from."""
+    from stlc.compiler import file_sha256
+    from stlc.schedule import Schedule
+
+    sv = res.solve
+    return Schedule(
+        status="infeasible" if res.status.value == "infeasible" else "timeout", objective=None, effort=0,
+        startups=0, ts=float(plant.ts), horizon=float(plant.horizon), inputs={}, signals={}, robustness={},
+        solver={"name": solver, "time_s": float(sv.time_s), "gap": sv.gap, "bound": sv.bound,
+                "build_s": float(res.build_time_s), "detail": sv.detail},
+        model=res.model,
+        spec={"path": core.path, "sha256": file_sha256(spec), "params": dict(params), "abspath": os.path.abspath(spec)},
+        plant={"path": plant.path, "sha256": plant.sha256 or file_sha256(plant_path), "overrides": dict(keys),
+               "abspath": os.path.abspath(plant_path)},
+        margins=dict(res.encoding.margins))
+
+
 @main.command()
 @click.argument("spec", type=click.Path(dir_okay=False))
 @click.option("--plant", "plant_path", required=True, type=click.Path(dir_okay=False), help="Plant file (TOML).")
@@ -179,6 +197,11 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
             else:
                 err.print(f"no schedule found within the time limit of {time_limit:g} s; give a larger --time-limit",
                           markup=False)
+        if output and not auto_margin:
+            # A script that asked for -o finds the outcome there too (no inputs: nothing to verify).
+            with writing(output):
+                write_schedule(output, _without_schedule(res, core, plant, spec, plant_path, solver, params, keys))
+            err.print(f"wrote {output} (status {res.status.value}, no schedule)", markup=False)
         sys.exit(1)
     # Paths are recorded as typed; the absolute ones let `stlc verify` run from any folder.
     res = dataclasses.replace(res, schedule=dataclasses.replace(

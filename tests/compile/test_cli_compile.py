@@ -153,3 +153,16 @@ def test_infeasible_json_names_margins_and_times():
     assert data["margins"] == {"recovery": 0.1} and data["holds_without_margins"] is True
     a, b = data["windows"]["recovery"]
     assert data["windows_s"]["recovery"] == pytest.approx([a * 0.05, b * 0.05])
+
+
+def test_infeasible_with_output_writes_the_status(tmp_path):
+    out = tmp_path / "s.json"
+    r = run(SPEC2, "--plant", PLANT, *FAST, "--set", "eps=-0.2", "-o", str(out))
+    assert r.exit_code == 1
+    from stlc.schedule import read_schedule
+
+    s = read_schedule(out)
+    assert s.status == "infeasible" and s.inputs == {} and s.model["binaries"] > 0
+    assert s.spec["params"] == {"eps": "-0.2"} and s.plant["sha256"]
+    r = CliRunner().invoke(main, ["verify", str(out)])
+    assert r.exit_code == 2 and "nothing to verify" in r.stderr
