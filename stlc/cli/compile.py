@@ -9,6 +9,8 @@ import os
 import sys
 import time
 
+from typing import Any
+
 import click
 
 from stlc.cli import main
@@ -68,6 +70,20 @@ def _without_schedule(res, core, plant, spec: str, plant_path: str, solver: str,
         plant={"path": plant.path, "sha256": plant.sha256 or file_sha256(plant_path), "overrides": dict(keys),
                "abspath": os.path.abspath(plant_path)},
         margins=dict(res.encoding.margins))
+
+
+def _show_spec_warnings(spec: str, plant: Any, params: dict[str, str]) -> None:
+    """The lint warnings a compile should not hide (a window past the horizon is cut there)."""
+    from pathlib import Path
+
+    from stlc.dsl.check import lint_text
+    from stlc.source import Severity
+
+    report = lint_text(Path(spec).read_text(encoding="utf-8"), path=spec, ts=plant.ts, horizon_steps=plant.steps,
+                       signal_units={n: s.unit for n, s in plant.signals.items()}, params=params)
+    for d in report.diagnostics:
+        if d.severity is Severity.WARNING and d.code in ("W202", "W203", "W204", "W205"):
+            click.echo(d.render(report.source), err=True)
 
 
 @main.command()
@@ -133,6 +149,7 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
                          + (f" ({len(continuous)} continuous: {', '.join(n for _, n in continuous)})" if len(continuous) > 1 else ""),
                          path=plant.path, key=f"input[{i}]")
     core = load_spec(spec, ts=plant.ts, params=params, signal_units={n: s.unit for n, s in plant.signals.items()})
+    _show_spec_warnings(spec, plant, params)
     base, per = _parse_margins(margin, [r.name for r in core.requirements])
     margins: dict[str, float] | float = {r.name: base for r in core.requirements} | per if per else base
     if emit == "milp":

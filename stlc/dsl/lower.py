@@ -378,6 +378,11 @@ class _Lowerer:
             return 0, 0  # nothing to count in: checked, not converted
         lo = self._steps(a, iv.lo.span, ts, *self._from_set(iv.lo))
         hi = self._steps(b, iv.hi.span, ts, *self._from_set(iv.hi))
+        T = self.opts.horizon_steps
+        if hi is not None and T is not None and hi > T:
+            self.warn("W203", f"the interval reaches {format_number(b)} s, past the plant's horizon of "
+                      f"{format_number(T * ts)} s", iv.span, "note: every window is cut at the end of the horizon",
+                      *self._from_set(iv.lo, iv.hi))
         return (None, None) if lo is None or hi is None else (lo, hi)
 
     def _from_set(self, *bounds: ast.Num | ast.Ref) -> tuple[str, ...]:

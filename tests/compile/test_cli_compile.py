@@ -166,3 +166,14 @@ def test_infeasible_with_output_writes_the_status(tmp_path):
     assert s.spec["params"] == {"eps": "-0.2"} and s.plant["sha256"]
     r = CliRunner().invoke(main, ["verify", str(out)])
     assert r.exit_code == 2 and "nothing to verify" in r.stderr
+
+
+def test_compile_shows_a_window_cut_by_the_horizon() -> None:
+    from click.testing import CliRunner
+
+    from stlc.cli import main
+
+    root = Path(__file__).resolve().parents[2]
+    r = CliRunner().invoke(main, ["compile", str(root / "specs" / "paper.stl"), "--plant", str(root / "plants" / "microgrid.toml"),
+                                  "--set", "ta=3", "--set", "schedule.horizon=2", "--set", "schedule.ts=0.05"])
+    assert "W203" in r.output and "past the plant's horizon of 2 s" in r.output and "ta = 3 from --set" in r.output
