@@ -19,6 +19,7 @@ from stlc.cli.verify import check_output, writing
 from stlc.errors import PlantError
 
 PROGRESS_EVERY_S = 0.5
+AUTO_MARGIN_TIME_LIMIT_S = 60.0
 
 
 def _parse_margins(values: tuple[str, ...], requirements: list[str]) -> tuple[float, dict[str, float]]:
@@ -179,6 +180,12 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     if auto_margin:
         from stlc.cli.robust import run_auto_margin
 
+        if time_limit is None:
+            # A tightened spec can take a solver minutes to prove optimal; the search needs
+            # schedules, not proofs, so each compile gets a limit unless one is given.
+            time_limit = AUTO_MARGIN_TIME_LIMIT_S
+            err.print(f"auto-margin: each compile stops after {time_limit:g} s with its best schedule "
+                      "(--time-limit to change)", markup=False)
         search = run_auto_margin(core, plant, model=str(verify_model), tol=margin_tol, solver=solver,
                                  time_limit_s=time_limit, spec_params=dict(params), plant_overrides=dict(keys),
                                  console=err if as_json else None, progress=progress)

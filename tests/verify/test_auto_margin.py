@@ -32,6 +32,7 @@ def test_auto_margin_finds_a_passing_margin(tmp_path: Path) -> None:
     r = CliRunner().invoke(main, compile_args("--verify", "nonlinear", "--auto-margin", "--margin-tol", "2e-3", "-o", str(out)))
     assert r.exit_code == 0, r.output
     assert "smallest passing margin" in r.output
+    assert "each compile stops after 60 s" in r.output  # the default per-compile limit is said
     sched = json.loads(out.read_text())
     assert 0.001 < sched["margins"]["recovery"] < 0.02
     assert sched["margins"]["nadir"] == 0.0
