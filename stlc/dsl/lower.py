@@ -179,7 +179,7 @@ class _Lowerer:
                     self.error("E107", "number is not finite", e.span)
                     return None
                 return self._in_target(value * unit_scale(unit), unit_dim(unit), e.span, target)
-            case ast.Ref(name):
+            case ast.Ref():
                 return self._ref(e, allow_signals, target)
             case ast.Neg(arg):
                 inner = self._expr(arg, allow_signals=allow_signals, target=target)
