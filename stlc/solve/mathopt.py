@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import re
 import time
+from dataclasses import replace
 from datetime import timedelta
 
 import numpy as np
@@ -100,6 +101,24 @@ class MathOptBackend:
     def solve(self, model: Model, *, time_limit_s: float | None = None, threads: int = 2,
               progress: ProgressFn | None = None) -> SolveResult:
         proto = to_proto(model)
+        res = self._solve(proto, len(model.vars), time_limit_s, threads, progress, presolve=True)
+        if self.name != "highs" or res.status is not Status.INFEASIBLE:
+            return res
+        # The HiGHS bundled with OR-Tools 9.15 has a presolve bug: on some thin models (a
+        # tightened margin, the --maximize-robustness tie-break) it declares a feasible model
+        # infeasible (tests/solve/test_highs_presolve.py holds a 45-row witness; HiGHS 1.16
+        # solves it). Without presolve HiGHS is right, and its infeasibility proofs on our
+        # models take tens of ms, so every infeasibility claim is confirmed that way.
+        left = None if time_limit_s is None else max(0.0, time_limit_s - res.time_s)
+        again = self._solve(proto, len(model.vars), left, threads, progress, presolve=False)
+        if again.status is Status.INFEASIBLE:
+            return replace(again, time_s=res.time_s + again.time_s)
+        note = f"presolve claimed infeasible; without presolve: {again.status.value}"
+        return replace(again, time_s=res.time_s + again.time_s, detail=f"{note}. {again.detail}".strip(),
+                       extra={**again.extra, "presolve_false_infeasible": True})
+
+    def _solve(self, proto: model_pb2.ModelProto, n: int, time_limit_s: float | None, threads: int,
+               progress: ProgressFn | None, *, presolve: bool) -> SolveResult:
         t0 = time.perf_counter()
         pattern = _HIGHS_ROW if self.name == "highs" else _SCIP_ROW
 
@@ -115,6 +134,8 @@ class MathOptBackend:
                 progress(Progress(t, inc, bound))  # type: ignore[misc]
 
         params = self.params(time_limit_s, threads, log=progress is not None)
+        if not presolve:
+            params.highs.string_options["presolve"] = "off"
         try:
             res = core_solver.solve(
                 proto, self.solver_type, init_arguments.StreamableSolverInitArguments().to_proto(), params,
@@ -123,7 +144,7 @@ class MathOptBackend:
             )
         except Exception as exc:  # the pybind layer raises its own status type
             raise SolverError(f"{self.name} failed: {exc}") from None
-        return _parse(res, len(model.vars), self.name, time.perf_counter() - t0)
+        return _parse(res, n, self.name, time.perf_counter() - t0)
 
 
 _R = result_pb2.TerminationReasonProto
