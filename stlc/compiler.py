@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -70,11 +70,13 @@ def compile_schedule(
     symmetry: bool = True,
     spec_params: dict[str, Any] | None = None,
     plant_overrides: dict[str, Any] | None = None,
+    tie_break: bool = True,
 ) -> CompileResult:
     """The cheapest schedule whose predicted response meets `spec` (robustness >= margins).
 
     With `maximize_robustness`, the schedule maximising the smallest (robustness - margin)
-    over the requirements instead, optionally with cost <= `cost_cap`.
+    over the requirements instead, optionally with cost <= `cost_cap`; with `tie_break`, the
+    cheapest of those (a second solve at the robustness the first one reached).
     """
     t0 = time.perf_counter()
     # n(j) aggregation shortens HiGHS's and SCIP's LPs; CP-SAT propagates better on the b's
@@ -86,9 +88,13 @@ def compile_schedule(
         status = Status.INFEASIBLE if res.status is Status.INFEASIBLE else Status.TIMEOUT
         return CompileResult(status, None, enc, res, build_s)
     b = enc.schedule_from(res.values)
+    r_star = float(res.objective or 0.0)
+    if maximize_robustness and tie_break:
+        r_star, b, res = _cheapest_at(spec, plant, enc, res, b, solver=solver, time_limit_s=time_limit_s,
+                                      threads=threads, progress=progress, cost_cap=cost_cap, symmetry=symmetry)
     signals, rob = check_schedule(spec, plant, b)
     if maximize_robustness:  # every requirement must exceed its margin by the r the MILP found
-        need = {q: enc.margins[q] + float(res.objective or 0.0) + GUARD for q in rob}
+        need = {q: enc.margins[q] + r_star + GUARD for q in rob}
     else:
         need = dict(enc.margins)
     short = {q: (rob[q], need[q]) for q in rob if rob[q] < need[q] - CHECK_TOL}
@@ -108,7 +114,8 @@ def compile_schedule(
         signals=signals,
         robustness=rob,
         solver={"name": solver, "time_s": float(res.time_s), "gap": res.gap, "bound": res.bound,
-                "build_s": float(build_s), "detail": res.detail},
+                "build_s": float(build_s), "detail": res.detail,
+                **({"tie_break": res.extra["tie_break"]} if "tie_break" in res.extra else {})},
         model=enc.model.stats().as_dict(),
         spec={"path": spec.path, "sha256": file_sha256(spec.path), "params": dict(spec_params or {})},
         plant={"path": plant.path, "sha256": plant.sha256 or file_sha256(plant.path),
@@ -120,3 +127,42 @@ def compile_schedule(
     if not maximize_robustness and res.objective is not None and abs(res.objective - cost) > 1e-6 * max(1.0, abs(cost)):
         raise SolverError(f"{solver} reported objective {res.objective} but the schedule costs {cost}")
     return CompileResult(res.status, sched, enc, res, build_s)
+
+
+# The second solve asks for r* less this much, so that the first schedule (feasible to the
+# solver's 1e-9 tolerance) stays feasible for it; far below any robustness a user reads.
+TIE_SLACK = 1e-7
+# Without --time-limit the tie-break gets this long: it only picks among schedules that are
+# all maximally robust, so it should not cost more than the answer itself.
+TIE_LIMIT_S = 20.0
+
+
+def _cheapest_at(spec: CoreSpec, plant: LinearPlant, enc: Encoding, res: SolveResult, b: np.ndarray, *,
+                 solver: str, time_limit_s: float | None, threads: int, progress: ProgressFn | None,
+                 cost_cap: float | None, symmetry: bool) -> tuple[float, np.ndarray, SolveResult]:
+    """Lexicographic second stage of --maximize-robustness: the cheapest schedule whose every
+    requirement keeps the robustness r* of the first solve (a max-min optimum is rarely unique,
+    and a solver left alone returns whichever chattering schedule it met first).
+
+    Returns (r the schedule is guaranteed, schedule, SolveResult). The status stays the first
+    solve's (it is about r); the second solve's outcome is in `extra["tie_break"]`. When it
+    finds nothing cheaper in its time, the first schedule stands.
+    """
+    r_first = float(res.objective or 0.0)
+    left = TIE_LIMIT_S if time_limit_s is None else time_limit_s - res.time_s
+    if left <= 0.05:
+        return r_first, b, res
+    r_star = r_first - TIE_SLACK
+    margins = {q: m + r_star for q, m in enc.margins.items()}
+    enc2 = build_model(spec, plant, margins=margins, cost_cap=cost_cap, symmetry=symmetry, aggregate=solver != "cpsat")
+    res2 = backend(solver).solve(enc2.model, time_limit_s=left, threads=threads, progress=progress)
+    info = {"r": r_star, "status": res2.status.value, "cost": res2.objective, "bound": res2.bound,
+            "time_s": res2.time_s}
+    merged = replace(res, time_s=res.time_s + res2.time_s, extra={**res.extra, "tie_break": info},
+                     detail=f"{res.detail}; cheapest at that robustness: {res2.status.value}, cost {res2.objective}")
+    if res2.values is None:
+        return r_first, b, merged
+    b2 = enc2.schedule_from(res2.values)
+    if schedule_cost(plant, b2)[0] > schedule_cost(plant, b)[0]:
+        return r_first, b, merged
+    return r_star, b2, merged

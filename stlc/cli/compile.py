@@ -194,6 +194,11 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
         res = search.best
     else:
         err.print(f"{solver}: solving ...", markup=False)
+        if maximize_robustness:
+            from stlc.compiler import TIE_LIMIT_S
+
+            err.print("maximising the smallest robustness, then the cheapest schedule that keeps it "
+                      f"(that second solve: up to {time_limit or TIE_LIMIT_S:g} s)", markup=False)
         res = compile_schedule(core, plant, solver=solver, time_limit_s=time_limit, margins=margins,
                                maximize_robustness=maximize_robustness, cost_cap=cost_cap, progress=progress,
                                spec_params=dict(params), plant_overrides=dict(keys))

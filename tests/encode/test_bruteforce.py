@@ -90,6 +90,9 @@ def test_maximize_robustness_equals_brute_force(case):
     # r is maximised over predicates tightened by GUARD; CP-SAT-free, so exact up to it
     assert got <= rob.max() + 1e-9
     assert got >= rob.max() - 2 * GUARD - 1e-6
+    # tie-break: no schedule reaching the maximum is cheaper than the one returned
+    idx = int(np.flatnonzero((b == res.schedule.matrix([u.name for u in plant.inputs])).all(axis=(1, 2)))[0])
+    assert cost[idx] <= cost[rob >= rob.max() - 1e-12].min() + 1e-9
 
 
 @settings(max_examples=15 * SCALE)
