@@ -1,0 +1,88 @@
+"""Data flows one way (docs/architecture.md): each stlc package imports only the packages
+listed for it here. An import that reaches back (the monitor importing the encoder, a backend
+importing the DSL, ...) fails this test; widening the map is a design decision, made here."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1] / "stlc"
+BASE = {"source", "errors", "fileio"}
+
+ALLOWED: dict[str, set[str]] = {
+    "source": set(),
+    "errors": {"source"},
+    "fileio": set(),
+    "logic": {"source"},
+    "dsl": BASE | {"logic"},
+    "plant": BASE,
+    "monitor": BASE | {"logic"},
+    "milp": BASE,
+    "solve": BASE | {"milp"},
+    "encode": BASE | {"logic", "plant", "milp"},
+    "schedule": BASE,
+    "simulate": BASE | {"plant"},
+    "compiler": BASE | {"logic", "plant", "monitor", "encode", "solve", "schedule"},
+    "explain": BASE | {"logic", "plant", "encode", "solve"},
+    "verify": BASE | {"logic", "plant", "monitor", "simulate"},
+    "margin": BASE | {"logic", "monitor"},
+    "robust": BASE | {"logic", "plant", "monitor", "simulate", "solve", "compiler", "margin", "verify", "schedule"},
+    "report": BASE | {"monitor", "schedule", "verify"},
+    "cli": None,  # the edge: may import anything
+    "__main__": {"cli"},
+}
+
+
+def _package(path: Path) -> str:
+    rel = path.relative_to(ROOT).with_suffix("")
+    return rel.parts[0]
+
+
+def _imports_of(src: str, here: tuple[str, ...]) -> set[str]:
+    """stlc packages imported by module `here` (e.g. ("stlc", "monitor", "kernels"))."""
+    out: set[str] = set()
+    for node in ast.walk(ast.parse(src)):  # function-level imports count too
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = here[: len(here) - node.level]
+                names = [".".join(base + ((node.module,) if node.module else ()))]
+            else:
+                names = [node.module or ""]
+        else:
+            continue
+        out |= {n.split(".")[1] for n in names if n.startswith("stlc.")}
+    return out
+
+
+def _imports(path: Path) -> set[str]:
+    return _imports_of(path.read_text(encoding="utf-8"), path.relative_to(ROOT.parent).with_suffix("").parts)
+
+
+def test_every_package_has_a_rule():
+    packages = {_package(p) for p in ROOT.rglob("*.py") if p.name != "__init__.py" or p.parent != ROOT}
+    assert packages <= set(ALLOWED), sorted(packages - set(ALLOWED))
+
+
+def test_imports_flow_one_way():
+    bad = []
+    for path in sorted(ROOT.rglob("*.py")):
+        if path.parent == ROOT and path.name == "__init__.py":
+            continue
+        pkg = _package(path)
+        allowed = ALLOWED.get(pkg)
+        if allowed is None:
+            continue
+        for dep in _imports(path) - {pkg}:
+            if dep not in allowed:
+                bad.append(f"{path.relative_to(ROOT.parent)} imports stlc.{dep}")
+    assert not bad, "\n".join(bad)
+
+
+def test_the_check_sees_a_reaching_back_import():
+    """The parser behind the rule finds absolute, relative and function-level imports."""
+    assert "logic" in _imports(ROOT / "monitor" / "semantics.py")
+    src = "import numpy\ndef f():\n    from stlc.encode import build_model\n    from ..solve import backend\n"
+    assert _imports_of(src, ("stlc", "monitor", "probe")) == {"encode", "solve"}
