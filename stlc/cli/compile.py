@@ -8,7 +8,7 @@ import math
 import os
 import sys
 import time
-
+from pathlib import Path
 from typing import Any
 
 import click
@@ -98,6 +98,9 @@ def _show_spec_warnings(spec: str, plant: Any, params: dict[str, str]) -> None:
 @click.option("--cost-cap", type=click.FloatRange(min=0), metavar="C", help="With --maximize-robustness: cost at most C.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write schedule.json here (with --emit: the MILP).")
 @click.option("--json", "as_json", is_flag=True, help="Print the schedule JSON instead of the report.")
+@click.option("--plot", type=click.Path(dir_okay=False), metavar="FILE",
+              help="Write a figure of the schedule and its response (.png, .svg or .pdf): the predicted AFR "
+                   "response, or the --verify models' replay.")
 @click.option("--emit", type=click.Choice(["milp"]), help="Print the MILP (text dump) and stop.")
 @click.option("--verify", "verify_model", type=click.Choice(["nonlinear", "afr", "both"]),
               help="Replay the schedule on this model and report each requirement there (exit 1 if one fails).")
@@ -108,7 +111,8 @@ def _show_spec_warnings(spec: str, plant: Any, params: dict[str, str]) -> None:
 @guarded
 def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time_limit: float | None,
             margin: tuple[str, ...], maximize_robustness: bool, cost_cap: float | None, output: str | None,
-            as_json: bool, emit: str | None, verify_model: str | None, auto_margin: bool, margin_tol: float) -> None:
+            as_json: bool, plot: str | None, emit: str | None, verify_model: str | None, auto_margin: bool,
+            margin_tol: float) -> None:
     """Compile SPEC into the cheapest Boolean support schedule for PLANT.
 
     Exit 0 with a schedule (optimal, or timeout with the best found), 1 when the spec cannot
@@ -136,6 +140,14 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     if auto_margin and margin:
         raise click.UsageError("--auto-margin chooses the margins itself; drop --margin (or drop --auto-margin)")
     check_output(output, "-o", (spec, plant_path))
+    if plot is not None:
+        if emit is not None:
+            raise click.UsageError("--emit milp prints the model and stops; it does not go with --plot")
+        if Path(plot).suffix.lower() not in (".png", ".svg", ".pdf"):
+            raise click.BadParameter("the plot file must end in .png, .svg or .pdf", param_hint="--plot")
+        check_output(plot, "--plot", (spec, plant_path))
+        if output and os.path.abspath(plot) == os.path.abspath(output):
+            raise click.BadParameter("the plot and the schedule (-o) must be different files", param_hint="--plot")
     params, keys = split_sets(sets)
     plant = load_plant(plant_path, overrides=keys)
     if verify_model is not None:
@@ -226,6 +238,8 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
             else:
                 err.print(f"no schedule found within the time limit of {time_limit:g} s; give a larger --time-limit",
                           markup=False)
+        if plot is not None:
+            err.print(f"no plot written to {plot}: there is no schedule", markup=False)
         if output and not auto_margin:
             # A script that asked for -o finds the outcome there too (no inputs: nothing to verify).
             with writing(output):
@@ -257,5 +271,10 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
         from stlc.cli.robust import verify_compiled
 
         # With --json, stdout carries only the schedule JSON; the human verdicts go to stderr.
-        if not verify_compiled(core, plant, res.schedule, verify_model, err if as_json else None):
+        if not verify_compiled(core, plant, res.schedule, verify_model, err if as_json else None, plot=plot):
             sys.exit(1)
+    elif plot is not None:
+        from stlc.cli.robust import verify_compiled
+
+        # The auto-margin search already printed its verdicts; a bare compile shows the prediction.
+        verify_compiled(core, plant, res.schedule, str(verify_model) if auto_margin else "afr", plot=plot, table=False)

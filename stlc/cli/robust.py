@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -11,16 +12,27 @@ from stlc.cli.common import err, out
 from stlc.margin import MarginResult, Step
 
 
-def verify_compiled(core: Any, plant: Any, schedule: Any, model: str, console: Any = None) -> bool:
+def verify_compiled(core: Any, plant: Any, schedule: Any, model: str, console: Any = None, *,
+                    plot: str | None = None, table: bool = True) -> bool:
     """Replay a compiled schedule on `model`, print the verdict table (on `console`, default
-    stdout); True when all hold."""
+    stdout; none without `table`) and write the figure to `plot`; True when all hold."""
     from stlc.cli.verify import print_verification
     from stlc.verify import make_models, verify_schedule
 
-    inputs = schedule.matrix([u.name for u in plant.inputs])
+    names = [u.name for u in plant.inputs]
+    inputs = schedule.matrix(names)
     with err.status(f"simulating the {model} model ..."):
         ver = verify_schedule(core, plant, inputs, make_models(plant, model))
-    print_verification(ver, core.path, plant.path, console)
+    if table:
+        print_verification(ver, core.path, plant.path, console)
+    if plot is not None:
+        from stlc.cli.verify import writing
+        from stlc.report.plot import plot_verification
+
+        with writing(plot):
+            plot_verification(plot, core, ver, inputs, names, title=f"{Path(core.path).name} on {plant.name}",
+                              units={n: sig.unit for n, sig in plant.signals.items()})
+        err.print(f"plot written to {plot}", markup=False)
     return all(v.satisfied for v in ver.verdicts.values())
 
 
