@@ -53,17 +53,15 @@ class Schedule:
 
     def on_intervals(self, ts: float | None = None) -> dict[str, list[tuple[int, int]]]:
         """Per input, the maximal runs of 1 as (first step, last step)."""
-        out: dict[str, list[tuple[int, int]]] = {}
-        for name, seq in self.inputs.items():
-            runs, start = [], None
-            for k, v in enumerate(seq + [0]):
-                if v and start is None:
-                    start = k
-                elif not v and start is not None:
-                    runs.append((start, k - 1))
-                    start = None
-            out[name] = runs
-        return out
+        return {name: true_runs(seq) for name, seq in self.inputs.items()}
+
+
+def true_runs(mask: Any) -> list[tuple[int, int]]:
+    """The maximal runs of true (nonzero) entries of a 1-d sequence, as (first, last) index."""
+    m = np.asarray(mask, dtype=bool).ravel()
+    edges = np.diff(np.concatenate(([False], m, [False])).astype(np.int8))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    return [(int(a), int(b)) for a, b in zip(starts, ends)]
 
 
 def _json_num(x: float | None) -> float | str | None:

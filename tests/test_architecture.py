@@ -28,7 +28,7 @@ ALLOWED: dict[str, set[str]] = {
     "verify": BASE | {"logic", "plant", "monitor", "simulate"},
     "margin": BASE | {"logic", "monitor"},
     "robust": BASE | {"logic", "plant", "monitor", "simulate", "solve", "compiler", "margin", "verify", "schedule"},
-    "report": BASE | {"monitor", "schedule", "verify"},
+    "report": BASE | {"logic", "monitor", "schedule", "verify"},
     "cli": None,  # the edge: may import anything
     "__main__": {"cli"},
 }
@@ -46,11 +46,11 @@ def _imports_of(src: str, here: tuple[str, ...]) -> set[str]:
         if isinstance(node, ast.Import):
             names = [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom):
+            module = node.module or ""
             if node.level:
-                base = here[: len(here) - node.level]
-                names = [".".join(base + ((node.module,) if node.module else ()))]
-            else:
-                names = [node.module or ""]
+                module = ".".join(here[: len(here) - node.level] + ((module,) if module else ()))
+            # `from stlc import logic` (and `from .. import solve`) name the package in the alias
+            names = [f"{module}.{a.name}" for a in node.names] if module == "stlc" else [module]
         else:
             continue
         out |= {n.split(".")[1] for n in names if n.startswith("stlc.")}
@@ -84,5 +84,6 @@ def test_imports_flow_one_way():
 def test_the_check_sees_a_reaching_back_import():
     """The parser behind the rule finds absolute, relative and function-level imports."""
     assert "logic" in _imports(ROOT / "monitor" / "semantics.py")
-    src = "import numpy\ndef f():\n    from stlc.encode import build_model\n    from ..solve import backend\n"
-    assert _imports_of(src, ("stlc", "monitor", "probe")) == {"encode", "solve"}
+    src = ("import numpy\nfrom stlc import plant\ndef f():\n    from stlc.encode import build_model\n"
+           "    from ..solve import backend\n    from .. import milp\n")
+    assert _imports_of(src, ("stlc", "monitor", "probe")) == {"plant", "encode", "solve", "milp"}

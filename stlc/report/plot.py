@@ -11,6 +11,7 @@ import numpy as np
 from stlc import logic
 from stlc.fileio import atomic_write_bytes
 from stlc.monitor import robustness_signal
+from stlc.schedule import true_runs
 from stlc.verify import Verification
 
 _COLORS = {"afr": "#1f77b4", "nonlinear": "#d62728"}
@@ -50,17 +51,7 @@ def violation_runs(req: logic.Requirement, samples: dict[str, np.ndarray]) -> li
     hi = len(rho) - 1 if f.hi is None else min(f.hi, len(rho) - 1)
     bad = np.zeros(len(rho), dtype=bool)
     bad[lo : hi + 1] = rho[lo : hi + 1] < 0
-    runs, k = [], 0
-    while k < len(bad):
-        if bad[k]:
-            j = k
-            while j + 1 < len(bad) and bad[j + 1]:
-                j += 1
-            runs.append((k, j))
-            k = j + 1
-        else:
-            k += 1
-    return runs
+    return true_runs(bad)
 
 
 def plot_verification(
