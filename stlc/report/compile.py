@@ -77,6 +77,10 @@ def render(s: Schedule, *, nadir_signal: str = "df", units: dict[str, str] | Non
                  + ("" if gap is None else f", gap {100 * gap:.2f}%"))
     head.add_row("objective", f"{_fmt(s.objective)}  (effort {s.effort} steps, {s.startups} start-ups)"
                  + ("  [maximised robustness]" if s.mode == "max-robustness" else ""))
+    tb = sv.get("tie_break")
+    if isinstance(tb, dict):  # --maximize-robustness: the second, cheapest-at-r* solve
+        head.add_row("tie-break", f"cheapest at that robustness: {tb.get('status')}, cost {_fmt(tb.get('cost'))}"
+                     f" in {float(tb.get('time_s') or 0.0):.2f} s")
     if nadir_signal in s.signals and s.signals[nadir_signal]:
         sig = s.signals[nadir_signal]
         k = min(range(len(sig)), key=sig.__getitem__)

@@ -61,3 +61,12 @@ def test_sets_are_shown_as_typed_and_titles_do_not_wrap():
     out = text(s)
     assert "(--set schedule.ts=0.05)" in out and "(--set eps=-0.015)" in out and "{" not in out
     assert "robustness (monitor, predicted)" in out
+
+
+def test_tie_break_row_only_when_there_was_one():
+    s = schedule({"wtg1.on": [0, 1]})
+    assert "tie-break" not in text(s)
+    tb = dataclasses.replace(s, mode="max-robustness",
+                             solver={**s.solver, "tie_break": {"status": "timeout", "cost": 304.0, "time_s": 20.0}})
+    out = text(tb)
+    assert "tie-break" in out and "timeout, cost 304 in 20.00 s" in out
