@@ -215,7 +215,8 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
                                maximize_robustness=maximize_robustness, cost_cap=cost_cap, progress=progress,
                                spec_params=dict(params), plant_overrides=dict(keys))
     st = res.model
-    err.print(f"model: {st['variables']} variables ({st['binaries']} binary), {st['constraints']} constraints", markup=False)
+    ints = f", {st['integers']} integer" if st.get("integers") else ""
+    err.print(f"model: {st['variables']} variables ({st['binaries']} binary{ints}), {st['constraints']} constraints", markup=False)
     if res.schedule is None:
         if res.status.value == "infeasible":
             from stlc.explain import explain_infeasible

@@ -1,9 +1,11 @@
 """CoreSpec + LinearPlant -> MILP IR: binaries, requirement rows, symmetry, objective.
 
-Variables: b_i(j) for every Boolean input i and step j = 0..T-1 (named `<input>[j]`), the
-literals the STL encoder creates, start-up indicators s_i(j) >= b_i(j) - b_i(j-1) (continuous
-in [0, 1]: with a positive start-up weight the optimum puts s at max(0, .), an integer), and
-for --maximize-robustness one continuous r. No state variables: x(k) is affine in the b's.
+Variables: b_i(j) for every Boolean input i and step j = 0..T-1 (named `<input>[j]`), except
+the inputs of a counted group of identical units, which share one integer count n(j) per
+step instead (docs/compiler.md, "Symmetry"); the literals the STL encoder creates; start-up
+variables s(j) >= x(j) - x(j-1) for each input or count x (continuous: with a positive
+start-up weight the optimum puts s at max(0, .), an integer); and for --maximize-robustness
+one continuous r. No state variables: x(k) is affine in the b's.
 """
 
 from __future__ import annotations
@@ -33,8 +35,9 @@ GUARD = 1e-6
 class Encoding:
     model: Model
     affine: PlantAffine
-    b_vars: list[int]  # flat i*T + j -> variable index
-    s_vars: dict[tuple[int, int], int] = field(default_factory=dict)
+    b_vars: list[int]  # flat i*T + j -> variable index; -1 for an input in a counted group
+    s_vars: dict[tuple[str, int], int] = field(default_factory=dict)  # (input or count name, j)
+    counts: list[tuple[tuple[int, ...], list[int]]] = field(default_factory=list)  # (group, n(j) vars)
     rvar: int | None = None
     r_bounds: tuple[float, float] = (0.0, 0.0)
     groups: list[tuple[str, tuple[int, ...]]] = field(default_factory=list)  # (kind, inputs)
@@ -50,9 +53,16 @@ class Encoding:
         return self.affine.m
 
     def schedule_from(self, values: np.ndarray) -> np.ndarray:
-        """The (m, T) 0/1 schedule in a solution vector (rounded)."""
-        b = np.asarray(values, dtype=float)[np.asarray(self.b_vars)]
-        return (b > 0.5).astype(int).reshape(self.m, self.T)
+        """The (m, T) 0/1 schedule in a solution vector (rounded); a counted group's members
+        get the layered schedule of its counts: member r is on when n(j) > r."""
+        x = np.asarray(values, dtype=float)
+        idx = np.asarray(self.b_vars).reshape(self.m, self.T)
+        out = np.where(idx >= 0, x[np.maximum(idx, 0)] > 0.5, False).astype(int)
+        for g, nvars in self.counts:
+            n = np.rint(x[np.asarray(nvars)]).astype(int)
+            for rank, i in enumerate(g):
+                out[i] = (n > rank).astype(int)
+        return out
 
 
 def resolve_margins(spec: CoreSpec, margins: dict[str, float] | float) -> dict[str, float]:
@@ -93,12 +103,12 @@ def build_model(
     marg = resolve_margins(spec, margins)
     reqs = [r for r in spec.requirements if only is None or r.name in only]
     model = Model(name=plant.name or "stlc")
-    b_vars = [model.add_var(f"{plant.inputs[i].name}[{j}]") for i in range(m) for j in range(T)]
     bounds = RobustnessBounds(affine)
     for r in reqs:  # resolve every signal now, so a typo fails before any solve
         for f in subformulas(r.formula):
             if isinstance(f, Pred):
                 affine.rows(f)
+    b_vars: list[int] = []  # filled below, once the counted groups are known
     enc = Encoding(model, affine, b_vars, margins=marg)
 
     rvar = None
@@ -118,9 +128,6 @@ def build_model(
         rvar = model.add_var("r", VarKind.CONTINUOUS, r_lo, r_hi)
         enc.rvar, enc.r_bounds = rvar, (r_lo, r_hi)
 
-    encoder = StlEncoder(model, affine, bounds, b_vars)
-    if states:
-        encoder.x_vars = _add_states(model, affine, b_vars)
     targets = {
         r.name: Target(marg[r.name] + GUARD, rvar, *enc.r_bounds) if rvar is not None else Target(marg[r.name] + GUARD)
         for r in reqs
@@ -129,13 +136,19 @@ def build_model(
     if symmetry and aggregate and not states:
         live = _live_preds(reqs, bounds, targets)
         agg = [g for g in aggregate_groups(affine, live) if any(affine.rows(p).h[:, g].any() for p in live)]
-        for gi, g in enumerate(agg):
-            nvars = [model.add_var(f"n{gi}[{j}]", VarKind.CONTINUOUS, 0.0, float(len(g)), implied_int=True) for j in range(T)]
-            for j, nv in enumerate(nvars):
-                model.add_row("aggregate", [nv] + [b_vars[i * T + j] for i in g], [1.0] + [-1.0] * len(g), 0.0, 0.0,
-                              origin=Origin("aggregate", None, j))
-            for i in g:
-                encoder.agg[i] = (g, nvars)
+    counted = {i for g in agg for i in g}
+    # A counted input has no binaries of its own: its group is one integer count n(j) per step
+    # (docs/compiler.md, "Symmetry"); the layered schedule is read back from the counts.
+    b_vars += [model.add_var(f"{plant.inputs[i].name}[{j}]") if i not in counted else -1
+               for i in range(m) for j in range(T)]
+    encoder = StlEncoder(model, affine, bounds, b_vars)
+    if states:
+        encoder.x_vars = _add_states(model, affine, b_vars)
+    for gi, g in enumerate(agg):
+        nvars = [model.add_var(f"n{gi}[{j}]", VarKind.INTEGER, 0.0, float(len(g))) for j in range(T)]
+        enc.counts.append((g, nvars))
+        for i in g:
+            encoder.agg[i] = (g, nvars)
     for r in reqs:
         if steps is None or r.name not in steps:
             encoder.learn_unconditional(r.formula, targets[r.name])
@@ -149,15 +162,21 @@ def build_model(
 
     cost_idx: list[int] = []
     cost_coef: list[float] = []
+    # one "unit" per input not in a counted group, one per counted group (its count)
+    units = [(plant.inputs[i].name, b_vars[i * T:(i + 1) * T], 1) for i in range(m) if i not in counted]
+    units += [(f"n{gi}", nvars, len(g)) for gi, (g, nvars) in enumerate(enc.counts)]
     if plant.effort_weight:
-        cost_idx += b_vars
-        cost_coef += [float(plant.effort_weight)] * len(b_vars)
+        for _, seq, _ in units:
+            cost_idx += seq
+            cost_coef += [float(plant.effort_weight)] * len(seq)
     if plant.startup_weight:
-        for i in range(m):
+        # s(j) >= x(j) - x(j-1) with s >= 0; a count's layered schedule starts exactly
+        # max(0, n(j) - n(j-1)) units at j, the fewest any schedule with those counts can
+        for name, seq, size in units:
             for j in range(1, T):
-                s = model.add_var(f"start.{plant.inputs[i].name}[{j}]", VarKind.CONTINUOUS, 0.0, 1.0, implied_int=True)
-                enc.s_vars[(i, j)] = s
-                model.add_row("startup", [s, b_vars[i * T + j], b_vars[i * T + j - 1]], [1.0, -1.0, 1.0], 0.0, math.inf,
+                s = model.add_var(f"start.{name}[{j}]", VarKind.CONTINUOUS, 0.0, float(size), implied_int=True)
+                enc.s_vars[(name, j)] = s
+                model.add_row("startup", [s, seq[j], seq[j - 1]], [1.0, -1.0, 1.0], 0.0, math.inf,
                               origin=Origin("startup", None, j))
                 cost_idx.append(s)
                 cost_coef.append(float(plant.startup_weight))
@@ -225,7 +244,10 @@ def _break_symmetry(enc: Encoding, spec: CoreSpec, encoder: StlEncoder, marg: di
     """Pointwise order for aggregate-only groups, else an effort order for exact swaps."""
     model, T, names = enc.model, enc.T, [u.name for u in enc.affine.plant.inputs]
     agg = aggregate_groups(enc.affine, encoder.used_preds) if layered is None else layered
+    counted = {g for g, _ in enc.counts}
     for g in agg:
+        if g in counted:  # no binaries to order: the schedule is read back layered
+            continue
         for a, c in zip(g, g[1:]):
             for j in range(T):
                 model.add_row(f"sym.{names[a]}>={names[c]}", [enc.b_vars[a * T + j], enc.b_vars[c * T + j]], [1.0, -1.0],

@@ -66,9 +66,10 @@ class ModelStats:
     binaries: int
     constraints: int
     nonzeros: int
+    integers: int = 0  # general integers (the counts of identical units), not binaries
 
     def as_dict(self) -> dict[str, int]:
-        return {"variables": self.variables, "binaries": self.binaries,
+        return {"variables": self.variables, "binaries": self.binaries, "integers": self.integers,
                 "constraints": self.constraints, "nonzeros": self.nonzeros}
 
 
@@ -112,6 +113,7 @@ class Model:
         return ModelStats(
             variables=len(self.vars),
             binaries=sum(1 for v in self.vars if v.kind is VarKind.BINARY),
+            integers=sum(1 for v in self.vars if v.kind is VarKind.INTEGER),
             constraints=len(self.rows),
             nonzeros=sum(len(r.index) + len(r.enforce) for r in self.rows),
         )

@@ -70,7 +70,8 @@ def render(s: Schedule, *, nadir_signal: str = "df", units: dict[str, str] | Non
     head.add_row("spec", f"{s.spec.get('path')}" + _sets(s.spec.get("params")))
     head.add_row("plant", f"{s.plant.get('path')}" + _sets(s.plant.get("overrides")))
     m = s.model
-    head.add_row("model", f"{m['variables']} variables ({m['binaries']} binary), {m['constraints']} constraints, {m.get('nonzeros', 0)} nonzeros")
+    ints = f", {m['integers']} integer" if m.get("integers") else ""
+    head.add_row("model", f"{m['variables']} variables ({m['binaries']} binary{ints}), {m['constraints']} constraints, {m.get('nonzeros', 0)} nonzeros")
     sv = s.solver
     gap = sv.get("gap")
     head.add_row("solver", f"{sv['name']}: {s.status}, build {sv.get('build_s', 0):.2f} s, solve {sv['time_s']:.2f} s"

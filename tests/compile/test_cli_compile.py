@@ -162,7 +162,7 @@ def test_infeasible_with_output_writes_the_status(tmp_path):
     from stlc.schedule import read_schedule
 
     s = read_schedule(out)
-    assert s.status == "infeasible" and s.inputs == {} and s.model["binaries"] > 0
+    assert s.status == "infeasible" and s.inputs == {} and s.model["variables"] > 0
     assert s.spec["params"] == {"eps": "-0.2"} and s.plant["sha256"]
     r = CliRunner().invoke(main, ["verify", str(out)])
     assert r.exit_code == 2 and "nothing to verify" in r.stderr

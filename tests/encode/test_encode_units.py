@@ -60,18 +60,21 @@ def test_interval_bounds_are_attained():
 
 def test_paper_recovery_needs_one_binary_per_step():
     plant = afr_plant()
-    with_tls = build_model(paper_spec(), plant).model.stats().binaries
-    without = build_model(paper_spec(tls=False), plant).model.stats().binaries
-    schedule_bits = 2 * plant.steps
-    assert without == schedule_bits  # bounds only: plain rows, no literal at all
-    assert with_tls - schedule_bits <= plant.steps + 1  # the recovery: one "settled" chain
+    with_tls = build_model(paper_spec(), plant).model.stats()
+    without = build_model(paper_spec(tls=False), plant).model.stats()
+    # the identical pair is one count per step, no binaries of its own
+    assert without.integers == with_tls.integers == plant.steps
+    assert without.binaries == 0  # bounds only: plain rows, no literal at all
+    assert with_tls.binaries <= plant.steps + 1  # the recovery: one "settled" chain
+    b_form = build_model(paper_spec(tls=False), plant, aggregate=False).model.stats()
+    assert b_form.binaries == 2 * plant.steps and b_form.integers == 0
 
 
 def test_model_size_is_linear_in_the_horizon():
     for h in (2.0, 4.0, 8.0):
         T = int(round(h / 0.02))
         st = build_model(paper_spec(), afr_plant(horizon=h)).model.stats()
-        assert st.binaries - 2 * T <= T + 1  # at most one literal per step beyond the schedule
+        assert st.integers == T and st.binaries <= T + 1  # at most one literal per step
         assert st.constraints <= 12 * T
 
 
