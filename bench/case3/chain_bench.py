@@ -1,4 +1,4 @@
-"""Side by side: the whole MILP vs settle-chain enumeration (stlc.solve.chain), same backend.
+"""Side by side: the whole MILP vs settle-chain enumeration (bench/case3/chain.py), same backend.
 
 For each case (spec, eps, horizon) builds the model stlc compiles, solves it once directly
 with the backend and once with `solve_by_chain`, and prints status, objective, bound and wall
@@ -18,7 +18,7 @@ from stlc.dsl import load_spec
 from stlc.encode import build_model
 from stlc.plant.load import load_plant
 from stlc.solve import backend
-from stlc.solve.chain import find_chain, solve_by_chain
+from chain import find_chain, solve_by_chain  # bench/case3/chain.py
 
 DEFAULT = "2:0:4,3:-0.015:2,3:-0.015:2.5,3:-0.015:3"
 

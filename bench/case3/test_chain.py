@@ -11,7 +11,7 @@ from stlc.encode import build_model
 from stlc.logic.formula import Always, CoreSpec, Eventually, Or, Pred, Requirement
 from stlc.milp import Model, Origin
 from stlc.solve import Status, backend
-from stlc.solve.chain import find_chain, fixed, objective_step, solve_by_chain
+from chain import find_chain, fixed, objective_step, solve_by_chain  # bench/case3/chain.py
 from stlc_fixtures import afr_plant, paper_spec, random_plant
 
 
