@@ -123,7 +123,8 @@ def main() -> None:
     out += ["", "Targets (issue 5): each paper case proven optimal with the default backend in < 2 s; 10 WTGs x 4 s "
             "proven optimal in < 60 s. `solve` is the backend's wall time for one solve (model transfer included), "
             "`build` the encoding (spec + plant -> IR). A status other than `optimal` means the time limit ended the "
-            "search with the incumbent and gap shown. docs/compiler.md explains the encoding choices measured here."]
+            "search with the incumbent and gap shown. docs/compiler.md explains the encoding choices measured here."
+            " `binaries` leaves out the integer counts of identical WTGs (one per step for HiGHS and SCIP; CP-SAT runs on the b's), docs/compiler.md \"Symmetry\"."]
     out += ["", "### The paper's cases, per backend", "", HEADER]
     for label, fname, params in CASES:
         spec = load_spec(ROOT / "specs" / fname, ts=plant.ts, params=params)
