@@ -29,7 +29,7 @@ from scipy.optimize import linprog
 from scipy.sparse import csr_matrix, diags, hstack, identity, vstack
 
 sys.path.insert(0, "bench/case3")
-from problem import load_case  # noqa: E402
+from problem import load_case, row_reach  # noqa: E402
 
 
 class RestLP:
@@ -100,17 +100,9 @@ def dominance_keep(W, a, cost, sw):
 
 
 def dp(case, rows, target, lp_per_step=200, log=True, tol=1e-6):
-    A = case.A[rows]
-    lo = case.lo[rows]
+    A, lo, last, sufpos, sufneg = row_reach(case, rows)
     T, cap, ew, sw = case.T, case.cap, case.effort, case.startup
     R = len(lo)
-    nz = np.abs(A) > 0
-    last = np.where(nz.any(1), T - 1 - np.argmax(nz[:, ::-1], axis=1), -1)
-    pos = np.maximum(A, 0) * cap
-    neg = np.minimum(A, 0) * cap
-    sufpos = np.zeros((T + 1, R)); sufneg = np.zeros((T + 1, R))
-    sufpos[:T] = np.cumsum(pos[:, ::-1], axis=1)[:, ::-1].T
-    sufneg[:T] = np.cumsum(neg[:, ::-1], axis=1)[:, ::-1].T
     v = np.zeros((1, R)); a = np.zeros(1, int); cost = np.zeros(1); hist = np.zeros((1, 0), np.int8)
     t0 = time.perf_counter()
     stats = {"lp": 0, "max_labels": 0}

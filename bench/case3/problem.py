@@ -114,3 +114,20 @@ if __name__ == "__main__":
     print("T", c.T, "rows", len(c.lo), "chain", c.chain[0], "..", c.chain[-1], "weights", c.effort, c.startup)
     for s in c.settle_options():
         print("s*", s, "rows", int(c.rows_for(s).sum()))
+
+
+def row_reach(case: Case, rows) -> tuple:
+    """The rows `rows` of the case: (A, lo, last step with a nonzero coefficient per row,
+    suffix sums from step k on of the largest and of the smallest contributions the counts
+    can still make), what the DP scripts prune with."""
+    A = case.A[rows]
+    lo = case.lo[rows]
+    T, cap = case.T, case.cap
+    R = len(lo)
+    nz = np.abs(A) > 0
+    last = np.where(nz.any(1), T - 1 - np.argmax(nz[:, ::-1], axis=1), -1)
+    sufpos = np.zeros((T + 1, R))
+    sufneg = np.zeros((T + 1, R))
+    sufpos[:T] = np.cumsum((np.maximum(A, 0) * cap)[:, ::-1], axis=1)[:, ::-1].T
+    sufneg[:T] = np.cumsum((np.minimum(A, 0) * cap)[:, ::-1], axis=1)[:, ::-1].T
+    return A, lo, last, sufpos, sufneg

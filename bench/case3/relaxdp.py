@@ -26,24 +26,16 @@ import numpy as np
 
 sys.path.insert(0, "bench/case3")
 from dp2 import RestLP, dominance_keep  # noqa: E402
-from problem import load_case  # noqa: E402
+from problem import load_case, row_reach  # noqa: E402
 
 ROW_TOL = 1e-9  # the backends' feasibility tolerance: never prune what the MILP accepts
 
 
 def relax_dp(case, rows, target, delta=0.002, probes=(5, 20, 45, 90), lp_per_step=50, log=True, tol=1e-6):
-    A = case.A[rows]
-    lo = case.lo[rows]
+    A, lo, last, sufpos, sufneg = row_reach(case, rows)
     step = case.step[rows]
     T, cap, ew, sw = case.T, case.cap, case.effort, case.startup
     R = len(lo)
-    nz = np.abs(A) > 0
-    last = np.where(nz.any(1), T - 1 - np.argmax(nz[:, ::-1], axis=1), -1)
-    pos = np.maximum(A, 0) * cap
-    neg = np.minimum(A, 0) * cap
-    sufpos = np.zeros((T + 1, R)); sufneg = np.zeros((T + 1, R))
-    sufpos[:T] = np.cumsum(pos[:, ::-1], axis=1)[:, ::-1].T
-    sufneg[:T] = np.cumsum(neg[:, ::-1], axis=1)[:, ::-1].T
     v = np.zeros((1, R)); a = np.zeros(1, int); cost = np.zeros(1)
     t0 = time.perf_counter()
     stats = {"lp": 0, "max_labels": 0, "merged": 0}
