@@ -99,6 +99,26 @@ def dominance_keep(W, a, cost, sw):
     return np.asarray(keep, int)
 
 
+def lp_prune(lp, Vo, a, cost, limit, lp_per_step):
+    """Labels whose cost plus an LP bound on the rest stays <= limit: cached duals first, then
+    up to lp_per_step fresh LPs, cheapest labels first. Returns (alive mask, LPs solved)."""
+    lb = lp.cached(Vo, a)
+    alive = cost + lb <= limit
+    solved = 0
+    for i in np.argsort(cost + lb):
+        if not alive[i]:
+            continue
+        if solved >= lp_per_step:
+            break
+        if lp.duals and cost[i] + lp.cached(Vo[i:i + 1], a[i:i + 1])[0] > limit:  # duals added meanwhile
+            alive[i] = False
+            continue
+        solved += 1
+        if cost[i] + lp.solve(Vo[i], a[i]) > limit:
+            alive[i] = False
+    return alive & (cost + lp.cached(Vo, a) <= limit), solved
+
+
 def dp(case, rows, target, lp_per_step=200, log=True, tol=1e-6):
     A, lo, last, sufpos, sufneg = row_reach(case, rows)
     T, cap, ew, sw = case.T, case.cap, case.effort, case.startup
@@ -120,30 +140,8 @@ def dp(case, rows, target, lp_per_step=200, log=True, tol=1e-6):
         ok &= np.all(v[:, openr] + sufpos[k + 1][openr] >= lo[openr], axis=1)
         v, a, cost, hist = v[ok], a[ok], cost[ok], hist[ok]
         if k + 1 < T and len(cost) and openr.any():
-            lp = RestLP(case, A, lo, k + 1, openr)
-            Vo = v[:, openr]
-            lb = lp.cached(Vo, a)
-            alive = cost + lb <= target + tol
-            order = np.argsort(cost + lb)
-            solved = 0
-            for i in order:
-                if not alive[i]:
-                    continue
-                if solved >= lp_per_step:
-                    break
-                # re-check against duals added meanwhile
-                if lp.duals:
-                    lb_i = lp.cached(Vo[i:i + 1], a[i:i + 1])[0]
-                    if cost[i] + lb_i > target + tol:
-                        alive[i] = False
-                        continue
-                f = lp.solve(Vo[i], a[i])
-                solved += 1
-                if cost[i] + f > target + tol:
-                    alive[i] = False
+            alive, solved = lp_prune(RestLP(case, A, lo, k + 1, openr), v[:, openr], a, cost, target + tol, lp_per_step)
             stats["lp"] += solved
-            lb = lp.cached(Vo, a)
-            alive &= cost + lb <= target + tol
             v, a, cost, hist = v[alive], a[alive], cost[alive], hist[alive]
         # dominance on clipped open profiles
         thr = lo - sufneg[k + 1]

@@ -25,7 +25,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, "bench/case3")
-from dp2 import RestLP, dominance_keep  # noqa: E402
+from dp2 import RestLP, dominance_keep, lp_prune  # noqa: E402
 from problem import load_case, row_reach  # noqa: E402
 
 ROW_TOL = 1e-9  # the backends' feasibility tolerance: never prune what the MILP accepts
@@ -53,24 +53,9 @@ def relax_dp(case, rows, target, delta=0.002, probes=(5, 20, 45, 90), lp_per_ste
         ok &= np.all(v[:, openr] + sufpos[k + 1][openr] >= lo[openr] - ROW_TOL, axis=1)
         v, a, cost = v[ok], a[ok], cost[ok]
         if k + 1 < T and len(cost) and openr.any():
-            lp = RestLP(case, A, lo - ROW_TOL, k + 1, openr)
-            Vo = v[:, openr]
-            lb = lp.cached(Vo, a)
-            alive = cost + lb <= target + tol
-            order = np.argsort(cost + lb)
-            solved = 0
-            for i in order:
-                if not alive[i] or solved >= lp_per_step:
-                    continue
-                if lp.duals and cost[i] + lp.cached(Vo[i:i + 1], a[i:i + 1])[0] > target + tol:
-                    alive[i] = False
-                    continue
-                f = lp.solve(Vo[i], a[i])
-                solved += 1
-                if cost[i] + f > target + tol:
-                    alive[i] = False
+            alive, solved = lp_prune(RestLP(case, A, lo - ROW_TOL, k + 1, openr), v[:, openr], a, cost,
+                                     target + tol, lp_per_step)
             stats["lp"] += solved
-            alive &= cost + lp.cached(Vo, a) <= target + tol
             v, a, cost = v[alive], a[alive], cost[alive]
         if len(cost) == 0:
             if log:
