@@ -79,7 +79,7 @@ def compile_schedule(
     cheapest of those (a second solve at the robustness the first one reached).
     """
     t0 = time.perf_counter()
-    # n(j) aggregation shortens HiGHS's and SCIP's LPs; CP-SAT propagates better on the b's
+    # counts of identical WTGs shorten HiGHS's and SCIP's models; CP-SAT propagates better on the b's
     enc = build_model(spec, plant, margins=margins, maximize_robustness=maximize_robustness,
                       cost_cap=cost_cap, symmetry=symmetry, aggregate=solver != "cpsat")
     build_s = time.perf_counter() - t0

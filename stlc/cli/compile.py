@@ -214,9 +214,9 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
         res = compile_schedule(core, plant, solver=solver, time_limit_s=time_limit, margins=margins,
                                maximize_robustness=maximize_robustness, cost_cap=cost_cap, progress=progress,
                                spec_params=dict(params), plant_overrides=dict(keys))
-    st = res.model
-    ints = f", {st['integers']} integer" if st.get("integers") else ""
-    err.print(f"model: {st['variables']} variables ({st['binaries']} binary{ints}), {st['constraints']} constraints", markup=False)
+    from stlc.report.compile import model_size
+
+    err.print(f"model: {model_size(res.model)}", markup=False)
     if res.schedule is None:
         if res.status.value == "infeasible":
             from stlc.explain import explain_infeasible

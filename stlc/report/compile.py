@@ -61,6 +61,12 @@ def _sets(values: dict | None) -> str:
     return f"  (--set {', '.join(f'{k}={v}' for k, v in values.items())})" if values else ""
 
 
+def model_size(m: dict[str, int]) -> str:
+    """'423 variables (24 binary, 200 integer), 547 constraints' from a schedule's `model`."""
+    ints = f", {m['integers']} integer" if m.get("integers") else ""
+    return f"{m['variables']} variables ({m['binaries']} binary{ints}), {m['constraints']} constraints"
+
+
 def render(s: Schedule, *, nadir_signal: str = "df", units: dict[str, str] | None = None,
            width: int = 80) -> Group:
     """The report for a console `width` columns wide; `units` names each signal's unit (from the plant)."""
@@ -70,8 +76,7 @@ def render(s: Schedule, *, nadir_signal: str = "df", units: dict[str, str] | Non
     head.add_row("spec", f"{s.spec.get('path')}" + _sets(s.spec.get("params")))
     head.add_row("plant", f"{s.plant.get('path')}" + _sets(s.plant.get("overrides")))
     m = s.model
-    ints = f", {m['integers']} integer" if m.get("integers") else ""
-    head.add_row("model", f"{m['variables']} variables ({m['binaries']} binary{ints}), {m['constraints']} constraints, {m.get('nonzeros', 0)} nonzeros")
+    head.add_row("model", f"{model_size(m)}, {m.get('nonzeros', 0)} nonzeros")
     sv = s.solver
     gap = sv.get("gap")
     head.add_row("solver", f"{sv['name']}: {s.status}, build {sv.get('build_s', 0):.2f} s, solve {sv['time_s']:.2f} s"
