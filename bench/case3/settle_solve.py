@@ -6,7 +6,12 @@ its root LP already exceeds the cap. The result is proven optimal when every sub
 optimal or infeasible; otherwise the valid bound is min(best, bounds of the open subproblems).
 
     PYTHONPATH=. python bench/case3/settle_solve.py [--horizon H] [--limit S per subproblem]
-                                                    [--start-ub U] [--order lp|late]
+                                                    [--start-ub U] [--order lp|desc|late]
+                                                    [--no-presolve]
+
+--no-presolve is for proofs: the HiGHS in scipy 1.17.1 has the presolve bug of
+tests/solve/data/highs_presolve_witness.json (it calls that model infeasible), so an
+"infeasible" from a presolved run is not evidence.
 """
 
 from __future__ import annotations
@@ -28,20 +33,22 @@ def main():
     ap.add_argument("--limit", type=float, default=60)
     ap.add_argument("--start-ub", type=float, default=math.inf)
     ap.add_argument("--order", default="lp")
+    ap.add_argument("--no-presolve", action="store_true")
     a = ap.parse_args()
     case = load_case(horizon=a.horizon)
     assert float(case.effort).is_integer() and float(case.startup).is_integer()
     t0 = time.perf_counter()
     opts = [(lp_rest(case, case.rows_for(s), []), s) for s in case.settle_options()]
-    if a.order == "lp":
-        opts.sort(key=lambda t: t[0])
+    if a.order in ("lp", "desc"):
+        opts.sort(key=lambda t: t[0], reverse=a.order == "desc")
     best, best_s, open_bounds = a.start_ub, None, []
     for lp, s in opts:
         cap = best - 1 if math.isfinite(best) else None
         if cap is not None and lp > cap + 1e-6:
             print(f"settle {s}: root LP {lp:.2f} > cap {cap:.0f}, skipped", flush=True)
             continue
-        st, obj, bd, n, t = solve_fixed(case, case.rows_for(s), (), a.limit, None if cap is None else cap + 1e-6)
+        st, obj, bd, n, t = solve_fixed(case, case.rows_for(s), (), a.limit, None if cap is None else cap + 1e-6,
+                                       presolve=not a.no_presolve)
         tag = {0: "optimal", 1: "limit", 2: "infeasible"}.get(st, str(st))
         print(f"settle {s}: root LP {lp:.2f} -> {tag} obj {obj} bound {bd} {t:.2f}s", flush=True)
         if obj is not None and obj < best - 1e-6:

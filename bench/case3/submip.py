@@ -20,7 +20,7 @@ sys.path.insert(0, "bench/case3")
 from problem import load_case  # noqa: E402
 
 
-def solve_fixed(case, rows, prefix=(), limit=60.0, ub=None, verbose=False):
+def solve_fixed(case, rows, prefix=(), limit=60.0, ub=None, verbose=False, presolve=True):
     """min cost with settle rows `rows`, n(0..k0-1) fixed to `prefix`; returns (status, obj, bound, n, t)."""
     T, k0 = case.T, len(prefix)
     A = csr_matrix(case.A[rows])
@@ -39,7 +39,7 @@ def solve_fixed(case, rows, prefix=(), limit=60.0, ub=None, verbose=False):
     integ = np.r_[np.ones(T), np.zeros(T)]
     t0 = time.perf_counter()
     r = milp(c, constraints=cons, integrality=integ, bounds=Bounds(lb, hb),
-             options={"time_limit": limit, "disp": verbose, "mip_rel_gap": 1e-9, "presolve": True})
+             options={"time_limit": limit, "disp": verbose, "mip_rel_gap": 1e-9, "presolve": presolve})
     t = time.perf_counter() - t0
     n = None if r.x is None else np.round(r.x[:T]).astype(int)
     bound = getattr(r, "mip_dual_bound", None)

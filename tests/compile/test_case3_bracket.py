@@ -1,0 +1,65 @@
+"""Case 3 (paper.stl with eps = -0.015) is not proven optimal in CI time, but one schedule of
+cost 185 is known (bench/case3/README.md). These tests hold every part of the pipeline to it:
+the monitor accepts it, the MILP accepts it at exactly that cost, and no backend reports a
+lower bound above it (a wrong encoding or a wrong solver bound would)."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from stlc.compiler import compile_schedule
+from stlc.encode import build_model
+from stlc.monitor import evaluate
+from stlc.plant.model import simulate
+from stlc.solve import Status, backend
+from stlc_fixtures import afr_plant, paper_spec
+
+BEST_KNOWN = 185.0
+COUNTS = np.array([int(c) for c in (Path(__file__).parent / "data" / "case3_185.txt").read_text().strip()])
+
+
+@pytest.fixture(scope="module")
+def setting():
+    return paper_spec(eps=-0.015), afr_plant()
+
+
+def layered(counts: np.ndarray, m: int) -> np.ndarray:
+    """WTG r is on when the count exceeds r (the compiler's reading of counts)."""
+    return np.array([(counts > r).astype(int) for r in range(m)])
+
+
+def test_best_known_schedule_meets_the_spec_at_its_cost(setting):
+    spec, plant = setting
+    b = layered(COUNTS, len(plant.inputs))
+    _, sig = simulate(plant, b)
+    mon = evaluate(spec, sig, ts=plant.ts)
+    assert all(r.robustness >= 0 for r in mon.requirements.values()), mon.requirements
+    startups = int(np.maximum(np.diff(b, axis=1), 0).sum())
+    assert b.sum() + 10 * startups == BEST_KNOWN
+
+
+def test_milp_accepts_the_best_known_schedule(setting):
+    spec, plant = setting
+    enc = build_model(spec, plant)
+    assert len(enc.counts) == 1  # the two WTGs are one counted group
+    m = enc.model
+    for j, v in enumerate(enc.counts[0][1]):
+        m.vars[v] = dataclasses.replace(m.vars[v], lo=float(COUNTS[j]), hi=float(COUNTS[j]))
+    res = backend("highs").solve(m, time_limit_s=60, threads=1)
+    assert res.status is Status.OPTIMAL, res.detail
+    assert res.objective == pytest.approx(BEST_KNOWN, abs=1e-6)
+
+
+@pytest.mark.parametrize("solver", ["highs", "scip", "cpsat"])
+def test_no_backend_bounds_above_the_best_known(setting, solver):
+    spec, plant = setting
+    res = compile_schedule(spec, plant, solver=solver, time_limit_s=8)
+    assert res.status in (Status.TIMEOUT, Status.OPTIMAL, Status.FEASIBLE), res.status
+    assert res.solve.bound is not None and res.solve.bound <= BEST_KNOWN + 1e-6
+    if res.schedule is not None:
+        assert res.schedule.objective >= res.solve.bound - 1e-6
+        assert min(res.schedule.robustness.values()) >= 0
