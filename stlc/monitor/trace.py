@@ -167,7 +167,11 @@ def _slow_rows(path: Path, body: str, names: list[str]) -> tuple[np.ndarray, np.
 # ---- npz -------------------------------------------------------------------------------
 
 
+_NPZ_EXPECTED = "expected a .npz archive of 1-D arrays, as numpy.savez writes"
+
+
 def _read_npz(path: Path, time_column: str) -> Trace | tuple[np.ndarray, dict[str, np.ndarray]]:
+    _check_zip(path)
     try:
         with np.load(path, allow_pickle=False) as npz:
             arrays = {name: np.asarray(npz[name]) for name in npz.files}
@@ -189,6 +193,17 @@ def _read_npz(path: Path, time_column: str) -> Trace | tuple[np.ndarray, dict[st
                          f"the file has {', '.join(arrays)} (use --time-column, or store a scalar 'ts')")
     columns = _npz_columns(path, arrays)
     return columns.pop(time_column), columns
+
+
+def _check_zip(path: Path) -> None:
+    """A .npz is a zip file; np.load would read a .npy as one array, and text as a pickle."""
+    with path.open("rb") as fh:
+        head = fh.read(6)
+    if head[:4] in (b"PK\x03\x04", b"PK\x05\x06"):  # a zip's first entry, or an empty zip
+        return
+    what = ("an empty file" if not head else "a .npy file (one array, as numpy.save writes)"
+            if head == b"\x93NUMPY" else "not a zip file")
+    raise TraceError(f"{path}: error: not a readable .npz file: {what}; {_NPZ_EXPECTED}")
 
 
 def _scalar(path: Path, name: str, value: np.ndarray) -> float:

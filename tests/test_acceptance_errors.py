@@ -1,0 +1,58 @@
+"""Bad and unusual input, command by command, as a demanding user tries it.
+
+Each test is one defect found by hand: the command must end with a clear message (where,
+what was expected), the right exit code (2 = bad input), no traceback, and no output file
+left behind by a run that failed. Solves use a 2 s horizon at ts = 0.05 s (a second each).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from click.testing import CliRunner, Result
+
+from stlc.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+MICROGRID = ROOT / "plants" / "microgrid.toml"
+SIMPLE = "requirement nadir: always |df| <= 0.5 Hz\n"
+
+
+def run(*args: str) -> Result:
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def assert_clean_failure(r: Result, code: int = 2) -> None:
+    """Exit `code` through sys.exit (a traceback would leave another exception), no traceback text."""
+    assert r.exit_code == code, r.output
+    assert isinstance(r.exception, SystemExit), repr(r.exception)
+    assert "Traceback" not in r.output
+
+
+def _spec(tmp_path: Path, text: str = SIMPLE, name: str = "s.stl") -> Path:
+    p = tmp_path / name
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+# ---- stlc monitor: trace files -------------------------------------------------------------
+
+
+def test_monitor_npy_saved_as_npz_is_bad_input(tmp_path: Path) -> None:
+    """np.save (one array, .npy format) under a .npz name: np.load returns an array, not an archive."""
+    trace = tmp_path / "trace.npz"
+    with trace.open("wb") as fh:
+        np.save(fh, np.zeros(5))
+    r = run("monitor", _spec(tmp_path), trace)
+    assert_clean_failure(r)
+    assert f"{trace}: error: not a readable .npz file: a .npy file" in r.stderr
+    assert "numpy.savez" in r.stderr  # what was expected
+
+
+def test_monitor_text_file_named_npz_does_not_talk_about_pickles(tmp_path: Path) -> None:
+    trace = tmp_path / "trace.npz"
+    trace.write_text("t,df\n0,0\n0.1,0\n", encoding="utf-8")
+    r = run("monitor", _spec(tmp_path), trace)
+    assert_clean_failure(r)
+    assert "not a readable .npz file" in r.stderr and "pickle" not in r.stderr
