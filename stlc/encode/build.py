@@ -120,10 +120,13 @@ def build_model(
             hi_q.append(U[0] - marg[r.name])
         finite = [abs(v) for r in reqs for f in subformulas(r.formula) if isinstance(f, Pred)
                   for v in (bounds.seq(f)[0].min(), bounds.seq(f)[1].max())]
-        scale = (max(finite) if finite else 1.0) + 1.0
+        # every finite rho_q - margin_q lies within +-scale, so the clamp only replaces infinities
+        scale = (max(finite) if finite else 1.0) + max((abs(m) for m in marg.values()), default=0.0) + 1.0
         # the optimum is r = min_q(rho_q - margin_q) - GUARD, which may sit just below min L_q
         r_lo = max(min(lo_q, default=-scale), -scale) - 1e-3
         r_hi = min(min(hi_q, default=scale), scale)
+        if r_hi == -math.inf:  # a requirement false under every schedule (`false`, an empty window
+            r_hi = r_lo  # at 0): no r is feasible, its rows say so; r's bounds must stay finite
         r_lo = min(r_lo, r_hi)
         rvar = model.add_var("r", VarKind.CONTINUOUS, r_lo, r_hi)
         enc.rvar, enc.r_bounds = rvar, (r_lo, r_hi)
