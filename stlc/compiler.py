@@ -102,6 +102,8 @@ def compile_schedule(
         detail = ", ".join(f"{q}: {r:.9g} < {m:g}" for q, (r, m) in short.items())
         raise SolverError(f"{solver} returned a schedule that fails the floating-point re-check ({detail})")
     cost, effort, startups = schedule_cost(plant, b)
+    if not maximize_robustness and res.objective is not None:
+        res = _true_cost(res, cost, solver)
     names = [u.name for u in plant.inputs]
     sched = Schedule(
         status=res.status.value,
@@ -124,9 +126,21 @@ def compile_schedule(
         owners={u.name: u.owner for u in plant.inputs if u.owner},
         mode="max-robustness" if maximize_robustness else "min-cost",
     )
-    if not maximize_robustness and res.objective is not None and abs(res.objective - cost) > 1e-6 * max(1.0, abs(cost)):
-        raise SolverError(f"{solver} reported objective {res.objective} but the schedule costs {cost}")
     return CompileResult(res.status, sched, enc, res, build_s)
+
+
+def _true_cost(res: SolveResult, cost: float, solver: str) -> SolveResult:
+    """The solve result with the schedule's own cost as its objective.
+
+    A start-up indicator only has to be >= the switch it counts, so an incumbent that is not
+    proven optimal may pay for start-ups it does not make (CP-SAT's often do): the schedule
+    then costs less than the solver says, and that lower cost (and its smaller gap) is the
+    answer. A schedule costing more than claimed, or a proven optimum that is not tight,
+    means the solver and the encoding disagree."""
+    tol = 1e-6 * max(1.0, abs(cost))
+    if cost > res.objective + tol or (res.status is Status.OPTIMAL and cost < res.objective - tol):
+        raise SolverError(f"{solver} reported objective {res.objective} but the schedule costs {cost}")
+    return replace(res, objective=min(res.objective, cost))
 
 
 # The second solve asks for r* less this much, so that the first schedule (feasible to the
