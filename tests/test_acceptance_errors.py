@@ -56,3 +56,33 @@ def test_monitor_text_file_named_npz_does_not_talk_about_pickles(tmp_path: Path)
     r = run("monitor", _spec(tmp_path), trace)
     assert_clean_failure(r)
     assert "not a readable .npz file" in r.stderr and "pickle" not in r.stderr
+
+
+# ---- plants: a horizon too long to schedule ------------------------------------------------
+
+
+def test_huge_horizon_is_a_plant_error_not_a_memory_error() -> None:
+    """5e8 steps: the encoder's first array needs 18 GiB; say so at the key, before any work."""
+    r = run("compile", ROOT / "specs" / "paper.stl", "--plant", MICROGRID, "--set", "schedule.horizon=1e7")
+    assert_clean_failure(r)
+    assert f"{MICROGRID}: schedule.horizon: error:" in r.stderr
+    assert "5e+08 steps" in r.stderr and "at most 100000" in r.stderr
+
+
+def test_tiny_ts_is_a_plant_error() -> None:
+    r = run("plant", "show", MICROGRID, "--set", "schedule.ts=1e-300")
+    assert_clean_failure(r)
+    assert "schedule.horizon: error:" in r.stderr and "at most 100000" in r.stderr
+
+
+def test_out_of_memory_is_reported_not_a_traceback(monkeypatch) -> None:
+    """Whatever the cause, running out of memory ends with a message and exit 3."""
+    import stlc.plant.load
+
+    def exhausted(*args: object, **kwargs: object) -> None:
+        raise MemoryError
+
+    monkeypatch.setattr(stlc.plant.load, "load_plant", exhausted)
+    r = run("plant", "show", MICROGRID)
+    assert_clean_failure(r, 3)
+    assert "error: out of memory" in r.stderr

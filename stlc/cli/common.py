@@ -31,6 +31,11 @@ def guarded(fn: F) -> F:
         except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
             click.echo(f"{exc.filename}: error: {exc.strerror}", err=True)
             sys.exit(2)
+        except MemoryError:
+            # numpy, the solvers and the integrator can each run out; none says which input was too big.
+            click.echo("error: out of memory: the problem is too large for this machine "
+                       "(a shorter horizon, a larger ts or fewer requirements make it smaller)", err=True)
+            sys.exit(3)
 
     return wrapper  # type: ignore[return-value]
 

@@ -34,6 +34,9 @@ Array = npt.NDArray[np.float64]
 
 KINDS = ("microgrid", "linear")
 STEP_TOLERANCE = 1e-9  # how far horizon/ts may be from a whole number of steps
+# Past this many steps the arrays of a compile (and the MILP) no longer fit in memory, and a
+# simulation takes hours: a slip in ts or the horizon (1e-300 s, 1e7 s) is reported here.
+MAX_STEPS = 100_000
 
 
 @dataclass(frozen=True)
@@ -211,6 +214,12 @@ def parse_schedule(root: Table) -> tuple[float, int]:
         raise t.error(
             "horizon",
             f"the horizon {horizon!r} s is not a whole number of steps of ts = {ts!r} s ({ratio:.6g} steps)",
+        )
+    if steps > MAX_STEPS:
+        raise t.error(
+            "horizon",
+            f"the horizon {horizon:g} s at ts = {ts:g} s is {steps:.6g} steps; stlc handles at most {MAX_STEPS} "
+            "(a shorter horizon or a larger ts)",
         )
     return ts, int(steps)
 
