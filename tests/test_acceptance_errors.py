@@ -62,8 +62,10 @@ def test_monitor_text_file_named_npz_does_not_talk_about_pickles(tmp_path: Path)
 
 
 def test_huge_horizon_is_a_plant_error_not_a_memory_error() -> None:
-    """5e8 steps: the encoder's first array needs 18 GiB; say so at the key, before any work."""
-    r = run("compile", ROOT / "specs" / "paper.stl", "--plant", MICROGRID, "--set", "schedule.horizon=1e7")
+    """5e8 steps: a compile's first array needed 18 GiB (a MemoryError traceback); say so at the key.
+
+    Through lint, which shares the loader: a compile would hog the machine if this came back."""
+    r = run("lint", ROOT / "specs" / "paper.stl", "--plant", MICROGRID, "--set", "schedule.horizon=1e7")
     assert_clean_failure(r)
     assert f"{MICROGRID}: schedule.horizon: error:" in r.stderr
     assert "5e+08 steps" in r.stderr and "at most 100000" in r.stderr
