@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 from click.testing import CliRunner, Result
 
 from stlc.cli import main
@@ -88,3 +89,44 @@ def test_out_of_memory_is_reported_not_a_traceback(monkeypatch) -> None:
     r = run("plant", "show", MICROGRID)
     assert_clean_failure(r, 3)
     assert "error: out of memory" in r.stderr
+
+
+# ---- stlc verify: outputs ------------------------------------------------------------------
+
+FAST = ("--set", "schedule.horizon=2", "--set", "schedule.ts=0.05")
+
+
+@pytest.fixture(scope="module")
+def schedule(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One small solve shared by the verify tests: paper.stl on a 2 s horizon at 0.05 s."""
+    out = tmp_path_factory.mktemp("sched") / "schedule.json"
+    r = run("compile", ROOT / "specs" / "paper.stl", "--plant", MICROGRID, *FAST, "-o", out)
+    assert r.exit_code == 0, r.output
+    return out
+
+
+def test_verify_plot_and_csv_to_the_same_file_is_refused(schedule: Path, tmp_path: Path) -> None:
+    """The CSV used to overwrite the figure: same.png held a CSV trace and the run said exit 0."""
+    same = tmp_path / "same.png"
+    r = run("verify", schedule, "--model", "afr", "--plot", same, "--csv", same)
+    assert_clean_failure(r)
+    assert "--csv" in r.stderr and "different files" in r.stderr
+    assert not same.exists()
+
+
+def test_verify_plot_and_csv_through_a_symlink_are_the_same_file(schedule: Path, tmp_path: Path) -> None:
+    """atomic_open writes what a link points to, so a link to the plot is the plot."""
+    (tmp_path / "fig.png").write_bytes(b"old figure")
+    (tmp_path / "link.png").symlink_to(tmp_path / "fig.png")
+    r = run("verify", schedule, "--model", "afr", "--plot", tmp_path / "fig.png", "--csv", tmp_path / "link.png")
+    assert_clean_failure(r)
+    assert (tmp_path / "fig.png").read_bytes() == b"old figure"
+
+
+def test_compile_plot_and_output_through_a_symlink_are_the_same_file(tmp_path: Path) -> None:
+    (tmp_path / "out.png").write_bytes(b"old")
+    (tmp_path / "link.png").symlink_to(tmp_path / "out.png")
+    r = run("compile", ROOT / "specs" / "paper.stl", "--plant", MICROGRID, *FAST,
+            "-o", tmp_path / "link.png", "--plot", tmp_path / "out.png")
+    assert_clean_failure(r)
+    assert "different files" in r.stderr and (tmp_path / "out.png").read_bytes() == b"old"

@@ -146,7 +146,7 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
         if Path(plot).suffix.lower() not in (".png", ".svg", ".pdf"):
             raise click.BadParameter("the plot file must end in .png, .svg or .pdf", param_hint="--plot")
         check_output(plot, "--plot", (spec, plant_path))
-        if output and os.path.abspath(plot) == os.path.abspath(output):
+        if output and os.path.realpath(plot) == os.path.realpath(output):  # atomic_open follows links
             raise click.BadParameter("the plot and the schedule (-o) must be different files", param_hint="--plot")
     params, keys = split_sets(sets)
     plant = load_plant(plant_path, overrides=keys)

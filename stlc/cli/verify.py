@@ -141,6 +141,8 @@ def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: 
     plant_file = _resolve(sf.plant.get("path"), plant_path, "plant", schedule, sf.plant.get("abspath"))
     for option, path in (("--plot", plot), ("--csv", csv_path)):  # before the simulation
         check_output(path, option, (schedule, spec_file, plant_file))
+    if plot is not None and csv_path is not None and os.path.realpath(plot) == os.path.realpath(csv_path):
+        raise click.BadParameter("the trace and the plot (--plot) must be different files", param_hint="--csv")
     if spec_path is None:
         _warn_if_changed(spec_file, sf.spec.get("sha256"), "spec")
     if plant_path is None:
