@@ -130,3 +130,37 @@ def test_compile_plot_and_output_through_a_symlink_are_the_same_file(tmp_path: P
             "-o", tmp_path / "link.png", "--plot", tmp_path / "out.png")
     assert_clean_failure(r)
     assert "different files" in r.stderr and (tmp_path / "out.png").read_bytes() == b"old"
+
+
+# ---- stlc compile: a failure after the solve leaves no -o file -----------------------------
+
+
+def test_compile_verify_model_error_comes_before_the_solve(tmp_path: Path) -> None:
+    """A nonlinear model that cannot be initialised was found only after the solve, and the
+    failed run (exit 2) had already written -o."""
+    out = tmp_path / "out.json"
+    r = run("compile", ROOT / "specs" / "paper.stl", "--plant", MICROGRID, *FAST, "-o", out,
+            "--verify", "nonlinear", "--set", "nonlinear.network.load_q=40")
+    assert_clean_failure(r)
+    assert f"{MICROGRID}: nonlinear.network: error:" in r.stderr
+    assert "solving" not in r.stderr  # no solve was spent on it
+    assert not out.exists()
+
+
+def test_compile_failing_after_the_solve_leaves_no_output(tmp_path: Path, monkeypatch) -> None:
+    """-o is written once every step asked for has run: a replay that fails (exit 3) leaves
+    neither the schedule nor a temporary file, and an older schedule stays as it was."""
+    import stlc.cli.robust
+    from stlc.errors import SimulationError
+
+    def broken(*args: object, **kwargs: object) -> bool:
+        raise SimulationError("nonlinear model: error: integration failed at t = 0.5 s")
+
+    monkeypatch.setattr(stlc.cli.robust, "verify_compiled", broken)
+    out = tmp_path / "out.json"
+    out.write_text("previous schedule", encoding="utf-8")
+    r = run("compile", ROOT / "specs" / "paper.stl", "--plant", MICROGRID, *FAST, "-o", out, "--verify", "nonlinear")
+    assert_clean_failure(r, 3)
+    assert "integration failed" in r.stderr
+    assert out.read_text(encoding="utf-8") == "previous schedule"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.json"]

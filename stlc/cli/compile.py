@@ -151,9 +151,10 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     params, keys = split_sets(sets)
     plant = load_plant(plant_path, overrides=keys)
     if verify_model is not None:
-        from stlc.verify import check_model_choice
+        from stlc.verify import check_model_choice, make_models
 
         check_model_choice(plant, verify_model, "--verify")  # before the solve, not after it
+        make_models(plant, verify_model)  # a model that cannot be initialised, too (milliseconds)
     continuous = [(i, u.name) for i, u in enumerate(plant.inputs) if not u.boolean]
     if continuous:  # say so before the spec and the solver, with the key to look at
         i, name = continuous[0]
@@ -251,31 +252,42 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     res = dataclasses.replace(res, schedule=dataclasses.replace(
         res.schedule, spec={**res.schedule.spec, "abspath": os.path.abspath(spec)},
         plant={**res.schedule.plant, "abspath": os.path.abspath(plant_path)}))
-    if output:
-        with writing(output):
-            write_schedule(output, res.schedule)
     if as_json:
         click.echo(to_json(res.schedule), nl=False)
     else:
         from stlc.report.compile import render
 
         out.print(render(res.schedule, units={n: sig.unit for n, sig in plant.signals.items()}, width=out.width))
-        if output:
-            out.print(f"wrote {output}", markup=False)
     short = {q: r for q, r in res.schedule.robustness.items() if r < res.schedule.margins.get(q, 0.0) - 1e-9}
     if short:  # only --maximize-robustness returns such a schedule: the best one, but it fails the spec
         err.print(f"the spec is not met: {', '.join(f'{q} {r:+.4g} < margin {res.schedule.margins.get(q, 0.0):g}' for q, r in short.items())}"
                   + (f" (the most robust schedule within --cost-cap {cost_cap:g})" if cost_cap is not None else ""),
                   markup=False)
+        _save(output, res.schedule, as_json)
         sys.exit(1)
+    holds = True
     if verify_model is not None and not auto_margin:
         from stlc.cli.robust import verify_compiled
 
         # With --json, stdout carries only the schedule JSON; the human verdicts go to stderr.
-        if not verify_compiled(core, plant, res.schedule, verify_model, err if as_json else None, plot=plot):
-            sys.exit(1)
+        holds = verify_compiled(core, plant, res.schedule, verify_model, err if as_json else None, plot=plot)
     elif plot is not None:
         from stlc.cli.robust import verify_compiled
 
         # The auto-margin search already printed its verdicts; a bare compile shows the prediction.
         verify_compiled(core, plant, res.schedule, str(verify_model) if auto_margin else "afr", plot=plot, table=False)
+    # Written last: a replay or a figure that fails (exit 2 or 3) leaves no schedule behind,
+    # a verdict that fails (exit 1) does; that schedule is the answer, and worth a look.
+    _save(output, res.schedule, as_json)
+    if not holds:
+        sys.exit(1)
+
+
+def _save(output: str | None, schedule: Any, as_json: bool) -> None:
+    from stlc.schedule import write_schedule
+
+    if output:
+        with writing(output):
+            write_schedule(output, schedule)
+        if not as_json:  # stdout carries only the JSON
+            out.print(f"wrote {output}", markup=False)
