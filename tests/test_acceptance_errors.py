@@ -164,3 +164,18 @@ def test_compile_failing_after_the_solve_leaves_no_output(tmp_path: Path, monkey
     assert "integration failed" in r.stderr
     assert out.read_text(encoding="utf-8") == "previous schedule"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.json"]
+
+
+# ---- --set ---------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("args", [
+    ("lint", ROOT / "specs" / "paper.stl", "--set", "eps=-0.01", "--set", "eps=-0.015"),
+    ("plant", "show", MICROGRID, "--set", "schedule.horizon=1", "--set", "schedule.horizon=2"),
+    ("monitor", ROOT / "specs" / "paper.stl", ROOT / "specs" / "paper.stl", "--set", "ta=1", "--set", "ta = 2"),
+], ids=["spec-param", "plant-key", "monitor"])
+def test_set_given_twice_is_refused(args: tuple[object, ...]) -> None:
+    """The second value silently won: which one did the user mean?"""
+    r = run(*args)
+    assert_clean_failure(r)
+    assert "--set" in r.stderr and "given twice" in r.stderr

@@ -49,7 +49,11 @@ def split_sets(values: tuple[str, ...]) -> tuple[dict[str, str], dict[str, str]]
         name = name.strip()
         if not eq or not name:
             raise click.BadParameter(f"expected NAME=VALUE, got {item!r}", param_hint="--set")
-        (keys if "." in name else params)[name] = value.strip()
+        into = keys if "." in name else params
+        if name in into:  # the last one would win without a word: which did the user mean?
+            raise click.BadParameter(f"{name} given twice ({into[name]!r} and {value.strip()!r}); give it once",
+                                     param_hint="--set")
+        into[name] = value.strip()
     return params, keys
 
 
