@@ -179,3 +179,30 @@ def test_set_given_twice_is_refused(args: tuple[object, ...]) -> None:
     r = run(*args)
     assert_clean_failure(r)
     assert "--set" in r.stderr and "given twice" in r.stderr
+
+
+# ---- number options: nan and inf ------------------------------------------------------------
+
+TRACE_CSV = "t,df\n0,0\n0.1,0.2\n0.2,0.1\n"
+
+
+@pytest.mark.parametrize("value", ["nan", "-nan", "inf"])
+def test_monitor_step_must_be_finite(tmp_path: Path, value: str) -> None:
+    """nan passes click's x > 0 range (every comparison with nan is false): a ValueError traceback."""
+    trace = tmp_path / "t.csv"
+    trace.write_text(TRACE_CSV, encoding="utf-8")
+    r = run("monitor", _spec(tmp_path), trace, "--step", value)
+    assert_clean_failure(r)
+    assert "--step" in r.stderr and "finite" in r.stderr
+
+
+@pytest.mark.parametrize("option", ["--time-limit", "--margin-tol"])
+@pytest.mark.parametrize("value", ["nan", "inf"])
+def test_compile_number_options_must_be_finite(option: str, value: str) -> None:
+    """--time-limit nan/inf was a traceback from the solver's timedelta; --margin-tol nan ran a search
+    that could never stop on its tolerance. Both are refused before any solve."""
+    extra = ("--verify", "afr", "--auto-margin") if option == "--margin-tol" else ()
+    r = run("compile", ROOT / "specs" / "paper.stl", "--plant", MICROGRID, *FAST, option, value, *extra)
+    assert_clean_failure(r)
+    assert option in r.stderr and "finite" in r.stderr
+    assert "solving" not in r.stderr

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import math
 import sys
 from typing import Any, Callable, TypeVar
 
@@ -38,6 +39,17 @@ def guarded(fn: F) -> F:
             sys.exit(3)
 
     return wrapper  # type: ignore[return-value]
+
+
+class FiniteFloat(click.FloatRange):
+    """A FloatRange that refuses nan and ±inf: nan passes every range check (its comparisons
+    are all false) and then fails deep inside a solver or a resampler."""
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        x = super().convert(value, param, ctx)
+        if not math.isfinite(x):
+            self.fail(f"expected a finite number, got {value!r}", param, ctx)
+        return x
 
 
 def split_sets(values: tuple[str, ...]) -> tuple[dict[str, str], dict[str, str]]:

@@ -14,7 +14,7 @@ from typing import Any
 import click
 
 from stlc.cli import main
-from stlc.cli.common import err, guarded, out, set_option, split_sets
+from stlc.cli.common import FiniteFloat, err, guarded, out, set_option, split_sets
 from stlc.cli.verify import check_output, writing
 from stlc.errors import PlantError
 
@@ -92,10 +92,10 @@ def _show_spec_warnings(spec: str, plant: Any, params: dict[str, str]) -> None:
 @click.option("--plant", "plant_path", required=True, type=click.Path(dir_okay=False), help="Plant file (TOML).")
 @set_option
 @click.option("--solver", type=click.Choice(["highs", "scip", "cpsat"]), default="highs", show_default=True)
-@click.option("--time-limit", "time_limit", type=click.FloatRange(min=0, min_open=True), metavar="S", help="Stop after S seconds with the best schedule (status timeout).")
+@click.option("--time-limit", "time_limit", type=FiniteFloat(min=0, min_open=True), metavar="S", help="Stop after S seconds with the best schedule (status timeout).")
 @click.option("--margin", "margin", multiple=True, metavar="R|NAME=R", help="Require robustness >= R (may be negative); NAME=R for one requirement. Repeatable.")
 @click.option("--maximize-robustness", is_flag=True, help="Maximise the smallest (robustness - margin) instead of minimising cost; exit 1 if even the best falls short.")
-@click.option("--cost-cap", type=click.FloatRange(min=0), metavar="C", help="With --maximize-robustness: cost at most C.")
+@click.option("--cost-cap", type=FiniteFloat(min=0), metavar="C", help="With --maximize-robustness: cost at most C.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write schedule.json here (with --emit: the MILP).")
 @click.option("--json", "as_json", is_flag=True, help="Print the schedule JSON instead of the report.")
 @click.option("--plot", type=click.Path(dir_okay=False), metavar="FILE",
@@ -106,7 +106,7 @@ def _show_spec_warnings(spec: str, plant: Any, params: dict[str, str]) -> None:
               help="Replay the schedule on this model and report each requirement there (exit 1 if one fails).")
 @click.option("--auto-margin", is_flag=True,
               help="With --verify: tighten the margins until the verifying model meets the spec (docs/verify.md).")
-@click.option("--margin-tol", type=click.FloatRange(min=0, min_open=True), default=1e-3, show_default=True,
+@click.option("--margin-tol", type=FiniteFloat(min=0, min_open=True), default=1e-3, show_default=True,
               metavar="R", help="With --auto-margin: how closely to bracket the smallest margin.")
 @guarded
 def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time_limit: float | None,

@@ -15,7 +15,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from stlc.cli import main
-from stlc.cli.common import err, guarded, out, split_sets
+from stlc.cli.common import FiniteFloat, err, guarded, out, split_sets
 from stlc.errors import SpecError, TraceError
 from stlc.logic.formula import CoreSpec, signals_of
 from stlc.monitor import MonitorResult, evaluate
@@ -34,7 +34,7 @@ PROGRESS_BYTES = 20_000_000
 @click.option("--json", "as_json", is_flag=True, help="Print {requirement: {robustness, satisfied, worst_time, first_violation}}.")
 @click.option("--time-column", default="t", show_default=True, metavar="NAME", help="The trace's time column.")
 @click.option("--resample", is_flag=True, help="Resample a non-uniform trace linearly onto its median step.")
-@click.option("--step", type=click.FloatRange(min=0, min_open=True), metavar="SECONDS",
+@click.option("--step", type=FiniteFloat(min=0, min_open=True), metavar="SECONDS",
               help="Resample the trace linearly onto this step, for a trace whose step does not divide the "
                    "spec's intervals (extremes between new samples can be missed).")
 @click.option("--prefix", default="", metavar="PREFIX",
