@@ -206,3 +206,23 @@ def test_compile_number_options_must_be_finite(option: str, value: str) -> None:
     assert_clean_failure(r)
     assert option in r.stderr and "finite" in r.stderr
     assert "solving" not in r.stderr
+
+
+def test_monitor_step_too_fine_for_memory_is_refused(tmp_path: Path) -> None:
+    """--step 1e-9 on a 2 s trace asked for 2e9 samples and the process was killed (out of
+    memory, exit 137). Here 2e6 samples from 3: past the limit, yet harmless if it came back."""
+    trace = tmp_path / "t.csv"
+    trace.write_text(TRACE_CSV, encoding="utf-8")
+    r = run("monitor", _spec(tmp_path), trace, "--step", "1e-7")
+    assert_clean_failure(r)
+    assert f"{trace}: error: a step of 1e-07 s makes 2000001 samples" in r.stderr
+    assert "at most 1000000" in r.stderr
+
+
+def test_monitor_resample_with_a_huge_gap_is_refused(tmp_path: Path) -> None:
+    """--resample onto the median step (1 ms) across a gap of 1e4 s: 1e7 samples."""
+    trace = tmp_path / "t.csv"
+    trace.write_text("t,df\n0,0\n0.001,0\n0.002,0\n10000,0\n", encoding="utf-8")
+    r = run("monitor", _spec(tmp_path), trace, "--resample")
+    assert_clean_failure(r)
+    assert "samples" in r.stderr and "at most" in r.stderr

@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import difflib
 import io
+import math
 import re
 import zipfile
 import zlib
@@ -23,6 +24,9 @@ from stlc.errors import TraceError
 
 # A step may differ from the median step by this fraction (CSV exports round times).
 UNIFORM_RTOL = 1e-3
+# A resampled trace may have this many samples, or ten times the original's if that is more:
+# a step far finer than the trace's only interpolates, and 2e9 samples exhaust the memory.
+MAX_RESAMPLED = 1_000_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -271,9 +275,19 @@ def _uniform(t: np.ndarray, columns: dict[str, np.ndarray], path: str, lines: np
 
 def _onto(t: np.ndarray, columns: dict[str, np.ndarray], path: str, h: float) -> Trace:
     """Linear interpolation onto t0 + k h, k = 0 .. floor((t_last - t0) / h)."""
-    count = int(np.floor((float(t[-1]) - float(t[0])) / h * (1 + 1e-12))) + 1
-    if count < 2:
-        raise TraceError(f"{path}: error: a step of {h:g} s is longer than the trace ({float(t[-1]) - float(t[0]):g} s)")
+    span = float(t[-1]) - float(t[0])
+    steps = span / h * (1 + 1e-12)
+    if steps < 1:
+        raise TraceError(f"{path}: error: a step of {h:g} s is longer than the trace ({span:g} s)")
+    limit = max(MAX_RESAMPLED, 10 * t.shape[0])
+    if not np.floor(steps) + 1 <= limit:  # also a step so small that span / h overflows
+        made = np.floor(steps) + 1
+        shown = f"{made:.0f}" if made < 1e15 else f"{made:.3g}"
+        least = span / (limit - 1)
+        unit = 10.0 ** (math.floor(math.log10(least)) - 2)
+        raise TraceError(f"{path}: error: a step of {h:g} s makes {shown} samples of the trace's {span:g} s "
+                         f"(it has {t.shape[0]}); at most {limit} (a step of at least {math.ceil(least / unit) * unit:.3g} s)")
+    count = int(np.floor(steps)) + 1
     grid = float(t[0]) + h * np.arange(count)
     grid[-1] = min(grid[-1], float(t[-1]))
     return Trace({name: np.interp(grid, t, y) for name, y in columns.items()}, h, float(t[0]), path, resampled=True)
