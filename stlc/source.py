@@ -50,6 +50,15 @@ class Source:
         return line, col
 
 
+TAB_WIDTH = 4
+
+
+def shown_line(text: str, col: int) -> tuple[str, int]:
+    """A source line as printed under `file:line:col` (tabs expanded: a terminal would put each
+    at its own stop, not under one padding space) and the 0-based column where `col` lands."""
+    return text.expandtabs(TAB_WIDTH), len(text[: max(0, col - 1)].expandtabs(TAB_WIDTH))
+
+
 class Severity(enum.Enum):
     ERROR = "error"
     WARNING = "warning"
@@ -73,11 +82,11 @@ class Diagnostic:
         where = self.path if self.span.line == 0 else f"{self.path}:{self.span.line}:{self.span.col}"
         out = [f"{where}: {self.severity.value}: {self.message} [{self.code}]"]
         if source is not None and self.span.line > 0:
-            text = source.line_text(self.span.line)
+            raw = source.line_text(self.span.line)
+            text, start = shown_line(raw, self.span.col)
             out.append(f"  {self.span.line:>4} | {text}")
-            start = self.span.col - 1
             if self.span.end_line == self.span.line and self.span.end_col > self.span.col:
-                width = self.span.end_col - self.span.col
+                width = shown_line(raw, self.span.end_col)[1] - start
             else:
                 width = max(1, len(text) - start) if self.span.end_line > self.span.line else 1
             caret = " " * start + "^" * max(1, width)

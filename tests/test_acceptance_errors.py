@@ -226,3 +226,31 @@ def test_monitor_resample_with_a_huge_gap_is_refused(tmp_path: Path) -> None:
     r = run("monitor", _spec(tmp_path), trace, "--resample")
     assert_clean_failure(r)
     assert "samples" in r.stderr and "at most" in r.stderr
+
+
+# ---- carets under text with tabs ------------------------------------------------------------
+
+
+def test_spec_caret_lines_up_under_a_line_with_tabs(tmp_path: Path) -> None:
+    """The caret line padded with one space per tab, so it pointed left of the offending text."""
+    spec = _spec(tmp_path, "requirement a:\talways\t|foo| <= 0.5 Hz\n")
+    r = run("lint", spec, "--plant", MICROGRID)
+    assert r.exit_code == 1 and "unknown signal 'foo'" in r.stdout
+    lines = r.stdout.splitlines()
+    shown = next(line for line in lines if line.lstrip().startswith("1 |"))
+    caret = next(line for line in lines if line.strip().startswith("|") and "^" in line)
+    assert "\t" not in shown
+    assert shown[caret.index("^"):caret.index("^") + 3] == "foo"
+
+
+def test_plant_toml_caret_lines_up_under_a_line_with_tabs(tmp_path: Path) -> None:
+    plant = tmp_path / "p.toml"
+    plant.write_text(MICROGRID.read_text(encoding="utf-8").replace("H = 4.0 ", "H =\t\t4.0.0 ", 1), encoding="utf-8")
+    r = run("plant", "show", plant)
+    assert_clean_failure(r)
+    lines = r.stderr.splitlines()
+    shown = next(line for line in lines if "| H =" in line)
+    caret = next(line for line in lines if line.strip().startswith("|") and "^" in line)
+    at = caret.index("^")
+    assert "\t" not in shown and shown[at - 3:at + 1] == "4.0."  # tomllib points at the second '.'
+

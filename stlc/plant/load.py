@@ -29,6 +29,7 @@ from stlc.plant.model import Input, LinearPlant, Signal
 from stlc.plant.overrides import apply_overrides
 from stlc.plant.schema import MISSING, Table, did_you_mean
 from stlc.plant.trigger import first_crossing
+from stlc.source import shown_line
 
 Array = npt.NDArray[np.float64]
 
@@ -107,7 +108,8 @@ def _syntax_error(exc: tomllib.TOMLDecodeError, path: str, text: str) -> PlantEr
     if m:
         line, col = int(m.group(1)), int(m.group(2))
         lines = text.splitlines()
-        shown = f"\n  {line:>4} | {lines[line - 1]}\n       | {' ' * (col - 1)}^" if line <= len(lines) else ""
+        text, at = shown_line(lines[line - 1], col) if line <= len(lines) else ("", 0)
+        shown = f"\n  {line:>4} | {text}\n       | {' ' * at}^" if line <= len(lines) else ""
         return PlantError(f"invalid TOML: {msg[: m.start()]}{shown}", path=f"{path}:{line}:{col}")
     return PlantError(f"invalid TOML: {msg}", path=path)
 
