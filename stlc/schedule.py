@@ -17,6 +17,7 @@ import numpy as np
 
 from stlc.errors import ScheduleError
 from stlc.fileio import atomic_write_text
+from stlc.source import shown_line
 
 STATUSES = ("optimal", "feasible", "infeasible", "timeout")
 
@@ -196,10 +197,19 @@ def read_schedule(path: str | Path) -> Schedule:
     except UnicodeDecodeError as exc:
         raise ScheduleError(f"{p}: error: not UTF-8 text (byte {exc.start}); expected a schedule.json "
                             "written by stlc compile") from None
+    if not text.strip():
+        raise ScheduleError(f"{p}: error: the file is empty; expected a schedule.json written by stlc compile")
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise ScheduleError(f"{p}:{exc.lineno}:{exc.colno}: error: not valid JSON: {exc.msg}") from None
+        lineno, colno, msg = exc.lineno, exc.colno, exc.msg
+        if exc.pos >= len(text.rstrip()):  # a cut file: point just past its last text
+            lineno = text.rstrip().count("\n") + 1
+            colno = len(text.rstrip().rsplit("\n", 1)[-1]) + 1
+            msg += " (the file ends here: cut short?)"
+        line, at = shown_line(text.splitlines()[lineno - 1], colno)
+        raise ScheduleError(f"{p}:{lineno}:{colno}: error: not valid JSON: {msg}"
+                            f"\n  {lineno:>4} | {line}\n       | {' ' * at}^") from None
     if not isinstance(data, dict):
         raise ScheduleError(f"{p}: error: expected a JSON object (a schedule written by stlc compile)")
     r = _Reader(p, data)

@@ -254,3 +254,26 @@ def test_plant_toml_caret_lines_up_under_a_line_with_tabs(tmp_path: Path) -> Non
     at = caret.index("^")
     assert "\t" not in shown and shown[at - 3:at + 1] == "4.0."  # tomllib points at the second '.'
 
+
+
+# ---- stlc verify: a schedule.json that is not JSON ------------------------------------------
+
+
+def test_truncated_schedule_shows_the_line_and_a_caret(schedule: Path, tmp_path: Path) -> None:
+    cut = tmp_path / "cut.json"
+    text = schedule.read_text(encoding="utf-8")
+    cut.write_text(text[: text.index('"signals"')] + '"signals": {"df": [0.1, 0.2,\n', encoding="utf-8")
+    r = run("verify", cut)
+    assert_clean_failure(r)
+    lines = r.stderr.splitlines()
+    assert lines[0].startswith(f"{cut}:") and "not valid JSON" in lines[0]
+    assert any(line.lstrip().endswith('"signals": {"df": [0.1, 0.2,') for line in lines)
+    assert any(line.strip().startswith("|") and line.rstrip().endswith("^") for line in lines)
+
+
+def test_empty_schedule_says_it_is_empty(tmp_path: Path) -> None:
+    empty = tmp_path / "empty.json"
+    empty.write_text("", encoding="utf-8")
+    r = run("verify", empty)
+    assert_clean_failure(r)
+    assert f"{empty}: error: the file is empty" in r.stderr and "stlc compile" in r.stderr
