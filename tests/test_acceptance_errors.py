@@ -277,3 +277,34 @@ def test_empty_schedule_says_it_is_empty(tmp_path: Path) -> None:
     r = run("verify", empty)
     assert_clean_failure(r)
     assert f"{empty}: error: the file is empty" in r.stderr and "stlc compile" in r.stderr
+
+
+# ---- spec diagnostics that pointed the wrong way ---------------------------------------------
+
+
+def test_unit_after_a_param_name_says_where_the_unit_goes(tmp_path: Path) -> None:
+    """`x Hz` read as `x` then a new formula `Hz`: the error said only that a comparison was missing."""
+    spec = _spec(tmp_path, "param x = 0.5\nrequirement a: always |df| <= x Hz\n")
+    r = run("lint", spec)
+    assert r.exit_code == 1 and "Traceback" not in r.output
+    assert f"{spec}:2:" in r.stdout
+    assert "help: a unit follows a number, not the name 'x'" in r.stdout
+    assert "param x = 0.5 Hz" in r.stdout
+
+
+def test_spec_with_a_byte_order_mark_is_read(tmp_path: Path) -> None:
+    """Editors on Windows save UTF-8 with a BOM; it was 'unexpected character' at 1:1."""
+    spec = tmp_path / "bom.stl"
+    spec.write_bytes(b"\xef\xbb\xbf" + SIMPLE.encode())
+    r = run("lint", spec, "--plant", MICROGRID)
+    assert r.exit_code == 0, r.output
+    assert f"{spec}: ok" in r.stdout
+
+
+def test_too_deep_a_spec_says_what_to_do(tmp_path: Path) -> None:
+    """A 1000-term conjunction overflows the parser's recursion: 'cannot parse: RecursionError'."""
+    spec = _spec(tmp_path, "requirement a: " + " and ".join(["|df| <= 0.5 Hz"] * 1000) + "\n")
+    r = run("fmt", spec)
+    assert_clean_failure(r)
+    assert "RecursionError" not in r.stderr
+    assert "nests too deeply" in r.stderr and "split" in r.stderr

@@ -263,6 +263,11 @@ def _word_hints(before: str, token: str) -> list[str]:
         return [f"help: '{word}' is read as a signal name; did you mean '{keyword[0]}'?"]
     if _NUMBER_AT_END.search(before[: m.start()]):
         return _unit_hint(word)
+    name = _NAME_AT_END.search(before[: m.start()])
+    if word in UNITS and name is not None and name.group(1) not in _RESERVED:
+        # `x Hz`: the unit ends the predicate, and 'Hz' starts a new formula that lacks a comparison.
+        return [f"help: a unit follows a number, not the name '{name.group(1)}'; give a param its unit where "
+                f"it is defined (param {name.group(1)} = 0.5 {word}), or multiply: {name.group(1)} * 1 {word}"]
     return []
 
 
@@ -302,7 +307,11 @@ def parse_spec(text: str, *, path: str = "<string>") -> ast.SpecFile:
         raise _syntax_error(src, exc) from None
     except VisitError as exc:
         raise SpecError([Diagnostic(Severity.ERROR, "E001", str(exc.orig_exc), src.span_at(0), path)], src) from None
-    except (LarkError, RecursionError) as exc:
+    except RecursionError:
+        msg = "the spec nests too deeply to parse (hundreds of operators in one chain)"
+        help_ = "help: split the formula into several requirements (the spec holds when every one does)"
+        raise SpecError([Diagnostic(Severity.ERROR, "E001", msg, src.span_at(0), path, notes=(help_,))], src) from None
+    except LarkError as exc:
         raise SpecError([Diagnostic(Severity.ERROR, "E001", f"cannot parse: {type(exc).__name__}", src.span_at(0), path)], src) from None
     finally:
         comment_sinks.pop()
