@@ -308,3 +308,18 @@ def test_too_deep_a_spec_says_what_to_do(tmp_path: Path) -> None:
     assert_clean_failure(r)
     assert "RecursionError" not in r.stderr
     assert "nests too deeply" in r.stderr and "split" in r.stderr
+
+
+def test_plant_with_a_byte_order_mark_is_read(tmp_path: Path) -> None:
+    plant = tmp_path / "bom.toml"
+    plant.write_bytes(b"\xef\xbb\xbf" + MICROGRID.read_bytes())
+    r = run("lint", _spec(tmp_path), "--plant", plant)
+    assert r.exit_code == 0, r.output
+
+
+def test_plant_with_a_bom_and_a_bad_byte_points_at_the_byte(tmp_path: Path) -> None:
+    plant = tmp_path / "bom.toml"
+    plant.write_bytes(b"\xef\xbb\xbf" + b'kind = "linear"\nname = "\xff"\n')
+    r = run("plant", "show", plant)
+    assert_clean_failure(r)
+    assert f"{plant}:2:9: error: byte 0xff is not UTF-8 text" in r.stderr

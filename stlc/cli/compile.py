@@ -75,12 +75,11 @@ def _without_schedule(res, core, plant, spec: str, plant_path: str, solver: str,
 
 def _show_spec_warnings(spec: str, plant: Any, params: dict[str, str]) -> None:
     """The lint warnings a compile should not hide (a window past the horizon is cut there)."""
-    from pathlib import Path
-
+    from stlc.dsl import read_spec_text
     from stlc.dsl.check import lint_text
     from stlc.source import Severity
 
-    report = lint_text(Path(spec).read_text(encoding="utf-8"), path=spec, ts=plant.ts, horizon_steps=plant.steps,
+    report = lint_text(read_spec_text(spec), path=spec, ts=plant.ts, horizon_steps=plant.steps,
                        signal_units={n: s.unit for n, s in plant.signals.items()}, params=params)
     for d in report.diagnostics:
         if d.severity is Severity.WARNING and d.code in ("W202", "W203", "W204", "W205"):

@@ -17,6 +17,8 @@ from stlc.source import Diagnostic, Severity, Source, Span
 def read_spec_text(path: str | Path) -> str:
     """A spec file's text; bytes that are not UTF-8 are a SpecError at their line and column."""
     data = Path(path).read_bytes()
+    if data.startswith(b"\xef\xbb\xbf"):  # a byte-order mark (Windows editors): not part of the text
+        data = data[3:]
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:

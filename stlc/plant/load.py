@@ -68,12 +68,13 @@ def load_plant(path: str | os.PathLike[str], *, overrides: Mapping[str, str] | N
         data = Path(name).read_bytes()
     except OSError as exc:
         raise PlantError(f"cannot read the plant file: {exc.strerror or exc}", path=name) from None
+    bom = data.startswith(b"\xef\xbb\xbf")  # a byte-order mark (Windows editors): not part of the text
     try:
-        text = data.decode("utf-8")
+        text = data[3 if bom else 0 :].decode("utf-8")
     except UnicodeDecodeError as exc:
-        before = data[: exc.start].decode("utf-8")
+        before = data[3 if bom else 0 : exc.start + (3 if bom else 0)].decode("utf-8")
         line, col = before.count("\n") + 1, len(before) - (before.rfind("\n") + 1) + 1
-        raise PlantError(f"byte 0x{data[exc.start]:02x} is not UTF-8 text; save the plant file as UTF-8",
+        raise PlantError(f"byte 0x{data[exc.start + (3 if bom else 0)]:02x} is not UTF-8 text; save the plant file as UTF-8",
                          path=f"{name}:{line}:{col}") from None
     return loads_plant(text, path=name, overrides=overrides, sha256=hashlib.sha256(data).hexdigest())
 
