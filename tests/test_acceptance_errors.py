@@ -323,3 +323,26 @@ def test_plant_with_a_bom_and_a_bad_byte_points_at_the_byte(tmp_path: Path) -> N
     r = run("plant", "show", plant)
     assert_clean_failure(r)
     assert f"{plant}:2:9: error: byte 0xff is not UTF-8 text" in r.stderr
+
+
+# ---- input paths the OS refuses -------------------------------------------------------------
+
+
+def _os_refused_paths(tmp_path: Path) -> dict[str, Path]:
+    (tmp_path / "file").write_text("x", encoding="utf-8")
+    (tmp_path / "loop1").symlink_to(tmp_path / "loop2")
+    (tmp_path / "loop2").symlink_to(tmp_path / "loop1")
+    return {"under-a-file": tmp_path / "file" / "x", "symlink-loop": tmp_path / "loop1",
+            "name-too-long": tmp_path / ("a" * 300)}
+
+
+@pytest.mark.parametrize("case", ["under-a-file", "symlink-loop", "name-too-long"])
+@pytest.mark.parametrize("command", ["lint", "fmt", "monitor", "verify"])
+def test_unreadable_input_path_is_bad_input(tmp_path: Path, command: str, case: str) -> None:
+    """NotADirectoryError, ELOOP and ENAMETOOLONG were tracebacks (only three OSErrors were caught)."""
+    path = _os_refused_paths(tmp_path)[case]
+    args = {"lint": ("lint", path), "fmt": ("fmt", path), "verify": ("verify", path),
+            "monitor": ("monitor", _spec(tmp_path), Path(f"{path}.csv") if case != "symlink-loop" else path)}[command]
+    r = run(*args)
+    assert_clean_failure(r)
+    assert ": error: " in r.stderr

@@ -29,8 +29,9 @@ def guarded(fn: F) -> F:
         except StlcError as exc:
             click.echo(str(exc), err=True)
             sys.exit(exc.exit_code)
-        except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
-            click.echo(f"{exc.filename}: error: {exc.strerror}", err=True)
+        except OSError as exc:  # a path the OS refuses: missing, a file as a folder, a link loop, too long
+            where = f"{exc.filename}: " if exc.filename is not None else ""
+            click.echo(f"{where}error: {exc.strerror or exc}", err=True)
             sys.exit(2)
         except MemoryError:
             # numpy, the solvers and the integrator can each run out; none says which input was too big.
