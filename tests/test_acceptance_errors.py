@@ -346,3 +346,14 @@ def test_unreadable_input_path_is_bad_input(tmp_path: Path, command: str, case: 
     r = run(*args)
     assert_clean_failure(r)
     assert ": error: " in r.stderr
+
+
+# ---- output paths ---------------------------------------------------------------------------
+
+
+def test_output_path_ending_in_a_slash_is_a_folder_not_a_file(schedule: Path, tmp_path: Path) -> None:
+    """`--csv out/` wrote a file named `out`: a trailing slash names a folder."""
+    r = run("verify", schedule, "--model", "afr", "--csv", f"{tmp_path / 'out'}/")
+    assert_clean_failure(r)
+    assert "--csv" in r.stderr and "folder" in r.stderr
+    assert not (tmp_path / "out").exists()

@@ -32,6 +32,8 @@ def check_output(path: str | None, option: str, inputs: tuple[str | None, ...] =
     """
     if path is None:
         return
+    if path.endswith(("/", os.sep)):
+        raise click.BadParameter(f"{path} names a folder (it ends in '/'); give a file name", param_hint=option)
     for given in inputs:
         if given is not None and Path(path).exists() and Path(given).exists() and os.path.samefile(path, given):
             raise click.BadParameter(f"{path} is an input of this command ({given}); write somewhere else",
