@@ -357,3 +357,12 @@ def test_output_path_ending_in_a_slash_is_a_folder_not_a_file(schedule: Path, tm
     assert_clean_failure(r)
     assert "--csv" in r.stderr and "folder" in r.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_monitor_csv_starting_with_a_blank_line(tmp_path: Path) -> None:
+    """An IndexError traceback: the blank first line gave a header of no columns."""
+    trace = tmp_path / "t.csv"
+    trace.write_text("\n" + TRACE_CSV, encoding="utf-8")
+    r = run("monitor", _spec(tmp_path), trace)
+    assert_clean_failure(r)
+    assert f"{trace}:1: error: the first line is blank" in r.stderr and "header" in r.stderr

@@ -82,6 +82,8 @@ def _read_csv(path: Path, time_column: str) -> tuple[np.ndarray, dict[str, np.nd
     if "\n" not in text:
         text = text.replace("\r", "\n")  # classic Mac line ends
     header_line, _, body = text.partition("\n")
+    if not header_line.strip():
+        raise TraceError(f"{path}:1: error: the first line is blank; expected the header row (such as 't,df') there")
     names = [c.strip() for c in _fields(path, 1, header_line)]
     _check_header(path, names, time_column)
     data, lines = _fast_rows(body, len(names))
