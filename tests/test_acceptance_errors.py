@@ -62,20 +62,29 @@ def test_monitor_text_file_named_npz_does_not_talk_about_pickles(tmp_path: Path)
 # ---- plants: a horizon too long to schedule ------------------------------------------------
 
 
-def test_huge_horizon_is_a_plant_error_not_a_memory_error() -> None:
-    """5e8 steps: a compile's first array needed 18 GiB (a MemoryError traceback); say so at the key.
+def test_huge_horizon_is_refused_by_compile_before_any_work(monkeypatch) -> None:
+    """A horizon of 1e7 s (5e8 steps): a compile's first array needed 18 GiB, a MemoryError
+    traceback. The limit is lowered here so that a regression costs a small solve, not the machine."""
+    import stlc.plant.load
 
-    Through lint, which shares the loader: a compile would hog the machine if this came back."""
-    r = run("lint", ROOT / "specs" / "paper.stl", "--plant", MICROGRID, "--set", "schedule.horizon=1e7")
+    monkeypatch.setattr(stlc.plant.load, "MAX_STEPS", 100)
+    r = run("compile", ROOT / "specs" / "paper.stl", "--plant", MICROGRID, "--set", "schedule.horizon=4.02")
     assert_clean_failure(r)
-    assert f"{MICROGRID}: schedule.horizon: error:" in r.stderr
-    assert "5e+08 steps" in r.stderr and "at most 100000" in r.stderr
+    assert f"{MICROGRID}: schedule.horizon: error: the horizon 4.02 s at ts = 0.02 s is 201 steps" in r.stderr
+    assert "at most 100" in r.stderr and "(from --set schedule.horizon=4.02)" in r.stderr
+    assert "solving" not in r.stderr
 
 
-def test_tiny_ts_is_a_plant_error() -> None:
-    r = run("plant", "show", MICROGRID, "--set", "schedule.ts=1e-300")
+def test_tiny_ts_is_refused_by_compile() -> None:
+    r = run("compile", ROOT / "specs" / "paper.stl", "--plant", MICROGRID, "--set", "schedule.ts=1e-300")
     assert_clean_failure(r)
     assert "schedule.horizon: error:" in r.stderr and "at most 100000" in r.stderr
+
+
+def test_long_horizon_still_loads_for_commands_without_step_arrays(tmp_path: Path) -> None:
+    """`plant show` computes a long horizon's response without a step array (tests/plant/test_response.py)."""
+    r = run("lint", _spec(tmp_path), "--plant", MICROGRID, "--set", "schedule.horizon=1e7")
+    assert r.exit_code == 0, r.output
 
 
 def test_out_of_memory_is_reported_not_a_traceback(monkeypatch) -> None:

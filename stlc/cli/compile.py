@@ -121,7 +121,7 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     from stlc.dsl import load_spec
     from stlc.encode import build_model
     from stlc.milp import dump
-    from stlc.plant.load import load_plant
+    from stlc.plant.load import check_schedulable, load_plant
     from stlc.schedule import to_json, write_schedule
     from stlc.solve import Progress
 
@@ -149,6 +149,7 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
             raise click.BadParameter("the plot and the schedule (-o) must be different files", param_hint="--plot")
     params, keys = split_sets(sets)
     plant = load_plant(plant_path, overrides=keys)
+    check_schedulable(plant, keys)  # before any array of the horizon's length
     if verify_model is not None:
         from stlc.verify import check_model_choice, make_models
 

@@ -35,8 +35,9 @@ Array = npt.NDArray[np.float64]
 
 KINDS = ("microgrid", "linear")
 STEP_TOLERANCE = 1e-9  # how far horizon/ts may be from a whole number of steps
-# Past this many steps the arrays of a compile (and the MILP) no longer fit in memory, and a
-# simulation takes hours: a slip in ts or the horizon (1e-300 s, 1e7 s) is reported here.
+# Past this many steps the arrays of a compile (and the MILP) no longer fit in memory: a slip
+# in ts or the horizon (1e-300 s, 1e7 s) is reported by `check_schedulable`. The loader itself
+# accepts any horizon (`stlc plant show` computes a long one's response without a step array).
 MAX_STEPS = 100_000
 
 
@@ -218,13 +219,17 @@ def parse_schedule(root: Table) -> tuple[float, int]:
             "horizon",
             f"the horizon {horizon!r} s is not a whole number of steps of ts = {ts!r} s ({ratio:.6g} steps)",
         )
-    if steps > MAX_STEPS:
-        raise t.error(
-            "horizon",
-            f"the horizon {horizon:g} s at ts = {ts:g} s is {steps:.6g} steps; stlc handles at most {MAX_STEPS} "
-            "(a shorter horizon or a larger ts)",
-        )
     return ts, int(steps)
+
+
+def check_schedulable(plant: LinearPlant, overrides: Mapping[str, str] | None = None) -> None:
+    """PlantError at schedule.horizon when the plant has too many steps to build a schedule for."""
+    if plant.steps <= MAX_STEPS:
+        return
+    given = [f"--set {k}={v}" for k, v in (overrides or {}).items() if k in ("schedule.horizon", "schedule.ts")]
+    raise PlantError(f"the horizon {plant.horizon:g} s at ts = {plant.ts:g} s is {plant.steps:.6g} steps; a schedule "
+                     f"can have at most {MAX_STEPS} (a shorter horizon or a larger ts)"
+                     + (f" (from {', '.join(given)})" if given else ""), path=plant.path, key="schedule.horizon")
 
 
 def parse_objective(root: Table) -> tuple[float, float]:
