@@ -20,6 +20,7 @@ from stlc.errors import PlantError
 
 PROGRESS_EVERY_S = 0.5
 AUTO_MARGIN_TIME_LIMIT_S = 60.0
+HINT_AFTER_S = 30.0  # a solve without --time-limit that runs this long is told how to stop it
 
 
 def _parse_margins(values: tuple[str, ...], requirements: list[str]) -> tuple[float, dict[str, float]]:
@@ -115,9 +116,9 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     """Compile SPEC into the cheapest Boolean support schedule for PLANT.
 
     Exit 0 with a schedule (optimal, or timeout with the best found), 1 when the spec cannot
-    be met (explained) or no schedule was found in time, 2 on bad input.
+    be met (explained) or no schedule was found in time, 2 on bad input, 130 when interrupted
+    (Ctrl-C: nothing is written).
     """
-    from stlc.compiler import compile_schedule
     from stlc.dsl import load_spec
     from stlc.encode import build_model
     from stlc.milp import dump
@@ -179,42 +180,39 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
             click.echo(text, nl=False)
         return
     last = [0.0]
+    seen: list[Progress] = []
 
     def progress(p: Progress) -> None:
+        seen[:] = [p]
         now = time.perf_counter()
         if now - last[0] < PROGRESS_EVERY_S:
             return
         last[0] = now
+        if time_limit is None and not auto_margin and p.time_s >= HINT_AFTER_S and not hinted:
+            hinted.append(True)
+            err.print("  (no --time-limit: this runs until the schedule is proven optimal; Ctrl-C stops it "
+                      "without a schedule, --time-limit S stops it with the best one found)", markup=False)
         gap = "-" if p.gap is None else f"{100 * p.gap:.2f}%"
         inc = "-" if p.incumbent is None else f"{p.incumbent:g}"
         bound = "-" if p.bound is None else f"{p.bound:g}"
         err.print(f"  {p.time_s:7.1f} s  incumbent {inc}  bound {bound}  gap {gap}", markup=False, highlight=False)
 
-    if auto_margin:
-        from stlc.cli.robust import run_auto_margin
-
-        if time_limit is None:
-            # A tightened spec can take a solver minutes to prove optimal; the search needs
-            # schedules, not proofs, so each compile gets a limit unless one is given.
-            time_limit = AUTO_MARGIN_TIME_LIMIT_S
-            err.print(f"auto-margin: each compile stops after {time_limit:g} s with its best schedule "
-                      "(--time-limit to change)", markup=False)
-        search = run_auto_margin(core, plant, model=str(verify_model), tol=margin_tol, solver=solver,
-                                 time_limit_s=time_limit, spec_params=dict(params), plant_overrides=dict(keys),
-                                 console=err if as_json else None, progress=progress)
-        if search.best is None:
-            sys.exit(1)
-        res = search.best
-    else:
-        err.print(f"{solver}: solving ...", markup=False)
-        if maximize_robustness:
-            from stlc.compiler import TIE_LIMIT_S
-
-            err.print("maximising the smallest robustness, then the cheapest schedule that keeps it "
-                      f"(that second solve: up to {time_limit or TIE_LIMIT_S:g} s)", markup=False)
-        res = compile_schedule(core, plant, solver=solver, time_limit_s=time_limit, margins=margins,
-                               maximize_robustness=maximize_robustness, cost_cap=cost_cap, progress=progress,
-                               spec_params=dict(params), plant_overrides=dict(keys))
+    hinted: list[bool] = []
+    started = time.perf_counter()
+    try:
+        res, time_limit = _solve(core, plant, spec_params=dict(params), plant_overrides=dict(keys), solver=solver,
+                     time_limit=time_limit, margins=margins, maximize_robustness=maximize_robustness,
+                     cost_cap=cost_cap, auto_margin=auto_margin, verify_model=verify_model,
+                     margin_tol=margin_tol, as_json=as_json, progress=progress)
+    except KeyboardInterrupt:
+        # HiGHS (through MathOpt) cannot be stopped with its incumbent, so an interrupted
+        # solve has no schedule to write; say what it had reached and how to keep one.
+        p = seen[0] if seen else None
+        reached = "" if p is None or p.incumbent is None else (
+            f" (best cost seen {p.incumbent:g}" + ("" if p.bound is None else f", bound {p.bound:g}") + ")")
+        err.print(f"interrupted after {time.perf_counter() - started:.1f} s{reached}: no schedule written; "
+                  "--time-limit S stops a solve with its best schedule", markup=False)
+        sys.exit(130)
     from stlc.report.compile import model_size
 
     err.print(f"model: {model_size(res.model)}", markup=False)
@@ -291,3 +289,38 @@ def _save(output: str | None, schedule: Any, as_json: bool) -> None:
             write_schedule(output, schedule)
         if not as_json:  # stdout carries only the JSON
             out.print(f"wrote {output}", markup=False)
+
+
+def _solve(core, plant, *, spec_params: dict, plant_overrides: dict, solver: str, time_limit: float | None,
+           margins, maximize_robustness: bool, cost_cap: float | None, auto_margin: bool, verify_model,
+           margin_tol: float, as_json: bool, progress):
+    """The compile itself (or the auto-margin search of compiles), with what it says on stderr;
+    returns the result and the time limit each compile had."""
+    from stlc.compiler import compile_schedule
+
+    if auto_margin:
+        from stlc.cli.robust import run_auto_margin
+
+        if time_limit is None:
+            # A tightened spec can take a solver minutes to prove optimal; the search needs
+            # schedules, not proofs, so each compile gets a limit unless one is given.
+            time_limit = AUTO_MARGIN_TIME_LIMIT_S
+            err.print(f"auto-margin: each compile stops after {time_limit:g} s with its best schedule "
+                      "(--time-limit to change)", markup=False)
+        search = run_auto_margin(core, plant, model=str(verify_model), tol=margin_tol, solver=solver,
+                                 time_limit_s=time_limit, spec_params=spec_params, plant_overrides=plant_overrides,
+                                 console=err if as_json else None, progress=progress)
+        if search.best is None:
+            sys.exit(1)
+        res = search.best
+    else:
+        err.print(f"{solver}: solving ...", markup=False)
+        if maximize_robustness:
+            from stlc.compiler import TIE_LIMIT_S
+
+            err.print("maximising the smallest robustness, then the cheapest schedule that keeps it "
+                      f"(that second solve: up to {time_limit or TIE_LIMIT_S:g} s)", markup=False)
+        res = compile_schedule(core, plant, solver=solver, time_limit_s=time_limit, margins=margins,
+                               maximize_robustness=maximize_robustness, cost_cap=cost_cap, progress=progress,
+                               spec_params=spec_params, plant_overrides=plant_overrides)
+    return res, time_limit
