@@ -31,7 +31,8 @@ and docs/semantics.md), printed to text with the language's precedences. For eac
 `test_brute_force_*` runs at T = 5-10 (0.1-0.2 s), where every schedule can be enumerated: all
 4^T for T <= 8, the 3^T layered count schedules n(j) in {0, 1, 2} for T = 9, 10 (specs without
 per-WTG signals, which the two WTGs affect only through n(j)); there the optimum and the
-infeasibility verdicts are exact up to the guard band. The `slow` variants run 300 and 80 cases.
+infeasibility verdicts are exact up to the guard band. The `slow` variants run 300 and 80 cases
+(STLC_SLOW=1).
 """
 
 from __future__ import annotations
@@ -65,6 +66,8 @@ ABS_GAP = 1e-7  # the MathOpt backends' absolute gap tolerance (stlc/solve/matho
 LIMIT_S = 20.0  # per solve; the models here mostly solve in well under a second
 # examples per test; STLC_AGREE_EXAMPLES=10 multiplies them for a thorough run by hand
 SCALE = int(os.environ.get("STLC_AGREE_EXAMPLES", "1"))
+# the `slow` variants (380 cases, about 2 min) run only when asked: STLC_SLOW=1
+thorough = pytest.mark.skipif(not os.environ.get("STLC_SLOW"), reason="the thorough hunt; set STLC_SLOW=1")
 
 GROUP = ("df", "dPm", "dPv")  # signals the two WTGs move only through their count n(j)
 WTG = ("wtg1.dwr", "wtg2.dwr", "wtg1.dPg", "wtg2.dPg")
@@ -636,6 +639,7 @@ def test_brute_force_counts(case):
 
 
 @pytest.mark.slow
+@thorough
 @settings(max_examples=300, deadline=None)
 @given(cases())
 def test_compiler_and_monitor_agree_many(case):
@@ -644,6 +648,7 @@ def test_compiler_and_monitor_agree_many(case):
 
 
 @pytest.mark.slow
+@thorough
 @settings(max_examples=80, deadline=None)
 @given(st.one_of(cases(steps=(5, 8)), cases(steps=(9, 10), group_only=True)))
 def test_brute_force_many(case):
