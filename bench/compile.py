@@ -124,7 +124,8 @@ def main() -> None:
             "proven optimal in < 60 s. `solve` is the backend's wall time for one solve (model transfer included), "
             "`build` the encoding (spec + plant -> IR). A status other than `optimal` means the time limit ended the "
             "search with the incumbent and gap shown. docs/compiler.md explains the encoding choices measured here."
-            " `binaries` leaves out the integer counts of identical WTGs (one per step for HiGHS and SCIP; CP-SAT runs on the b's), docs/compiler.md \"Symmetry\"."]
+            " `binaries` leaves out the integer counts of identical WTGs (one per step for HiGHS and SCIP; CP-SAT runs on the b's), docs/compiler.md \"Symmetry\"."
+            " Case 3's optimum is 185 (proved offline in 86 minutes, bench/case3/README.md): read its objectives against that."]
     out += ["", "### The paper's cases, per backend", "", HEADER]
     for label, fname, params in CASES:
         spec = load_spec(ROOT / "specs" / fname, ts=plant.ts, params=params)
