@@ -156,6 +156,16 @@ def test_compile_verify_model_error_comes_before_the_solve(tmp_path: Path) -> No
     assert not out.exists()
 
 
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux /proc")
+def test_compile_output_where_no_file_can_be_created_fails_before_the_solve() -> None:
+    """/proc passes os.access (and so does every folder for root), but no file can be created
+    there: the run solved, then failed to write (exit 2), and the schedule was lost."""
+    r = run("compile", ROOT / "specs" / "paper.stl", "--plant", MICROGRID, *FAST, "-o", "/proc/stlc-out.json")
+    assert_clean_failure(r)
+    assert "cannot write /proc/stlc-out.json: cannot create a file in /proc" in r.stderr
+    assert "solving" not in r.stderr
+
+
 def test_compile_failing_after_the_solve_leaves_no_output(tmp_path: Path, monkeypatch) -> None:
     """-o is written once every step asked for has run: a replay that fails (exit 3) leaves
     neither the schedule nor a temporary file, and an older schedule stays as it was."""

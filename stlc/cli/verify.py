@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import json
 import os
 import re
-import json
 import sys
+import tempfile
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, Iterator
@@ -45,6 +46,15 @@ def check_output(path: str | None, option: str, inputs: tuple[str | None, ...] =
         raise click.BadParameter(f"cannot write {path}: {parent} is a file, not a folder", param_hint=option)
     if not os.access(parent, os.W_OK | os.X_OK):
         raise click.BadParameter(f"cannot write {path}: no permission to write in {parent}", param_hint=option)
+    # os.access says yes to root everywhere and to file systems that refuse new files (/proc):
+    # only creating a file there shows that the atomic write at the end will work.
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".stlc-probe.", dir=parent)
+    except OSError as exc:
+        raise click.BadParameter(f"cannot write {path}: cannot create a file in {parent} ({exc.strerror or exc})",
+                                 param_hint=option) from None
+    os.close(fd)
+    os.unlink(probe)
 
 
 @contextlib.contextmanager
