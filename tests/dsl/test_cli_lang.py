@@ -127,3 +127,15 @@ def test_fmt_write_keeps_permissions_and_symlinks(tmp_path: Path) -> None:
     assert link.is_symlink() and real.read_text() == "always df <= 1\n"  # the link was replaced by a file
     assert real.stat().st_mode & 0o777 == 0o644  # was 0o600, the temporary file's mode
     assert sorted(p.name for p in tmp_path.iterdir()) == ["link.stl", "real.stl"]
+
+
+def test_lint_json_reports_a_bad_set_as_a_finding_and_an_unreadable_file_on_stderr(tmp_path: Path) -> None:
+    spec = tmp_path / "s.stl"
+    spec.write_text("param a = 1\nrequirement r: always df >= -a\n")
+    r = CliRunner().invoke(main, ["lint", str(spec), "--json", "--set", "b=2", "--set", "a=x"])
+    assert r.exit_code == 1
+    codes = sorted(d["code"] for d in json.loads(r.stdout)["diagnostics"])
+    assert codes == ["E102", "E107"]
+    missing = CliRunner().invoke(main, ["lint", str(tmp_path / "nope.stl"), "--json"])
+    assert missing.exit_code == 2 and missing.stdout == ""
+    assert "nope.stl: error:" in missing.stderr
