@@ -87,3 +87,18 @@ def test_the_check_sees_a_reaching_back_import():
     src = ("import numpy\nfrom stlc import plant\ndef f():\n    from stlc.encode import build_model\n"
            "    from ..solve import backend\n    from .. import milp\n")
     assert _imports_of(src, ("stlc", "monitor", "probe")) == {"plant", "encode", "solve", "milp"}
+
+
+def test_every_module_has_a_line_in_the_module_map() -> None:
+    """docs/architecture.md's "Where each module is" names every module, so that a newcomer's
+    map cannot fall behind the code (package __init__ files excepted, bar the top one)."""
+    doc = (ROOT.parent / "docs" / "architecture.md").read_text(encoding="utf-8")
+    section = doc.split("## Where each module is", 1)[1]
+    missing = []
+    for path in sorted(ROOT.rglob("*.py")):
+        rel = path.relative_to(ROOT).as_posix()
+        if rel.endswith("/__init__.py") and rel != "cli/__init__.py":
+            continue
+        if f"`{rel}`" not in section:
+            missing.append(rel)
+    assert not missing, f"add these to docs/architecture.md: {missing}"
