@@ -227,11 +227,7 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
             if as_json:
                 import json
 
-                click.echo(json.dumps({"status": "infeasible", "requirements": ex.requirements,
-                                       "windows": {k: list(v) for k, v in ex.windows.items()},
-                                       "windows_s": {k: [a * plant.ts, b * plant.ts] for k, (a, b) in ex.windows.items()},
-                                       "margins": ex.margins, "holds_without_margins": ex.holds_without_margins,
-                                       "undecided": ex.undecided}, indent=1))
+                click.echo(json.dumps({"status": "infeasible", **ex.as_dict(core, plant.ts)}, indent=1))
         else:
             if time_limit is None:
                 err.print(f"the solver stopped without a schedule (status {res.status.value})", markup=False)
