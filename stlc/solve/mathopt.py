@@ -64,7 +64,21 @@ def to_proto(model: Model) -> model_pb2.ModelProto:
 
 _NUM = r"(-?inf|[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?)"
 _HIGHS_ROW = re.compile(rf"^\s*\S?\s+\d+\s+\d+\s+\d+\s+[\d.]+%\s+{_NUM}\s+{_NUM}\s+(?:[\d.]+%|Large|inf)\s+.*?([\d.]+)s\s*$")
-_SCIP_ROW = re.compile(r"^\s*\S?\s*([\d.]+)s\|.*\|\s*([-+\de.]+|--)\s*\|\s*([-+\de.]+|--)\s*\|\s*[\d.%Inf]+\s*\|")
+# SCIP's first column is an optional heuristic letter and the time, which it prints as "99.9s",
+# then "100s", then in minutes, hours and days ("167m"): the letter is never a digit.
+_SCIP_ROW = re.compile(r"^\s*[^\d\s|]?\s*([\d.]+)([smhd])\|.*\|\s*([-+\de.]+|--)\s*\|\s*([-+\de.]+|--)\s*\|\s*[\d.%Inf]+\s*\|")
+_SCIP_UNIT = {"s": 1.0, "m": 60.0, "h": 3600.0, "d": 86400.0}
+
+
+def parse_log_row(solver: str, line: str) -> Progress | None:
+    """A progress row of a HiGHS or SCIP log as (time, incumbent, bound); None for other lines."""
+    if solver == "highs":
+        mt = _HIGHS_ROW.match(line)
+        return None if mt is None else Progress(float(mt.group(3)), _num(mt.group(2)), _num(mt.group(1)))
+    mt = _SCIP_ROW.match(line)
+    if mt is None:
+        return None
+    return Progress(float(mt.group(1)) * _SCIP_UNIT[mt.group(2)], _num(mt.group(4)), _num(mt.group(3)))
 
 
 def _num(text: str) -> float | None:
@@ -120,18 +134,12 @@ class MathOptBackend:
     def _solve(self, proto: model_pb2.ModelProto, n: int, time_limit_s: float | None, threads: int,
                progress: ProgressFn | None, *, presolve: bool) -> SolveResult:
         t0 = time.perf_counter()
-        pattern = _HIGHS_ROW if self.name == "highs" else _SCIP_ROW
 
         def on_log(lines: list[str]) -> None:
             for line in lines:
-                mt = pattern.match(line)
-                if not mt:
-                    continue
-                if self.name == "highs":
-                    bound, inc, t = _num(mt.group(1)), _num(mt.group(2)), float(mt.group(3))
-                else:
-                    t, bound, inc = float(mt.group(1)), _num(mt.group(2)), _num(mt.group(3))
-                progress(Progress(t, inc, bound))  # type: ignore[misc]
+                row = parse_log_row(self.name, line)
+                if row is not None:
+                    progress(row)  # type: ignore[misc]
 
         params = self.params(time_limit_s, threads, log=progress is not None)
         if not presolve:
