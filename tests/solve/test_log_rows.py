@@ -18,9 +18,10 @@ def scip_row(first: str) -> str:
 
 
 @pytest.mark.parametrize(("first", "seconds"), [
-    ("  0.4s", 0.4), ("r 0.4s", 0.4), ("i99.0s", 99.0),
+    ("  0.4s", 0.4), ("r 0.4s", 0.4), ("i99.0s", 99.0), (" 14.9s", 14.9),
     # Past 99.9 s SCIP drops the decimal, then counts minutes and hours. The letter slot was
-    # read as "\S?", which ate the first digit: 100 s came out as 0 s, 1234 s as 234 s.
+    # read as "\S?", which ate the first digit of any time from 10 s: 14.9 s came out as 4.9 s,
+    # 100 s as 0 s.
     ("  100s", 100.0), (" 1234s", 1234.0), ("* 100s", 100.0), ("  167m", 167 * 60.0), ("  2.5h", 9000.0),
 ])
 def test_scip_rows(first: str, seconds: float) -> None:
