@@ -40,9 +40,10 @@ class Part:
     `key` names it in the derived spec the checks run on: the requirement's own name when the
     requirement has one part, else `name#index` (made unique against every requirement name).
     `heads` are the source gaps from each `always[a, b]` distributed over the part to the start
-    of its operand; `gaps` are the source gaps a split crossed, each of which must read `and`
-    (or nothing) for the part's source text to be the part itself: a split below a `not`
-    (`not (A or B)` lowers to the conjunction of the negations) leaves the text unquoted.
+    of its operand; `gaps` are the source gaps around each conjunct a split took it from, with
+    what each must read (`and`, or nothing) for the part's source text to be the part itself:
+    a split below a `not` (`not (A or B)` lowers to the conjunction of the negations) leaves
+    the text unquoted.
     """
 
     requirement: str
@@ -98,14 +99,16 @@ def _pieces(phi: Formula) -> list[tuple[Formula, Span | None, tuple, tuple]]:
         if len(groups) == 1:
             return [(phi, phi.span, (), ())]
         spans = [g[0].span for g in groups]
-        # The conjunction must be a source `and` (a negated `or` lowers to one too); the gap
-        # just before a conjunct must hold no `not` of its own.
-        joins = [_gap(s, t, "(and|&&)(not|!)*") for s, t in zip(spans, spans[1:])]
-        before = [_gap(phi.span, spans[0], "", start=True)] + [_gap(s, t, "and|&&") for s, t in zip(spans, spans[1:])]
+        # A conjunct is quoted when the source joins it to its neighbours with `and` and no
+        # `not` stands just before it: a negated `or` also lowers to a conjunction (and the
+        # lowering flattens it into an enclosing one), but its conjuncts are joined by `or`.
         out = []
-        for g, own in zip(groups, before):
+        for i, g in enumerate(groups):
+            first, last = i == 0, i == len(groups) - 1
+            before = _gap(phi.span if first else spans[i - 1], spans[i], "" if first else "and|&&", start=first)
+            after = _gap(spans[i], phi.span if last else spans[i + 1], "" if last else "(and|&&)(not|!)*", end=last)
             sub = g[0] if len(g) == 1 else And(tuple(g), span=g[0].span)
-            out += [(f, sp, heads, (*joins, own, *more)) for f, sp, heads, more in _pieces(sub)]
+            out += [(f, sp, heads, (before, after, *more)) for f, sp, heads, more in _pieces(sub)]
         return out
     if isinstance(phi, Always):
         inner = _pieces(phi.arg)
@@ -117,11 +120,12 @@ def _pieces(phi: Formula) -> list[tuple[Formula, Span | None, tuple, tuple]]:
     return [(phi, phi.span, (), ())]
 
 
-def _gap(a: Span | None, b: Span | None, want: str, *, start: bool = False) -> tuple[int, int, str]:
-    """The source between `a` (its end, or its start) and the start of `b`, and what it must read."""
+def _gap(a: Span | None, b: Span | None, want: str, *, start: bool = False, end: bool = False) -> tuple[int, int, str]:
+    """The source from `a` (its end, or its start) to `b` (its start, or its end), and what it
+    must read."""
     if a is None or b is None:
         return (-1, -1, want)
-    return (a.start if start else a.end, b.start, want)
+    return (a.start if start else a.end, b.end if end else b.start, want)
 
 
 def split_parts(spec: CoreSpec) -> list[Part]:
@@ -146,7 +150,8 @@ def split_parts(spec: CoreSpec) -> list[Part]:
 @dataclass
 class Explanation:
     requirements: list[str]  # the requirements a minimal infeasible set of parts comes from
-    windows: dict[str, tuple[int, int]] = field(default_factory=dict)  # requirement -> (first, last) step of its one clashing part
+    # requirement -> (first, last) step of its top-level `always`, or of its one clashing part
+    windows: dict[str, tuple[int, int]] = field(default_factory=dict)
     checks: int = 0  # feasibility problems solved
     undecided: list[str] = field(default_factory=list)  # requirements with a part kept because a check timed out
     margins: dict[str, float] = field(default_factory=dict)  # the nonzero margins the clash was found with

@@ -117,13 +117,16 @@ def test_always_is_distributed_over_and(tmp_path, alone):
     ex = explain_infeasible(spec, plant)
     col = _col(text, 2, limit)
     rendered = ex.render(spec, plant.ts)
-    assert f"band.stl:2:{col}: error: requirement 'band' cannot hold (its part `{LIMIT}`) together with 'nadir'" in rendered
+    assert (f"band.stl:2:{col}: error: requirement 'band' cannot hold (its part `{LIMIT}`) "
+            "together with 'nadir'") in rendered
     assert "       | " + " " * (col - 1) + "^" * len(limit) + "\n" in rendered
     assert ex.windows["band"] == alone.windows["band"]
     assert [(p.requirement, p.index) for p in ex.parts] == [("nadir", 1), ("band", 2)]
     band = spec.requirement("band").formula
     parts = split_parts(spec)
-    assert [p.formula for p in parts[1:]] == [Always(0, None, And(band.arg.args[:2])), Always(0, None, band.arg.args[2])]
+    # |wtg1.dwr| <= 2 stays one part (its two predicates share a span), the limit is the other
+    assert [p.formula for p in parts[1:]] == [Always(0, None, And(band.arg.args[:2])),
+                                              Always(0, None, band.arg.args[2])]
 
 
 def test_parts_inherit_their_requirements_margin(tmp_path):
@@ -136,7 +139,8 @@ def test_parts_inherit_their_requirements_margin(tmp_path):
     rendered = ex.render(spec, plant.ts)
     assert "(its part `always |df| <= 0.5`) on this plant" in rendered and "with margin 0.3" in rendered
     assert ex.margins == {"band": 0.3} and ex.holds_without_margins is True
-    alone = explain_infeasible(_spec(tmp_path, "requirement band: always |df| <= 0.5\n", "alone.stl"), plant, margins=0.3)
+    alone_spec = _spec(tmp_path, "requirement band: always |df| <= 0.5\n", "alone.stl")
+    alone = explain_infeasible(alone_spec, plant, margins=0.3)
     assert ex.windows["band"] == alone.windows["band"]
     assert [(p.requirement, p.index) for p in ex.parts] == [("band", 2)]
     # margins given for unknown requirements are refused, as by a compile
@@ -170,6 +174,9 @@ def test_the_split_is_exact(xs, ys):
     ("not (x < 1) and y >= 2", [None, "y >= 2"]),
     ("x >= 1 and not (y < 2)", ["x >= 1", None]),
     ("not (x < 1 -> y < 2)", [None, None]),
+    # the lowering flattens a negated `or` into the enclosing `and`: only its own parts go unquoted
+    ("always x >= 1 and not (eventually y < 0 or false)", ["always x >= 1", None, None]),
+    ("x >= 1 and not (x < 1 or y < 2) and (y >= 2)", ["x >= 1", None, None, "y >= 2"]),
 ])
 def test_a_part_is_quoted_only_as_written(formula, texts):
     text = f"param c = 1\nrequirement r: {formula}\n"
