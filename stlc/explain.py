@@ -235,6 +235,8 @@ def read_source(spec: CoreSpec) -> Source | None:
 
 def explain_infeasible(spec: CoreSpec, plant: LinearPlant, *, margins: dict[str, float] | float = 0.0,
                        solver: str = "highs", time_limit_s: float = 10.0) -> Explanation:
+    """A minimal clashing set of parts of an infeasible `spec` on `plant` (module docstring);
+    each feasibility check may take `time_limit_s`."""
     affine = PlantAffine(plant)
     be = backend(solver)
     checks = 0
@@ -276,8 +278,8 @@ def explain_infeasible(spec: CoreSpec, plant: LinearPlant, *, margins: dict[str,
     used = {k: v for k, v in given.items() if v and k in names}
     without = None
     if used:  # is it the margins, or the requirements themselves?
-        without = infeasible(set(keep), marg=0.0)
-        without = None if without is None else not without
+        clash = infeasible(set(keep), marg=0.0)
+        without = None if clash is None else not clash
     return Explanation(names, req_windows, checks, list(dict.fromkeys(p.requirement for p in found if p.undecided)),
                        used, without, found)
 
