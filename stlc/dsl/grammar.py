@@ -49,7 +49,7 @@ _NAMED = {
     "NAME": "a name",
     "NUMBER": "a number",
     "CMP": "a comparison (<, <=, >, >=)",
-    "UNIT": "a unit (Hz, mHz, pu, MW, kW, s, ms)",
+    "UNIT": "a unit (Hz, mHz, Hz/s, mHz/s, pu, MW, kW, s, ms)",
     "$END": "end of spec",
 }
 

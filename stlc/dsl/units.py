@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
-# unit -> (scale to the base unit, dimension); base units: s, Hz, MW, pu.
+# unit -> (scale to the base unit, dimension); base units: s, Hz, Hz/s, MW, pu.
 UNITS: dict[str, tuple[float, str]] = {
     "s": (1.0, "time"),
     "ms": (1e-3, "time"),
     "Hz": (1.0, "frequency"),
     "mHz": (1e-3, "frequency"),
+    "Hz/s": (1.0, "frequency rate"),  # RoCoF; one token: `2 Hz/s` is a unit, not 2 Hz divided by a signal s
+    "mHz/s": (1e-3, "frequency rate"),
     "MW": (1.0, "power"),
     "kW": (1e-3, "power"),
     "pu": (1.0, "per-unit"),
