@@ -40,18 +40,24 @@ PROGRESS_BYTES = 20_000_000
 @click.option("--prefix", default="", metavar="PREFIX",
               help="Read signal s from column PREFIXs, e.g. 'nonlinear/' for the nonlinear model's columns of a "
                    "`stlc verify --csv` trace.")
+@click.option("--plot", type=click.Path(dir_okay=False),
+              help="Write a figure (.png, .svg or .pdf): each signal the spec reads, its thresholds, where requirements fail.")
 @guarded
 def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_column: str, resample: bool,
-            step: float | None, prefix: str) -> None:
+            step: float | None, prefix: str, plot: str | None) -> None:
     """Check every requirement of SPEC on TRACE (.csv with a header, or .npz).
 
     Exit 0 when all requirements hold, 1 when one fails, 2 on bad input.
     """
+    from stlc.cli.verify import check_output, writing
     from stlc.dsl import load_spec  # the DSL is only needed once the trace has been read
 
     params, keys = split_sets(sets)
     if keys:
         raise click.BadParameter(f"{', '.join(keys)}: monitor takes spec params only (no plant keys)", param_hint="--set")
+    if plot is not None and os.path.splitext(plot)[1].lower() not in (".png", ".svg", ".pdf"):
+        raise click.BadParameter("the plot file must end in .png, .svg or .pdf", param_hint="--plot")
+    check_output(plot, "--plot", (spec, trace))
     with _reading(trace):
         data = read_trace(trace, time_column=time_column, resample=resample, step=step)
     if prefix:
@@ -75,6 +81,15 @@ def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_co
             err.print(f"note: {', '.join(empty)}: ±inf comes from an empty window (one that starts past the trace's last "
                       f"sample at {data.t0 + (data.samples - 1) * data.ts:g} s): eventually/once give -inf, "
                       "always/historically +inf; no sample to point at", soft_wrap=True, markup=False)
+    if plot is not None:
+        from stlc.report.plot import plot_trace
+
+        verdicts = {name: (r.satisfied, r.worst_time) for name, r in result.requirements.items()}
+        with writing(plot):
+            left_out = plot_trace(plot, core, data.signals, ts=data.ts, t0=data.t0, verdicts=verdicts,
+                                  title=f"{spec} on {trace}")
+        note = f" (not shown, one panel per signal at most 6: {', '.join(left_out)})" if left_out else ""
+        err.print(f"plot written to {plot}{note}", soft_wrap=True, markup=False)
     sys.exit(0 if result.satisfied else 1)
 
 

@@ -137,6 +137,95 @@ def plot_verification(
     plt.close(fig)
 
 
+# A panel draws at most this many points; longer traces are reduced to their min/max envelope
+# per bucket, so that no extreme (the thing a threshold is about) is dropped.
+_MAX_POINTS = 20_000
+_REQ_COLORS = ("#d62728", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
+MAX_PANELS = 6
+
+
+def envelope(t: np.ndarray, y: np.ndarray, max_points: int = _MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """(t, y) reduced to at most about `max_points` points that keep every bucket's min and max."""
+    n = len(y)
+    if n <= max_points:
+        return t, y
+    width = -(-n // (max_points // 2))
+    cut = n - n % width
+    yb = y[:cut].reshape(-1, width)
+    lo, hi = yb.argmin(axis=1), yb.argmax(axis=1)
+    first = np.minimum(lo, hi)
+    second = np.maximum(lo, hi)
+    rows = np.arange(len(yb))
+    idx = np.stack([rows * width + first, rows * width + second], axis=1).ravel()
+    idx = np.concatenate([idx, np.arange(cut, n)])
+    return t[idx], y[idx]
+
+
+def merged_runs(runs: Sequence[tuple[int, int]], gap: int) -> list[tuple[int, int]]:
+    """Runs [i, j] joined where fewer than `gap` samples separate them: a noisy trace can fail
+    in thousands of short runs, which drawn one by one take seconds and look like one band."""
+    out: list[tuple[int, int]] = []
+    for i, j in runs:
+        if out and i - out[-1][1] <= gap:
+            out[-1] = (out[-1][0], j)
+        else:
+            out.append((i, j))
+    return out
+
+
+def plot_trace(path: str | Path, spec: logic.CoreSpec, samples: dict[str, np.ndarray], *, ts: float, t0: float,
+               verdicts: dict[str, tuple[bool, float | None]], title: str = "") -> list[str]:
+    """Write the figure of `stlc monitor --plot`: one panel per signal the spec reads (at most
+    MAX_PANELS), its thresholds, the samples where each failing requirement's body fails, and
+    each requirement's worst time. `verdicts` maps a requirement to (satisfied, worst time).
+    Returns the signals left out for want of panels."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    used: list[str] = []
+    readers: dict[str, list[logic.Requirement]] = {}
+    for req in spec.requirements:
+        for name in sorted(logic.signals_of(req.formula)):
+            if name not in used:
+                used.append(name)
+            readers.setdefault(name, []).append(req)
+    shown, left_out = used[:MAX_PANELS], used[MAX_PANELS:]
+    fig, axes = plt.subplots(max(len(shown), 1), 1, figsize=(9, 1.2 + 2.2 * max(len(shown), 1)), sharex=True, squeeze=False)
+    n = len(next(iter(samples.values()))) if samples else 0
+    t = t0 + ts * np.arange(n)
+    colors = {req.name: _REQ_COLORS[i % len(_REQ_COLORS)] for i, req in enumerate(spec.requirements)}
+    gap = max(1, n // 2000)  # about a pixel of a 9-inch figure
+    runs = {req.name: merged_runs(violation_runs(req, samples), gap) for req in spec.requirements
+            if not verdicts[req.name][0]}
+    for ax, name in zip(axes[:, 0], shown):
+        ax.plot(*envelope(t, samples[name]), color="#1f77b4", lw=1.2, label=name)
+        for level in thresholds(spec, name):
+            ax.axhline(level, color="0.35", ls="--", lw=0.8)
+            ax.annotate(f"{level:g}", (t[0], level), fontsize=7, ha="left", va="bottom", color="0.3")
+        for req in readers[name]:
+            ok, worst = verdicts[req.name]
+            label = f"{req.name} fails" if not ok else None
+            for i, j in runs.get(req.name, []):
+                ax.axvspan(t[i] - ts / 2, t[j] + ts / 2, color=colors[req.name], alpha=0.15, lw=0, label=label)
+                label = None
+            if worst is not None and t[0] <= worst <= t[-1]:
+                k = int(round((worst - t0) / ts))
+                ax.plot([worst], [samples[name][k]], marker="o" if ok else "x", ms=6, color=colors[req.name], ls="none",
+                        label=f"{req.name}: worst ({'holds' if ok else 'fails'})")
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=7)
+    axes[-1, 0].set_xlabel("time [s]")
+    if title:
+        axes[0, 0].set_title(title, fontsize=10)
+    fig.tight_layout()
+    save_figure(fig, path)
+    plt.close(fig)
+    return left_out
+
+
 def save_figure(fig: object, path: str | Path) -> None:
     """Render to memory first, so a failure never leaves half a file."""
     fmt = Path(path).suffix.lstrip(".").lower() or "png"
