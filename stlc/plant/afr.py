@@ -11,6 +11,8 @@ With Δω_d in Hz (f̄ multiplies the swing and droop terms, as in the paper),
 with k_d = 1/S_d (so k_d ΔP_d is the load step in pu on the DG base) and k_dw,i = S_w,i/S_d.
 States x = [df, dPm, dPv, wtg1.dwr, wtg2.dwr, ...], inputs u = [u_s,1, u_s,2, ...] and one
 disturbance d = k_d ΔP_d, so that ẋ = A x + B u + E d (the paper's B_d2 k_d ΔP_d is E d).
+Besides the states and the ΔP_g,i the signals include `rocof` = Δω̇_d (Hz/s), the first row
+of that equation: affine in x and u, with the disturbance term as its offset.
 Everything here is pure: parameters in, matrices out.
 """
 
@@ -97,6 +99,24 @@ def afr_matrices(
     return A, B, E
 
 
+def rocof_signal(A: Array, B: Array, E: Array, d: Array) -> Signal:
+    """d(df)/dt = A[df] x + B[df] u + E[df] d, in Hz/s: the df row of the state equation.
+
+    Affine in x and u, so the compiler encodes it like any signal with feed-through. Under the
+    zero-order hold the derivative jumps when an input switches; a sample takes the right
+    derivative, with the input of that step in force (the plant's convention for feed-through).
+    """
+    row = DG_STATES.index("df")
+    return Signal(
+        name="rocof",
+        unit="Hz/s",
+        c=A[row].copy(),
+        d=B[row].copy(),
+        offset=float(E[row] @ d),
+        description="rate of change of frequency, d(df)/dt (right derivative at a switch)",
+    )
+
+
 def identical_groups(wtgs: tuple[ReducedWtg, ...] | list[ReducedWtg]) -> tuple[tuple[int, ...], ...]:
     """Indices of WTGs that are exact copies (same base, support and reduced model), size >= 2.
 
@@ -155,6 +175,7 @@ def assemble_afr(
             description=f"active power change of {w.name} (WTG base)",
         )
     d = np.array([load_step_mw / dg.base])  # k_d ΔP_d, pu on the DG base
+    signals["rocof"] = rocof_signal(A, B, E, d)
     return AfrModel(
         states=states,
         state_units=units,

@@ -112,4 +112,10 @@ def _gamma(A: Array, tau: float) -> Array:
 def _without_disturbance(p: LinearPlant) -> LinearPlant:
     from dataclasses import replace
 
-    return replace(p, d=np.zeros_like(p.d))
+    from stlc.plant.afr import rocof_signal
+
+    d = np.zeros_like(p.d)
+    signals = p.signals
+    if p.config.get("kind") == "microgrid" and "rocof" in signals:  # its offset is the disturbance term E d
+        signals = {**signals, "rocof": rocof_signal(p.A, p.B, p.E, d)}
+    return replace(p, d=d, signals=signals)
