@@ -147,6 +147,16 @@ def solve_network(s: System, ag: Aggregate, Eq: Any, Ed: Any, P_L: Any, Vd: Any,
     raise SimulationError(f"the network equations did not converge (bus voltage {math.hypot(np.max(np.real(Vd)), np.max(np.real(Vq))):.3g} pu)")
 
 
+def swing_rate(s: System, Eq: Any, Ed: Any, w: Any, Pm: Any, Id: Any, Iq: Any) -> Any:
+    """dω_d/dt (pu/s), the swing equation, at the DG's states and stator current.
+
+    The right-hand side's ω_d row, and (times f_nominal) the `rocof` output.
+    """
+    m = s.machine
+    Te = Ed * Id + Eq * Iq + (m.Xq_p - m.Xd_p) * Id * Iq
+    return (Pm / w - Te - m.damping * (w - 1.0)) / (2.0 * s.H)
+
+
 def _limited(x: Any, dx: Any, lo: float, hi: float) -> Any:
     """Non-windup limit: a state at a limit does not move further out."""
     xr, dr = x.real, dx.real  # limits act on the real trajectory (complex-step safe)
@@ -167,7 +177,6 @@ def local(
     Eq, Ed, w, Pm, Pv, xe, Efd = dg
     m, ex = s.machine, s.exciter
     Id, Iq = dg_current(s, Eq, Ed, Vd, Vq)
-    Te = Ed * Id + Eq * Iq + (m.Xq_p - m.Xd_p) * Id * Iq
     Vm = (Vd * Vd + Vq * Vq) ** 0.5
     e = s.V_ref - Vm
     y_ll = xe + ex.T_C / ex.T_B * (e - xe)
@@ -176,7 +185,7 @@ def local(
     ddg = [
         (-Eq - (m.Xd - m.Xd_p) * Id + Efd) / m.Td0_p,
         (-Ed + (m.Xq - m.Xq_p) * Iq) / m.Tq0_p,
-        (Pm / w - Te - m.damping * (w - 1.0)) / (2.0 * s.H),
+        swing_rate(s, Eq, Ed, w, Pm, Id, Iq),
         (-Pm + Pv) / s.tau_d,
         dPv,
         (e - xe) / ex.T_B,

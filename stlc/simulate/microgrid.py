@@ -93,10 +93,10 @@ class NonlinearMicrogrid:
 
     def signal_names(self) -> tuple[str, ...]:
         per = [f"{w.name}.{s}" for w in self.mg.wtgs for s in ("dPg", "dwr")]
-        return ("df", "dPm", "dPv", *per, "vbus")
+        return ("df", "dPm", "dPv", *per, "rocof", "vbus")
 
     def units(self) -> dict[str, str]:
-        u = {"df": "Hz", "dPm": "pu", "dPv": "pu", "vbus": "pu"}
+        u = {"df": "Hz", "dPm": "pu", "dPv": "pu", "rocof": "Hz/s", "vbus": "pu"}
         for w in self.mg.wtgs:
             u[f"{w.name}.dPg"] = "pu"
             u[f"{w.name}.dwr"] = self.plant.signals.get(f"{w.name}.dwr").unit if f"{w.name}.dwr" in self.plant.signals else "pu"  # type: ignore[union-attr]
@@ -194,6 +194,7 @@ class NonlinearMicrogrid:
             out["df"][sel] = mg.f_nominal * (Y[2] - 1.0)
             out["dPm"][sel] = Y[3] - mg.y0[3]
             out["dPv"][sel] = Y[4] - mg.y0[4]
+            out["rocof"][sel] = mg.f_nominal * alg["dw_d"]  # the right derivative at a switch, as the AFR's
             out["vbus"][sel] = np.hypot(alg["Vd"], alg["Vq"])
             for k, w in enumerate(mg.wtgs):
                 out[f"{w.name}.dPg"][sel] = alg["P_g"][k] - P_g0[k]

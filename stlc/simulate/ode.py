@@ -14,7 +14,8 @@ import numpy as np
 import numpy.typing as npt
 
 from stlc.plant import dfig
-from stlc.simulate.equations import N_DG, Aggregate, System, kcl, local, solve_network, wtg_voltage
+from stlc.simulate.equations import (N_DG, Aggregate, System, dg_current, kcl, local, solve_network, swing_rate,
+                                     wtg_voltage)
 
 Array = npt.NDArray[np.float64]
 H_CS = 1e-30  # complex-step size: derivatives exact to rounding
@@ -109,7 +110,7 @@ class Segment:
     # -- outputs over many time points ---------------------------------------------------
 
     def algebraic(self, Y: Array) -> dict[str, Array]:
-        """Bus voltage and WTG powers at the states Y (size, N), vectorised over the N points."""
+        """Bus voltage, WTG powers and dω_d/dt at the states Y (size, N), vectorised over the N points."""
         s = self.s
         N = Y.shape[1]
         dg = [Y[i] for i in range(N_DG)]
@@ -122,4 +123,8 @@ class Segment:
         Vd, Vq, _ = solve_network(s, ag, dg[0], dg[1], self.P_L, Vd0, Vq0)
         vds, vqs = wtg_voltage(s, Vd, Vq)
         al = dfig.close(rs, vds, vqs)
-        return {"Vd": Vd, "Vq": Vq, "P_g": np.asarray(al.P_g), "w_r": X[4], "w_d": dg[2], "P_m": dg[3], "P_v": dg[4]}
+        Id, Iq = dg_current(s, dg[0], dg[1], Vd, Vq)
+        # this segment's input is in force: at its first instant, the right derivative
+        dw_d = swing_rate(s, dg[0], dg[1], dg[2], dg[3], Id, Iq)
+        return {"Vd": Vd, "Vq": Vq, "P_g": np.asarray(al.P_g), "w_r": X[4], "w_d": dg[2], "P_m": dg[3], "P_v": dg[4],
+                "dw_d": dw_d}
