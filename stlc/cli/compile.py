@@ -119,13 +119,68 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     be met (explained) or no schedule was found in time, 2 on bad input, 130 when interrupted
     (Ctrl-C: nothing is written).
     """
-    from stlc.dsl import load_spec
-    from stlc.encode import build_model
-    from stlc.milp import dump
-    from stlc.plant.load import check_schedulable, load_plant
-    from stlc.schedule import to_json, write_schedule
-    from stlc.solve import Progress
+    _check_options(cost_cap=cost_cap, maximize_robustness=maximize_robustness, auto_margin=auto_margin,
+                   verify_model=verify_model, emit=emit, as_json=as_json, margin=margin, plot=plot, output=output,
+                   inputs=(spec, plant_path))
+    params, keys = split_sets(sets)
+    plant = _load_plant(plant_path, keys, verify_model)
+    core = _load_spec(spec, plant, params)
+    base, per = _parse_margins(margin, [r.name for r in core.requirements])
+    margins: dict[str, float] | float = {r.name: base for r in core.requirements} | per if per else base
+    if emit == "milp":
+        _emit(core, plant, margins, maximize_robustness, cost_cap, output)
+        return
+    printer = _ProgressPrinter(hint=time_limit is None and not auto_margin)
+    try:
+        res, time_limit = _solve(core, plant, spec_params=dict(params), plant_overrides=dict(keys), solver=solver,
+                                 time_limit=time_limit, margins=margins, maximize_robustness=maximize_robustness,
+                                 cost_cap=cost_cap, auto_margin=auto_margin, verify_model=verify_model,
+                                 margin_tol=margin_tol, as_json=as_json, progress=printer)
+    except KeyboardInterrupt:
+        printer.interrupted()
+        sys.exit(130)
+    from stlc.report.compile import model_size
 
+    err.print(f"model: {model_size(res.model)}", markup=False)
+    if res.schedule is None:
+        _no_schedule(res, core, plant, margins=margins, solver=solver, time_limit=time_limit, as_json=as_json,
+                     plot=plot, output=None if auto_margin else output,
+                     record=lambda: _without_schedule(res, core, plant, spec, plant_path, solver, params, keys))
+        sys.exit(1)
+    # Paths are recorded as typed; the absolute ones let `stlc verify` run from any folder.
+    schedule = dataclasses.replace(
+        res.schedule, spec={**res.schedule.spec, "abspath": os.path.abspath(spec)},
+        plant={**res.schedule.plant, "abspath": os.path.abspath(plant_path)})
+    _show(schedule, plant, as_json)
+    short = {q: r for q, r in schedule.robustness.items() if r < schedule.margins.get(q, 0.0) - 1e-9}
+    if short:  # only --maximize-robustness returns such a schedule: the best one, but it fails the spec
+        err.print(f"the spec is not met: {', '.join(f'{q} {r:+.4g} < margin {schedule.margins.get(q, 0.0):g}' for q, r in short.items())}"
+                  + (f" (the most robust schedule within --cost-cap {cost_cap:g})" if cost_cap is not None else ""),
+                  markup=False)
+        _save(output, schedule, as_json)
+        sys.exit(1)
+    holds = True
+    if verify_model is not None and not auto_margin:
+        from stlc.cli.robust import verify_compiled
+
+        # With --json, stdout carries only the schedule JSON; the human verdicts go to stderr.
+        holds = verify_compiled(core, plant, schedule, verify_model, err if as_json else None, plot=plot)
+    elif plot is not None:
+        from stlc.cli.robust import verify_compiled
+
+        # The auto-margin search already printed its verdicts; a bare compile shows the prediction.
+        verify_compiled(core, plant, schedule, str(verify_model) if auto_margin else "afr", plot=plot, table=False)
+    # Written last: a replay or a figure that fails (exit 2 or 3) leaves no schedule behind,
+    # a verdict that fails (exit 1) does; that schedule is the answer, and worth a look.
+    _save(output, schedule, as_json)
+    if not holds:
+        sys.exit(1)
+
+
+def _check_options(*, cost_cap: float | None, maximize_robustness: bool, auto_margin: bool, verify_model: str | None,
+                   emit: str | None, as_json: bool, margin: tuple[str, ...], plot: str | None, output: str | None,
+                   inputs: tuple[str, str]) -> None:
+    """Every refusal that needs no file read: option combinations, and the output paths."""
     if cost_cap is not None and not math.isfinite(cost_cap):
         raise click.BadParameter(f"expected a finite cost, got {cost_cap}", param_hint="--cost-cap")
     if cost_cap is not None and not maximize_robustness:
@@ -139,16 +194,21 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
         raise click.UsageError("--margin-tol only applies with --auto-margin")
     if auto_margin and margin:
         raise click.UsageError("--auto-margin chooses the margins itself; drop --margin (or drop --auto-margin)")
-    check_output(output, "-o", (spec, plant_path))
+    check_output(output, "-o", inputs)
     if plot is not None:
         if emit is not None:
             raise click.UsageError("--emit milp prints the model and stops; it does not go with --plot")
         if Path(plot).suffix.lower() not in (".png", ".svg", ".pdf"):
             raise click.BadParameter("the plot file must end in .png, .svg or .pdf", param_hint="--plot")
-        check_output(plot, "--plot", (spec, plant_path))
+        check_output(plot, "--plot", inputs)
         if output and os.path.realpath(plot) == os.path.realpath(output):  # atomic_open follows links
             raise click.BadParameter("the plot and the schedule (-o) must be different files", param_hint="--plot")
-    params, keys = split_sets(sets)
+
+
+def _load_plant(plant_path: str, keys: dict[str, str], verify_model: str | None) -> Any:
+    """The plant, refused before any spec or solve if it cannot be compiled or verified as asked."""
+    from stlc.plant.load import check_schedulable, load_plant
+
     plant = load_plant(plant_path, overrides=keys)
     check_schedulable(plant, keys)  # before any array of the horizon's length
     if verify_model is not None:
@@ -163,33 +223,53 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
                          f"inputs only, so a plant to compile must have only boolean inputs"
                          + (f" ({len(continuous)} continuous: {', '.join(n for _, n in continuous)})" if len(continuous) > 1 else ""),
                          path=plant.path, key=f"input[{i}]")
+    return plant
+
+
+def _load_spec(spec: str, plant: Any, params: dict[str, str]) -> Any:
+    from stlc.dsl import load_spec
+
     core = load_spec(spec, ts=plant.ts, params=params, signal_units={n: s.unit for n, s in plant.signals.items()})
     _show_spec_warnings(spec, plant, params)
-    base, per = _parse_margins(margin, [r.name for r in core.requirements])
-    margins: dict[str, float] | float = {r.name: base for r in core.requirements} | per if per else base
-    if emit == "milp":
-        enc = build_model(core, plant, margins=margins, maximize_robustness=maximize_robustness, cost_cap=cost_cap)
-        text = dump(enc.model)
-        if output:  # -o with --emit: the dump goes to the file, not a schedule
-            from stlc.fileio import atomic_write_text
+    return core
 
-            with writing(output):
-                atomic_write_text(output, text)
-            err.print(f"wrote the MILP to {output}", markup=False)
-        else:
-            click.echo(text, nl=False)
-        return
-    last = [0.0]
-    seen: list[Progress] = []
 
-    def progress(p: Progress) -> None:
-        seen[:] = [p]
+def _emit(core: Any, plant: Any, margins: Any, maximize_robustness: bool, cost_cap: float | None,
+          output: str | None) -> None:
+    """`--emit milp`: the model's text dump, on stdout or to -o."""
+    from stlc.encode import build_model
+    from stlc.milp import dump
+
+    enc = build_model(core, plant, margins=margins, maximize_robustness=maximize_robustness, cost_cap=cost_cap)
+    text = dump(enc.model)
+    if output:  # -o with --emit: the dump goes to the file, not a schedule
+        from stlc.fileio import atomic_write_text
+
+        with writing(output):
+            atomic_write_text(output, text)
+        err.print(f"wrote the MILP to {output}", markup=False)
+    else:
+        click.echo(text, nl=False)
+
+
+class _ProgressPrinter:
+    """The solver's progress on stderr, at most every PROGRESS_EVERY_S; remembers the last report
+    so that an interrupted solve can say what it had reached."""
+
+    def __init__(self, *, hint: bool):
+        self.hint = hint  # no --time-limit: say once, after HINT_AFTER_S, how to stop
+        self.last: Any = None
+        self.printed_at = 0.0
+        self.started = time.perf_counter()
+
+    def __call__(self, p: Any) -> None:
+        self.last = p
         now = time.perf_counter()
-        if now - last[0] < PROGRESS_EVERY_S:
+        if now - self.printed_at < PROGRESS_EVERY_S:
             return
-        last[0] = now
-        if time_limit is None and not auto_margin and p.time_s >= HINT_AFTER_S and not hinted:
-            hinted.append(True)
+        self.printed_at = now
+        if self.hint and p.time_s >= HINT_AFTER_S:
+            self.hint = False
             err.print("  (no --time-limit: this runs until the schedule is proven optimal; Ctrl-C stops it "
                       "without a schedule, --time-limit S stops it with the best one found)", markup=False)
         gap = "-" if p.gap is None else f"{100 * p.gap:.2f}%"
@@ -197,84 +277,57 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
         bound = "-" if p.bound is None else f"{p.bound:g}"
         err.print(f"  {p.time_s:7.1f} s  incumbent {inc}  bound {bound}  gap {gap}", markup=False, highlight=False)
 
-    hinted: list[bool] = []
-    started = time.perf_counter()
-    try:
-        res, time_limit = _solve(core, plant, spec_params=dict(params), plant_overrides=dict(keys), solver=solver,
-                     time_limit=time_limit, margins=margins, maximize_robustness=maximize_robustness,
-                     cost_cap=cost_cap, auto_margin=auto_margin, verify_model=verify_model,
-                     margin_tol=margin_tol, as_json=as_json, progress=progress)
-    except KeyboardInterrupt:
+    def interrupted(self) -> None:
         # HiGHS (through MathOpt) cannot be stopped with its incumbent, so an interrupted
         # solve has no schedule to write; say what it had reached and how to keep one.
-        p = seen[0] if seen else None
+        p = self.last
         reached = "" if p is None or p.incumbent is None else (
             f" (best cost seen {p.incumbent:g}" + ("" if p.bound is None else f", bound {p.bound:g}") + ")")
-        err.print(f"interrupted after {time.perf_counter() - started:.1f} s{reached}: no schedule written; "
+        err.print(f"interrupted after {time.perf_counter() - self.started:.1f} s{reached}: no schedule written; "
                   "--time-limit S stops a solve with its best schedule", markup=False)
-        sys.exit(130)
-    from stlc.report.compile import model_size
 
-    err.print(f"model: {model_size(res.model)}", markup=False)
-    if res.schedule is None:
-        if res.status.value == "infeasible":
-            from stlc.explain import explain_infeasible
 
-            err.print("infeasible: looking for the requirements that clash ...", markup=False)
-            ex = explain_infeasible(core, plant, margins=margins, solver=solver,
-                                    time_limit_s=max(5.0, (time_limit or 30.0) / 4))
-            click.echo(ex.render(core, plant.ts), err=True)
-            if as_json:
-                import json
+def _no_schedule(res: Any, core: Any, plant: Any, *, margins: Any, solver: str, time_limit: float | None,
+                 as_json: bool, plot: str | None, output: str | None, record: Any) -> None:
+    """What a solve without a schedule says: why the spec is infeasible, or that time ran out;
+    `-o` (when given) records the outcome, from `record()`."""
+    from stlc.schedule import write_schedule
 
-                click.echo(json.dumps({"status": "infeasible", **ex.as_dict(core, plant.ts)}, indent=1))
-        else:
-            if time_limit is None:
-                err.print(f"the solver stopped without a schedule (status {res.status.value})", markup=False)
-            else:
-                err.print(f"no schedule found within the time limit of {time_limit:g} s; give a larger --time-limit",
-                          markup=False)
-        if plot is not None:
-            err.print(f"no plot written to {plot}: there is no schedule", markup=False)
-        if output and not auto_margin:
-            # A script that asked for -o finds the outcome there too (no inputs: nothing to verify).
-            with writing(output):
-                write_schedule(output, _without_schedule(res, core, plant, spec, plant_path, solver, params, keys))
-            err.print(f"wrote {output} (status {res.status.value}, no schedule)", markup=False)
-        sys.exit(1)
-    # Paths are recorded as typed; the absolute ones let `stlc verify` run from any folder.
-    res = dataclasses.replace(res, schedule=dataclasses.replace(
-        res.schedule, spec={**res.schedule.spec, "abspath": os.path.abspath(spec)},
-        plant={**res.schedule.plant, "abspath": os.path.abspath(plant_path)}))
+    if res.status.value == "infeasible":
+        from stlc.explain import explain_infeasible
+
+        err.print("infeasible: looking for the requirements that clash ...", markup=False)
+        ex = explain_infeasible(core, plant, margins=margins, solver=solver,
+                                time_limit_s=max(5.0, (time_limit or 30.0) / 4))
+        click.echo(ex.render(core, plant.ts), err=True)
+        if as_json:
+            import json
+
+            click.echo(json.dumps({"status": "infeasible", **ex.as_dict(core, plant.ts)}, indent=1))
+    elif time_limit is None:
+        err.print(f"the solver stopped without a schedule (status {res.status.value})", markup=False)
+    else:
+        err.print(f"no schedule found within the time limit of {time_limit:g} s; give a larger --time-limit",
+                  markup=False)
+    if plot is not None:
+        err.print(f"no plot written to {plot}: there is no schedule", markup=False)
+    if output:
+        # A script that asked for -o finds the outcome there too (no inputs: nothing to verify).
+        with writing(output):
+            write_schedule(output, record())
+        err.print(f"wrote {output} (status {res.status.value}, no schedule)", markup=False)
+
+
+def _show(schedule: Any, plant: Any, as_json: bool) -> None:
+    """The schedule JSON on stdout, or the rich report."""
     if as_json:
-        click.echo(to_json(res.schedule), nl=False)
+        from stlc.schedule import to_json
+
+        click.echo(to_json(schedule), nl=False)
     else:
         from stlc.report.compile import render
 
-        out.print(render(res.schedule, units={n: sig.unit for n, sig in plant.signals.items()}, width=out.width))
-    short = {q: r for q, r in res.schedule.robustness.items() if r < res.schedule.margins.get(q, 0.0) - 1e-9}
-    if short:  # only --maximize-robustness returns such a schedule: the best one, but it fails the spec
-        err.print(f"the spec is not met: {', '.join(f'{q} {r:+.4g} < margin {res.schedule.margins.get(q, 0.0):g}' for q, r in short.items())}"
-                  + (f" (the most robust schedule within --cost-cap {cost_cap:g})" if cost_cap is not None else ""),
-                  markup=False)
-        _save(output, res.schedule, as_json)
-        sys.exit(1)
-    holds = True
-    if verify_model is not None and not auto_margin:
-        from stlc.cli.robust import verify_compiled
-
-        # With --json, stdout carries only the schedule JSON; the human verdicts go to stderr.
-        holds = verify_compiled(core, plant, res.schedule, verify_model, err if as_json else None, plot=plot)
-    elif plot is not None:
-        from stlc.cli.robust import verify_compiled
-
-        # The auto-margin search already printed its verdicts; a bare compile shows the prediction.
-        verify_compiled(core, plant, res.schedule, str(verify_model) if auto_margin else "afr", plot=plot, table=False)
-    # Written last: a replay or a figure that fails (exit 2 or 3) leaves no schedule behind,
-    # a verdict that fails (exit 1) does; that schedule is the answer, and worth a look.
-    _save(output, res.schedule, as_json)
-    if not holds:
-        sys.exit(1)
+        out.print(render(schedule, units={n: sig.unit for n, sig in plant.signals.items()}, width=out.width))
 
 
 def _save(output: str | None, schedule: Any, as_json: bool) -> None:
