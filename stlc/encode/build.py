@@ -113,23 +113,8 @@ def build_model(
 
     rvar = None
     if maximize_robustness:
-        lo_q, hi_q = [], []
-        for r in reqs:
-            L, U = bounds.seq(r.formula)
-            lo_q.append(L[0] - marg[r.name])
-            hi_q.append(U[0] - marg[r.name])
-        finite = [abs(v) for r in reqs for f in subformulas(r.formula) if isinstance(f, Pred)
-                  for v in (bounds.seq(f)[0].min(), bounds.seq(f)[1].max())]
-        # every finite rho_q - margin_q lies within +-scale, so the clamp only replaces infinities
-        scale = (max(finite) if finite else 1.0) + max((abs(m) for m in marg.values()), default=0.0) + 1.0
-        # the optimum is r = min_q(rho_q - margin_q) - GUARD, which may sit just below min L_q
-        r_lo = max(min(lo_q, default=-scale), -scale) - 1e-3
-        r_hi = min(min(hi_q, default=scale), scale)
-        if r_hi == -math.inf:  # a requirement false under every schedule (`false`, an empty window
-            r_hi = r_lo  # at 0): no r is feasible, its rows say so; r's bounds must stay finite
-        r_lo = min(r_lo, r_hi)
-        rvar = model.add_var("r", VarKind.CONTINUOUS, r_lo, r_hi)
-        enc.rvar, enc.r_bounds = rvar, (r_lo, r_hi)
+        rvar, enc.r_bounds = _add_robustness_var(model, reqs, bounds, marg)
+        enc.rvar = rvar
 
     targets = {
         r.name: Target(marg[r.name] + GUARD, rvar, *enc.r_bounds) if rvar is not None else Target(marg[r.name] + GUARD)
@@ -163,10 +148,40 @@ def build_model(
     if symmetry:
         _break_symmetry(enc, spec, encoder, marg, exact_swaps=only is None and steps is None, layered=agg if aggregate and not states else None)
 
+    cost_idx, cost_coef = _add_cost(model, plant, enc, b_vars, counted, T)
+    _set_objective(model, cost_idx, cost_coef, rvar, feasibility=feasibility, cost_cap=cost_cap)
+    enc.build_time_s = time.perf_counter() - t0
+    return enc
+
+
+def _add_robustness_var(model: Model, reqs: list, bounds: RobustnessBounds,
+                        marg: dict[str, float]) -> tuple[int, tuple[float, float]]:
+    """r of `--maximize-robustness`, with finite bounds that every min_q(rho_q - margin_q) respects."""
+    lo_q, hi_q = [], []
+    for r in reqs:
+        L, U = bounds.seq(r.formula)
+        lo_q.append(L[0] - marg[r.name])
+        hi_q.append(U[0] - marg[r.name])
+    finite = [abs(v) for r in reqs for f in subformulas(r.formula) if isinstance(f, Pred)
+              for v in (bounds.seq(f)[0].min(), bounds.seq(f)[1].max())]
+    # every finite rho_q - margin_q lies within +-scale, so the clamp only replaces infinities
+    scale = (max(finite) if finite else 1.0) + max((abs(m) for m in marg.values()), default=0.0) + 1.0
+    # the optimum is r = min_q(rho_q - margin_q) - GUARD, which may sit just below min L_q
+    r_lo = max(min(lo_q, default=-scale), -scale) - 1e-3
+    r_hi = min(min(hi_q, default=scale), scale)
+    if r_hi == -math.inf:  # a requirement false under every schedule (`false`, an empty window
+        r_hi = r_lo  # at 0): no r is feasible, its rows say so; r's bounds must stay finite
+    r_lo = min(r_lo, r_hi)
+    return model.add_var("r", VarKind.CONTINUOUS, r_lo, r_hi), (r_lo, r_hi)
+
+
+def _add_cost(model: Model, plant: LinearPlant, enc: Encoding, b_vars: list[int], counted: set[int],
+              T: int) -> tuple[list[int], list[float]]:
+    """The cost's terms: effort on every on-step, and a start-up indicator per step and unit."""
     cost_idx: list[int] = []
     cost_coef: list[float] = []
     # one "unit" per input not in a counted group, one per counted group (its count)
-    units = [(plant.inputs[i].name, b_vars[i * T:(i + 1) * T], 1) for i in range(m) if i not in counted]
+    units = [(plant.inputs[i].name, b_vars[i * T:(i + 1) * T], 1) for i in range(len(plant.inputs)) if i not in counted]
     units += [(f"n{gi}", nvars, len(g)) for gi, (g, nvars) in enumerate(enc.counts)]
     if plant.effort_weight:
         for _, seq, _ in units:
@@ -183,20 +198,22 @@ def build_model(
                               origin=Origin("startup", None, j))
                 cost_idx.append(s)
                 cost_coef.append(float(plant.startup_weight))
+    return cost_idx, cost_coef
+
+
+def _set_objective(model: Model, cost_idx: list[int], cost_coef: list[float], rvar: int | None, *,
+                   feasibility: bool, cost_cap: float | None) -> None:
+    """Minimise the cost, or maximise r (with the cost capped); a feasibility model has neither."""
     if feasibility:
-        pass
-    elif maximize_robustness:
+        return
+    if cost_cap is not None:
+        model.add_row("cost_cap", cost_idx, cost_coef, -math.inf, float(cost_cap), origin=Origin("cost-cap"))
+    if rvar is not None:
         model.maximize = True
-        model.add_objective(rvar, 1.0)  # type: ignore[arg-type]
-        if cost_cap is not None:
-            model.add_row("cost_cap", cost_idx, cost_coef, -math.inf, float(cost_cap), origin=Origin("cost-cap"))
+        model.add_objective(rvar, 1.0)
     else:
-        if cost_cap is not None:
-            model.add_row("cost_cap", cost_idx, cost_coef, -math.inf, float(cost_cap), origin=Origin("cost-cap"))
         for i, c in zip(cost_idx, cost_coef):
             model.add_objective(i, c)
-    enc.build_time_s = time.perf_counter() - t0
-    return enc
 
 
 def _add_states(model: Model, affine: PlantAffine, b_vars: list[int]) -> list[list[int]]:
