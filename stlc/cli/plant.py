@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import click
@@ -224,10 +225,23 @@ def _plant_json(p: LinearPlant, extrema: list[Extremum]) -> dict[str, Any]:
 @click.argument("plant_file", metavar="PLANT", type=click.Path(dir_okay=False))
 @plant_set_option
 @click.option("--json", "as_json", is_flag=True, help="Print the matrices and metadata as JSON.")
+@click.option("--plot", type=click.Path(dir_okay=False), metavar="FILE",
+              help="Write a figure (.png, .svg or .pdf): every signal over the horizon, every input off and every "
+                   "Boolean input on.")
 @guarded
-def show(plant_file: str, sets: tuple[str, ...], as_json: bool) -> None:
+def show(plant_file: str, sets: tuple[str, ...], as_json: bool, plot: str | None) -> None:
     """States, inputs, signals, matrices, eigenvalues and the unsupported response of PLANT."""
-    p = load_plant(plant_file, overrides=_overrides(sets))
+    from stlc.cli.verify import check_output, writing
+
+    if plot is not None and Path(plot).suffix.lower() not in (".png", ".svg", ".pdf"):
+        raise click.BadParameter("the plot file must end in .png, .svg or .pdf", param_hint="--plot")
+    check_output(plot, "--plot", (plant_file,))
+    keys = _overrides(sets)
+    p = load_plant(plant_file, overrides=keys)
+    if plot is not None:
+        from stlc.plant.load import check_schedulable
+
+        check_schedulable(p, keys)  # the figure holds arrays of the horizon's length
     from stlc.plant.response import initial_state, unsupported_extrema
 
     extrema = unsupported_extrema(p, x0=initial_state(p))
@@ -235,6 +249,12 @@ def show(plant_file: str, sets: tuple[str, ...], as_json: bool) -> None:
         click.echo(json.dumps(_plant_json(p, extrema), indent=2))
     else:
         _show_rich(p, extrema)
+    if plot is not None:
+        from stlc.report.plot import plot_plant_response
+
+        with writing(plot):
+            plot_plant_response(plot, p, title=f"{plant_file}: every input off / every Boolean input on")
+        err.print(f"plot written to {plot}", markup=False, soft_wrap=True)
 
 
 # -- reduce ----------------------------------------------------------------------------------

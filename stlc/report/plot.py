@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import io
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -224,6 +224,46 @@ def plot_trace(path: str | Path, spec: logic.CoreSpec, samples: dict[str, np.nda
     save_figure(fig, path)
     plt.close(fig)
     return left_out
+
+
+def plot_plant_response(path: str | Path, plant: Any, *, title: str = "") -> None:
+    """Write the figure of `stlc plant show --plot`: every signal of the discrete plant over the
+    horizon with every input off (the unsupported response) and with every Boolean input on,
+    the two bounds a schedule moves between (most specs are written against the first)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from stlc.plant.model import simulate
+
+    T, m = plant.steps, len(plant.inputs)
+    _, off = simulate(plant, np.zeros((m, T)))
+    on_mask = np.array([[1.0 if u.boolean else 0.0] * T for u in plant.inputs]).reshape(m, T)
+    _, on = simulate(plant, on_mask)
+    names = list(plant.signals)
+    cols = 2 if len(names) > 3 else 1
+    rows = -(-len(names) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 1.2 + 2.0 * rows), sharex=True, squeeze=False)
+    t0 = plant.trigger_time or 0.0
+    t = t0 + plant.ts * np.arange(T + 1)
+    for ax, name in zip(axes.ravel(), names):
+        unit = plant.signals[name].unit
+        ax.plot(t, off[name], color="#1f77b4", lw=1.3, label="every input off")
+        if any(u.boolean for u in plant.inputs):
+            ax.plot(t, on[name], color="#2ca02c", lw=1.0, ls="--", label="every Boolean input on")
+        ax.set_ylabel(f"{name}" + (f" [{unit}]" if unit else ""), fontsize=8)
+        ax.grid(alpha=0.3)
+    for ax in axes.ravel()[len(names):]:
+        ax.set_visible(False)
+    axes.ravel()[0].legend(loc="best", fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("time after the disturbance [s]")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    save_figure(fig, path)
+    plt.close(fig)
 
 
 def save_figure(fig: object, path: str | Path) -> None:
