@@ -252,8 +252,16 @@ def show(plant_file: str, sets: tuple[str, ...], as_json: bool, plot: str | None
     if plot is not None:
         from stlc.report.plot import plot_plant_response
 
+        from stlc.plant.model import simulate
+
+        off = np.zeros((len(p.inputs), p.steps))
+        on = np.array([float(u.boolean) for u in p.inputs]).reshape(-1, 1) * np.ones((1, p.steps))
+        responses = {"every input off": simulate(p, off)[1]}
+        if any(u.boolean for u in p.inputs):
+            responses["every Boolean input on"] = simulate(p, on)[1]
         with writing(plot):
-            plot_plant_response(plot, p, title=f"{plant_file}: every input off / every Boolean input on")
+            plot_plant_response(plot, responses, {n: s.unit for n, s in p.signals.items()}, ts=p.ts,
+                                t0=p.trigger_time or 0.0, title=f"{plant_file}: every input off / every Boolean input on")
         err.print(f"plot written to {plot}", markup=False, soft_wrap=True)
 
 

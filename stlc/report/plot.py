@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import io
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Sequence
 
 import numpy as np
 
@@ -226,33 +226,25 @@ def plot_trace(path: str | Path, spec: logic.CoreSpec, samples: dict[str, np.nda
     return left_out
 
 
-def plot_plant_response(path: str | Path, plant: Any, *, title: str = "") -> None:
-    """Write the figure of `stlc plant show --plot`: every signal of the discrete plant over the
-    horizon with every input off (the unsupported response) and with every Boolean input on,
-    the two bounds a schedule moves between (most specs are written against the first)."""
+def plot_plant_response(path: str | Path, responses: dict[str, dict[str, np.ndarray]], units: dict[str, str], *,
+                        ts: float, t0: float = 0.0, title: str = "") -> None:
+    """Write the figure of `stlc plant show --plot`: one panel per signal (in the order of
+    `units`), one curve per entry of `responses` ({label: {signal: samples}})."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from stlc.plant.model import simulate
-
-    T, m = plant.steps, len(plant.inputs)
-    _, off = simulate(plant, np.zeros((m, T)))
-    on_mask = np.array([[1.0 if u.boolean else 0.0] * T for u in plant.inputs]).reshape(m, T)
-    _, on = simulate(plant, on_mask)
-    names = list(plant.signals)
+    names = list(units)
     cols = 2 if len(names) > 3 else 1
     rows = -(-len(names) // cols)
     fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 1.2 + 2.0 * rows), sharex=True, squeeze=False)
-    t0 = plant.trigger_time or 0.0
-    t = t0 + plant.ts * np.arange(T + 1)
+    styles = [("#1f77b4", "-", 1.3), ("#2ca02c", "--", 1.0), ("#d62728", ":", 1.0)]
     for ax, name in zip(axes.ravel(), names):
-        unit = plant.signals[name].unit
-        ax.plot(t, off[name], color="#1f77b4", lw=1.3, label="every input off")
-        if any(u.boolean for u in plant.inputs):
-            ax.plot(t, on[name], color="#2ca02c", lw=1.0, ls="--", label="every Boolean input on")
-        ax.set_ylabel(f"{name}" + (f" [{unit}]" if unit else ""), fontsize=8)
+        for (label, signals), (color, ls, lw) in zip(responses.items(), styles):
+            y = signals[name]
+            ax.plot(t0 + ts * np.arange(len(y)), y, color=color, ls=ls, lw=lw, label=label)
+        ax.set_ylabel(name + (f" [{units[name]}]" if units[name] else ""), fontsize=8)
         ax.grid(alpha=0.3)
     for ax in axes.ravel()[len(names):]:
         ax.set_visible(False)

@@ -46,16 +46,11 @@ def test_bad_plot_paths_are_refused_before_anything_is_shown(tmp_path: Path) -> 
 
 def test_every_signal_has_a_panel_with_both_curves(tmp_path: Path) -> None:
     plant = load_plant(MICROGRID)
+    responses = {"off": {n: np.zeros(5) for n in plant.signals}, "on": {n: np.ones(5) for n in plant.signals}}
     fig = tmp_path / "p.svg"
     with matplotlib.rc_context({"svg.fonttype": "none"}):  # text stays text, so the test can read it
-        plot_plant_response(fig, plant)
+        plot_plant_response(fig, responses, {n: s.unit for n, s in plant.signals.items()}, ts=0.1)
     svg = fig.read_text(encoding="utf-8")
     for name, sig in plant.signals.items():
         assert f">{name} [{sig.unit}]<" in svg, name
-    assert "every input off" in svg and "every Boolean input on" in svg
-    # the curves are the discrete plant's own: with support on, the nadir is shallower
-    from stlc.plant.model import simulate
-
-    _, off = simulate(plant, np.zeros((2, plant.steps)))
-    _, on = simulate(plant, np.ones((2, plant.steps)))
-    assert on["df"].min() > off["df"].min()
+    assert ">off<" in svg and ">on<" in svg
