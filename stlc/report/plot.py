@@ -54,6 +54,27 @@ def violation_runs(req: logic.Requirement, samples: dict[str, np.ndarray]) -> li
     return true_runs(bad)
 
 
+def _spec_signals(spec: logic.CoreSpec) -> list[str]:
+    """The signals the spec reads, in the order the requirements first name them."""
+    out: list[str] = []
+    for req in spec.requirements:
+        out += [n for n in sorted(logic.signals_of(req.formula)) if n not in out]
+    return out
+
+
+def _draw_levels(ax: object, levels: list[float], unit: str, t_first: float) -> None:
+    """Dashed threshold lines, with the y-range widened to show them."""
+    if not levels:
+        return
+    lo, hi = ax.get_ylim()  # type: ignore[attr-defined]
+    pad = 0.04 * (max(hi, max(levels)) - min(lo, min(levels)))
+    ax.set_ylim(min(lo, min(levels)) - pad, max(hi, max(levels)) + pad)  # type: ignore[attr-defined]
+    for level in levels:
+        ax.axhline(level, color="0.35", ls="--", lw=0.8)  # type: ignore[attr-defined]
+        ax.annotate(f"{level:g} {unit}".rstrip(), (t_first, level), fontsize=7, ha="left", va="bottom",  # type: ignore[attr-defined]
+                    color="0.3")
+
+
 def plot_verification(
     path: str | Path,
     spec: logic.CoreSpec,
@@ -67,7 +88,10 @@ def plot_verification(
     """Write the verification figure (png, svg or pdf by the file's extension) atomically.
 
     The top panel shows `df` when the plant has it, else the first signal the spec bounds
-    (`main_signal`); `units` labels it.
+    (`main_signal`), shaded where any requirement fails; each other signal the spec reads
+    (at most MAX_EXTRA of them) gets a panel of its own, shaded where a requirement reading
+    it fails; then the schedule, then WTG power (or the plant's other signals). `units`
+    labels the panels.
     """
     import matplotlib
 
@@ -75,35 +99,45 @@ def plot_verification(
     import matplotlib.pyplot as plt
 
     m = len(input_names)
-    fig, axes = plt.subplots(3, 1, figsize=(9, 8.5), sharex=True, gridspec_kw={"height_ratios": [3, 0.35 * m + 0.4, 2]})
-    ax_f, ax_u, ax_p = axes
     first = next(iter(ver.verdicts.values())).sim
     ts, t0, T = first.ts, first.t_trigger, first.steps
     shown = main_signal(spec, list(first.signals))
-    unit = (units or {}).get(shown, "Hz" if shown == "df" else "")
+    extra = [n for n in _spec_signals(spec) if n != shown and n in first.signals][:MAX_EXTRA]
+    ratios = [3.0] + [1.6] * len(extra) + [0.35 * m + 0.4, 2.0]
+    fig, axes = plt.subplots(len(ratios), 1, figsize=(9, 6.3 + 1.6 * len(extra)), sharex=True,
+                             gridspec_kw={"height_ratios": ratios})
+    ax_f, ax_x, ax_u, ax_p = axes[0], list(axes[1:1 + len(extra)]), axes[-2], axes[-1]
+    units = units or {}
+    unit = units.get(shown, "Hz" if shown == "df" else "")
     for name, verdict in ver.verdicts.items():
         sim = verdict.sim
         color = _COLORS.get(name, None)
         ax_f.plot(sim.t, sim.signals[shown], color=color, lw=1.4, label=f"{name} {shown}")
         label = f"{name}: a requirement fails"
+        runs = {req.name: violation_runs(req, sim.samples) for req in spec.requirements}
         for req in spec.requirements:
-            for i, j in violation_runs(req, sim.samples):
+            for i, j in runs[req.name]:
                 ax_f.axvspan(sim.sample_times[i] - ts / 2, sim.sample_times[j] + ts / 2, color=color, alpha=0.12, lw=0,
                              label=label)
                 label = None
+        for ax, sig in zip(ax_x, extra):
+            ax.plot(sim.t, sim.signals[sig], color=color, lw=1.2, label=f"{name} {sig}")
+            for req in spec.requirements:
+                if sig in logic.signals_of(req.formula):
+                    for i, j in runs[req.name]:
+                        ax.axvspan(sim.sample_times[i] - ts / 2, sim.sample_times[j] + ts / 2, color=color, alpha=0.12,
+                                   lw=0)
         for k, wtg in enumerate(n.split(".")[0] for n in input_names):
             key = f"{wtg}.dPg"
             if key in sim.signals:
                 ax_p.plot(sim.t, sim.signals[key], color=color, lw=1.0, ls=["-", "--", ":", "-."][k % 4],
                           label=f"{name} {key}")
-    levels = thresholds(spec, shown)
-    if levels:
-        lo, hi = ax_f.get_ylim()
-        pad = 0.04 * (max(hi, max(levels)) - min(lo, min(levels)))
-        ax_f.set_ylim(min(lo, min(levels)) - pad, max(hi, max(levels)) + pad)
-    for level in levels:
-        ax_f.axhline(level, color="0.35", ls="--", lw=0.8)
-        ax_f.annotate(f"{level:g} {unit}".rstrip(), (first.t[0], level), fontsize=7, ha="left", va="bottom", color="0.3")
+    _draw_levels(ax_f, thresholds(spec, shown), unit, first.t[0])
+    for ax, sig in zip(ax_x, extra):
+        _draw_levels(ax, thresholds(spec, sig), units.get(sig, ""), first.t[0])
+        ax.set_ylabel(sig + (f" [{units[sig]}]" if units.get(sig) else ""), fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=7)
     if t0 > 0:
         for ax in axes:
             ax.axvline(t0, color="0.5", lw=0.8, ls=":")
@@ -124,7 +158,7 @@ def plot_verification(
         ax_p.set_ylabel("WTG power change dPg [pu]")
     else:  # not a microgrid: the plant's other signals instead of WTG power
         for name, verdict in ver.verdicts.items():
-            for k, sig in enumerate(n for n in verdict.sim.signals if n != shown):
+            for k, sig in enumerate(n for n in verdict.sim.signals if n != shown and n not in extra):
                 ax_p.plot(verdict.sim.t, verdict.sim.signals[sig], color=_COLORS.get(name), lw=1.0,
                           ls=["-", "--", ":", "-."][k % 4], label=f"{name} {sig}")
         ax_p.set_ylabel("other signals")
@@ -136,6 +170,8 @@ def plot_verification(
     save_figure(fig, path)
     plt.close(fig)
 
+
+MAX_EXTRA = 3  # panels for the spec's signals besides the top one
 
 # A panel draws at most this many points; longer traces are reduced to their min/max envelope
 # per bucket, so that no extreme (the thing a threshold is about) is dropped.

@@ -59,3 +59,18 @@ def test_no_plot_without_a_schedule(tmp_path):
     assert r.exit_code == 1
     assert not fig.exists() and not list(tmp_path.iterdir())
     assert "no plot written" in r.stderr
+
+
+def test_each_signal_the_spec_reads_gets_a_panel_with_its_limit(tmp_path):
+    """A RoCoF limit was judged on the figure's df panel, which showed neither rocof nor 0.9 Hz/s."""
+    import matplotlib
+
+    spec = tmp_path / "r.stl"
+    spec.write_text("requirement nadir: always df >= -0.7 Hz\nrequirement rocof: always |rocof| <= 0.9 Hz/s\n")
+    fig = tmp_path / "r.svg"
+    with matplotlib.rc_context({"svg.fonttype": "none"}):  # text stays text, so the test can read it
+        r = run(str(spec), "--plant", PLANT, "--set", "schedule.horizon=1.0", "--verify", "afr", "--plot", str(fig))
+    assert r.exit_code == 0, r.stderr
+    svg = fig.read_text()
+    assert ">rocof [Hz/s]<" in svg and ">afr rocof<" in svg
+    assert ">0.9 Hz/s<" in svg and ">-0.9 Hz/s<" in svg and ">-0.7 Hz<" in svg
