@@ -110,3 +110,10 @@ def check_model_choice(plant: LinearPlant, which: str, option: str = "--model") 
         raise PlantError(f'{option} {which}: the nonlinear model needs a kind = "microgrid" plant, got '
                          f'{plant.config.get("kind")!r}; use afr (the plant\'s own linear model)',
                          path=plant.path, key="kind")
+    watched = (plant.config.get("trigger") or {}).get("signal", "df")
+    if which in ("nonlinear", "both") and plant.trigger_threshold is not None and watched != "df":
+        # The nonlinear model's trigger event is on |df|: on another signal the two models'
+        # schedules would start at different instants, and the replay would not be the schedule.
+        raise PlantError(f"{option} {which}: the nonlinear model triggers on |df| only, and this plant's trigger "
+                         f"watches {watched!r}; use signal = \"df\", or verify on afr",
+                         path=plant.path, key="trigger.signal")

@@ -166,6 +166,28 @@ def test_compile_output_where_no_file_can_be_created_fails_before_the_solve() ->
     assert "solving" not in r.stderr
 
 
+ROCOF_TRIGGER = ("--set", "trigger.threshold=0.5", "--set", "trigger.signal=rocof")
+
+
+@pytest.mark.parametrize("command", ["compile", "verify"])
+def test_nonlinear_replay_refuses_a_trigger_it_cannot_watch(schedule: Path, command: str) -> None:
+    """The nonlinear model's trigger event is on |df|: with the plant's trigger on rocof the two
+    models' schedules started at different instants and the replay was judged as if they agreed."""
+    if command == "compile":
+        r = run("compile", ROOT / "specs" / "paper.stl", "--plant", MICROGRID, *FAST, *ROCOF_TRIGGER,
+                "--verify", "nonlinear")
+    else:
+        r = run("verify", schedule, "--plant", MICROGRID, *ROCOF_TRIGGER, "--model", "both")
+    assert_clean_failure(r)
+    assert f"{MICROGRID}: trigger.signal: error:" in r.stderr and "triggers on |df| only" in r.stderr
+    assert "solving" not in r.stderr
+
+
+def test_afr_replay_with_a_rocof_trigger_still_runs(schedule: Path) -> None:
+    r = run("verify", schedule, "--plant", MICROGRID, *ROCOF_TRIGGER, "--model", "afr")
+    assert r.exit_code in (0, 1) and "Traceback" not in r.output, r.output
+
+
 def test_compile_failing_after_the_solve_leaves_no_output(tmp_path: Path, monkeypatch) -> None:
     """-o is written once every step asked for has run: a replay that fails (exit 3) leaves
     neither the schedule nor a temporary file, and an older schedule stays as it was."""
