@@ -6,6 +6,11 @@ held, see stlc.plant.model). Per predicate we keep the free response (all inputs
 the impulse response h (T+1, m); the row at step k is a slice of h. The exact interval of
 the value over all 2^(mT) schedules is the free response plus the sums of the negative
 (resp. positive) coefficients, because every binary can be chosen independently.
+
+A shifted predicate (``Pred.lags``, docs/semantics.md) reads each term at clip(k + d, 0, T):
+its value at k is the sum of its per-lag parts, each an unshifted predicate read at its own
+clipped step. That is no longer a convolution, so its rows are kept whole: ``coef[k]`` holds
+the coefficient of every b_i(j) at step k, and its bounds are taken row by row the same way.
 """
 
 from __future__ import annotations
@@ -29,7 +34,12 @@ DROP_REL = 1e-12
 
 @dataclass(frozen=True)
 class PredRows:
-    """One predicate over the horizon: free response, impulse response, interval bounds."""
+    """One predicate over the horizon: free response, impulse response, interval bounds.
+
+    For a shifted predicate ``h`` stacks the impulse responses of its per-lag parts (so an
+    input whose columns are all zero, or equal to another input's, is so in every row too),
+    ``coef`` holds the rows, and ``cx``/``du`` are zero: it has no row over the states.
+    """
 
     free: Array  # (T+1,) value under the all-off schedule
     h: Array  # (T+1, m) response per unit of b_i at lag t; h[0] is the feed-through
@@ -39,6 +49,7 @@ class PredRows:
     cx: Array  # (n,) the predicate's weights on the states
     du: Array  # (m,) its feed-through weights on the input values
     const: float  # its constant (offsets included)
+    coef: Array | None = None  # (T+1, T, m) coefficient of b_i(j) at step k; shifted predicates only
 
 
 class PlantAffine:
@@ -72,10 +83,15 @@ class PlantAffine:
         self._cache: dict[tuple, PredRows] = {}
 
     def rows(self, pred: Pred) -> PredRows:
-        key = (pred.terms, pred.const)
+        key = (pred.terms, pred.const, pred.lags)
         hit = self._cache.get(key)
         if hit is not None:
             return hit
+        out = self._shifted_rows(pred) if pred.lags else self._plain_rows(pred)
+        self._cache[key] = out
+        return out
+
+    def _plain_rows(self, pred: Pred, drop_rel: float = DROP_REL) -> PredRows:
         plant = self.plant
         n, m, T = len(plant.states), self.m, self.T
         cx = np.zeros(n)
@@ -92,7 +108,7 @@ class PlantAffine:
         h = np.einsum("n,tnm->tm", cx, self.g)
         h[0] = du * self.mags
         big = float(np.max(np.abs(h))) if h.size else 0.0
-        tiny = (np.abs(h) <= DROP_REL * big) & (h != 0.0)
+        tiny = (np.abs(h) <= drop_rel * big) & (h != 0.0)
         dropped_lag = np.abs(np.where(tiny, h, 0.0)).sum(axis=1)
         h = np.where(tiny, 0.0, h)
         free = self.x_free @ cx + const
@@ -106,14 +122,43 @@ class PlantAffine:
         lo[T] += np.minimum(cT, 0.0).sum()
         hi[T] += np.maximum(cT, 0.0).sum()
         drop[T] = dropped_lag.sum()
-        out = PredRows(free=free, h=h, lo=lo, hi=hi, dropped=drop, cx=cx, du=du, const=const)
-        self._cache[key] = out
-        return out
+        return PredRows(free=free, h=h, lo=lo, hi=hi, dropped=drop, cx=cx, du=du, const=const)
+
+    def _shifted_rows(self, pred: Pred) -> PredRows:
+        """Rows of sum_d P_d(clip(k + d, 0, T)) + const, P_d the terms of lag d (unshifted)."""
+        T, m = self.T, self.m
+        by_lag: dict[int, list[tuple[str, float]]] = {}
+        for name, c, d in pred.shifted_terms:
+            by_lag.setdefault(d, []).append((name, c))
+        free = np.full(T + 1, float(pred.const))
+        coef = np.zeros((T + 1, T, m))
+        hs = []
+        steps = np.arange(T + 1)
+        for d, terms in by_lag.items():
+            part = self._raw(Pred(tuple(terms), 0.0))  # undropped: the sum is dropped once, below
+            at = np.clip(steps + d, 0, T)
+            free += part.free[at]
+            dense = _dense(part.h, T)
+            coef += dense[at]
+            hs.append(part.h)
+        big = float(np.max(np.abs(coef))) if coef.size else 0.0
+        tiny = (np.abs(coef) <= DROP_REL * big) & (coef != 0.0)
+        drop = np.abs(np.where(tiny, coef, 0.0)).sum(axis=(1, 2))
+        coef = np.where(tiny, 0.0, coef)
+        lo = free + np.minimum(coef, 0.0).sum(axis=(1, 2))
+        hi = free + np.maximum(coef, 0.0).sum(axis=(1, 2))
+        n = len(self.plant.states)
+        return PredRows(free=free, h=np.concatenate(hs), lo=lo, hi=hi, dropped=drop, cx=np.zeros(n),
+                        du=np.zeros(m), const=float(pred.const), coef=coef)
+
+    def _raw(self, pred: Pred) -> PredRows:
+        """Rows of an unshifted predicate with no coefficient dropped (DROP_REL = 0)."""
+        return self._plain_rows(pred, drop_rel=0.0)
 
     def row(self, pred: Pred, k: int) -> tuple[Array, Array, float]:
         """(flat indices i*T + j, coefficients, constant) of the predicate's value at step k."""
         pr = self.rows(pred)
-        c = pr.h[k::-1] if k < self.T else _coefs_at_T(pr.h, self.T)  # (steps, m), step j
+        c = _coefs_at(pr, k, self.T)  # (steps, m), step j
         steps, inputs = np.nonzero(c)
         order = np.lexsort((steps, inputs))
         steps, inputs = steps[order], inputs[order]
@@ -125,9 +170,25 @@ class PlantAffine:
         pr = self.rows(pred)
         out = pr.free.copy()
         for k in range(self.T + 1):
-            c = pr.h[k::-1] if k < self.T else _coefs_at_T(pr.h, self.T)
+            c = _coefs_at(pr, k, self.T)
             out[k] += float((c * b[:, : c.shape[0]].T).sum())
         return out
+
+
+def _coefs_at(pr: PredRows, k: int, T: int) -> Array:
+    """Coefficients (steps, m) of b(j), j = 0, 1, ..., in the predicate's value at step k."""
+    if pr.coef is not None:
+        return pr.coef[k]
+    return pr.h[k::-1] if k < T else _coefs_at_T(pr.h, T)
+
+
+def _dense(h: Array, T: int) -> Array:
+    """(T+1, T, m): the coefficient of b(j) at every step k of an unshifted predicate."""
+    out = np.zeros((T + 1, T, h.shape[1]))
+    for k in range(T):
+        out[k, : k + 1] = h[k::-1]
+    out[T] = _coefs_at_T(h, T)
+    return out
 
 
 def _coefs_at_T(h: Array, T: int) -> Array:

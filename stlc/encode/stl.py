@@ -49,12 +49,12 @@ class Target:
         return self.margin + (self.r_hi if self.rvar is not None else 0.0)
 
 
-def _direction(terms: tuple[tuple[str, float], ...]) -> tuple[tuple | None, float]:
-    """Terms divided by their largest |coefficient|, and that divisor (positive)."""
-    scale = max((abs(c) for _, c in terms), default=0.0)
+def _direction(pred: Pred) -> tuple[tuple | None, float]:
+    """Terms (with their lags) divided by their largest |coefficient|, and that divisor (positive)."""
+    scale = max((abs(c) for _, c in pred.terms), default=0.0)
     if scale == 0.0:
         return None, 1.0
-    return tuple(sorted((s, c / scale) for s, c in terms)), scale
+    return tuple(sorted((s, c / scale, d) for s, c, d in pred.shifted_terms)), scale
 
 
 def _neg(lit: Lit) -> Lit:
@@ -122,8 +122,8 @@ class StlEncoder:
         (the rows only have to be vacuous on feasible schedules).
         """
         match phi:
-            case Pred(terms, const):
-                key, scale = _direction(terms)
+            case Pred(const=const):
+                key, scale = _direction(phi)
                 if key is not None:
                     floor = (target.lo - const) / scale
                     per_k = self._floor.setdefault(key, {})
@@ -181,7 +181,7 @@ class StlEncoder:
 
     def _feasible_floor(self, pred: Pred, k: int) -> float:
         """A lower bound of pred's value at k on the feasible set (-inf if none known)."""
-        key, scale = _direction(pred.terms)
+        key, scale = _direction(pred)
         if key is None:
             return -math.inf
         floor = self._floor.get(key, {}).get(k)
@@ -275,7 +275,7 @@ class StlEncoder:
     def pred_row(self, guards: tuple[Lit, ...], pred: Pred, k: int) -> None:
         t = self.target
         pr = self.affine.rows(pred)
-        if self.x_vars is not None:
+        if self.x_vars is not None and not pred.lags:  # a shifted one reads other steps: b rows
             index, coefs, c0 = self._state_row(pred, k)
             drop = 0.0
         else:

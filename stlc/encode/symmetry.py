@@ -29,8 +29,9 @@ _BINARY = (Until, Release, Since, Trigger)
 def canonical(phi: Formula, rename: dict[str, str]) -> Formula:
     """phi with signals renamed, And/Or flattened, deduplicated and sorted by text."""
     match phi:
-        case Pred(terms, const):
-            return Pred(tuple(sorted((rename.get(s, s), c) for s, c in terms)), const)
+        case Pred(const=const):
+            shifted = sorted((rename.get(s, s), c, d) for s, c, d in phi.shifted_terms)
+            return Pred(tuple((s, c) for s, c, _ in shifted), const, tuple(d for _, _, d in shifted))
         case Const():
             return Const(phi.value)
         case And(args) | Or(args):

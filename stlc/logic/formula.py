@@ -2,7 +2,11 @@
 
 Semantics (docs/semantics.md is the full statement), on a trace y(0..N-1):
 
-* ``Pred(terms, const)``: rho(k) = sum(c * y_s(k) for s, c in terms) + const; holds iff rho >= 0.
+* ``Pred(terms, const, lags)``: rho(k) = sum(c_i * y_{s_i}(clip(k + d_i, 0, N-1))) + const over
+  the terms (s_i, c_i) and their lags d_i (``lags`` is parallel to ``terms``; empty means every
+  lag is 0, and all-zero lags are stored as ``()``, so ``Pred(terms, const)`` is the plain,
+  unshifted predicate). A negative lag reads the past; before the first sample the first
+  value holds, after the last sample the last one (the clipping of windows). Holds iff rho >= 0.
 * ``Const(True)`` is +inf, ``Const(False)`` is -inf.
 * ``And``/``Or``: min/max over the arguments.
 * Future windows ``[lo, hi]`` at k cover k+lo .. min(k+hi, N-1); ``hi=None`` means "to the
@@ -35,14 +39,30 @@ class _Node:
 
 @dataclass(frozen=True, slots=True)
 class Pred(_Node):
-    """Affine predicate sum(c_i * y_i) + const >= 0 (strict and non-strict share it)."""
+    """Affine predicate sum(c_i * y_i(k + d_i)) + const >= 0 (strict and non-strict share it).
+
+    ``lags[i]`` is the shift d_i of term i in samples (the module docstring says how it is
+    clipped); ``()`` means all 0. Equality and hash include the lags.
+    """
 
     terms: tuple[tuple[str, float], ...]
     const: float
+    lags: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         if not all(math.isfinite(c) for _, c in self.terms) or not math.isfinite(self.const):
             raise ValueError("predicate coefficients must be finite")
+        if self.lags:
+            if len(self.lags) != len(self.terms) or not all(isinstance(d, int) for d in self.lags):
+                raise ValueError(f"lags {self.lags!r} must be one int per term ({len(self.terms)} terms)")
+            if not any(self.lags):  # one spelling of "unshifted", so equal predicates compare equal
+                object.__setattr__(self, "lags", ())
+
+    @property
+    def shifted_terms(self) -> tuple[tuple[str, float, int], ...]:
+        """(signal, coefficient, lag) of every term; lag 0 when unshifted."""
+        lags = self.lags or (0,) * len(self.terms)
+        return tuple((s, c, d) for (s, c), d in zip(self.terms, lags))
 
 
 @dataclass(frozen=True, slots=True)
@@ -190,8 +210,8 @@ def negate(phi: Formula) -> Formula:
     """The NNF of not-phi; robustness is exactly negated."""
     sp = phi.span
     match phi:
-        case Pred(terms, const):
-            return Pred(tuple((s, -c) for s, c in terms), -const, span=sp)
+        case Pred(terms, const, lags):
+            return Pred(tuple((s, -c) for s, c in terms), -const, lags, span=sp)
         case Const(v):
             return Const(not v, span=sp)
         case And(args):
@@ -220,7 +240,9 @@ def negate(phi: Formula) -> Formula:
 def horizon(phi: Formula) -> int | None:
     """Future steps phi looks ahead of k; None when an unbounded future operator is inside."""
     match phi:
-        case Pred() | Const():
+        case Pred(lags=lags):
+            return max((0, *lags))  # a shift into the future looks ahead too
+        case Const():
             return 0
         case And(args) | Or(args):
             hs = [horizon(a) for a in args]

@@ -62,8 +62,9 @@ class _Reference:
     def _rho(self, phi: Formula, k: int) -> float:
         n = self.n
         match phi:
-            case Pred(terms, const):
-                return sum(c * self.y[s][k] for s, c in terms) + const
+            case Pred(const=const):
+                # a lag reads y(clip(k + d, 0, N-1)): the end values hold beyond the trace
+                return sum(c * self.y[s][min(max(k + d, 0), n - 1)] for s, c, d in phi.shifted_terms) + const
             case Const(value):
                 return INF if value else -INF
             case And(args):

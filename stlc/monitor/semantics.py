@@ -76,11 +76,16 @@ def _common_length(signals: Mapping[str, np.ndarray]) -> int:
     raise TraceError("the trace has no signals, so its length is unknown (a constant formula needs one)")
 
 
+def shifted(y: np.ndarray, d: int) -> np.ndarray:
+    """y(clip(k + d, 0, N-1)) for k = 0..N-1: the first value holds before the trace, the last after it."""
+    return y[np.clip(np.arange(y.shape[0]) + d, 0, y.shape[0] - 1)]
+
+
 def _pred(phi: Pred, ys: Mapping[str, np.ndarray], n: int) -> np.ndarray:
     # Summed left to right, then the constant, like the reference (same rounding). The
     # common one-term forms y + c and c - y take one pass; both are exact rewrites of
     # 1*y + c and -1*y + c.
-    match phi.terms:
+    match phi.terms if not phi.lags else None:
         case ():
             return np.full(n, phi.const)
         case ((name, 1.0),):
@@ -88,8 +93,8 @@ def _pred(phi: Pred, ys: Mapping[str, np.ndarray], n: int) -> np.ndarray:
         case ((name, -1.0),):
             return np.subtract(phi.const, ys[name])
     acc: np.ndarray | None = None
-    for name, c in phi.terms:
-        term = ys[name] * c
+    for name, c, d in phi.shifted_terms:
+        term = (shifted(ys[name], d) if d else ys[name]) * c
         acc = term if acc is None else np.add(acc, term, out=acc)
     assert acc is not None
     acc += phi.const

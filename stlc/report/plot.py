@@ -18,11 +18,16 @@ _COLORS = {"afr": "#1f77b4", "nonlinear": "#d62728"}
 
 
 def thresholds(spec: logic.CoreSpec, signal: str = "df") -> list[float]:
-    """Levels of the predicates that bound `signal` alone (`|df| <= 0.5` gives -0.5 and 0.5)."""
+    """Levels of the predicates that bound `signal` alone (`|df| <= 0.5` gives -0.5 and 0.5).
+
+    A shifted term (`df(-500 ms) >= -0.3`) bounds the signal at another time, not the curve
+    drawn at its own time: it is no threshold line.
+    """
     levels: set[float] = set()
     for req in spec.requirements:
         for f in logic.subformulas(req.formula):
-            if isinstance(f, logic.Pred) and len(f.terms) == 1 and f.terms[0][0] == signal and f.terms[0][1] != 0:
+            if (isinstance(f, logic.Pred) and len(f.terms) == 1 and not f.lags and f.terms[0][0] == signal
+                    and f.terms[0][1] != 0):
                 levels.add(round(-f.const / f.terms[0][1], 12))
     return sorted(levels)
 

@@ -47,8 +47,10 @@ def rho(phi: Formula, sig: dict[str, np.ndarray], n: int) -> np.ndarray:
     """(N, n) robustness at every k, straight from the definitions."""
     N = next(iter(sig.values())).shape[0]
     match phi:
-        case Pred(terms, const):
-            return sum((c * sig[s] for s, c in terms), np.full((N, n), float(const)))
+        case Pred(const=const):
+            # a lag d reads y(clip(k + d, 0, n-1))
+            at = lambda d: np.clip(np.arange(n) + d, 0, n - 1)  # noqa: E731
+            return sum((c * sig[s][:, at(d)] for s, c, d in phi.shifted_terms), np.full((N, n), float(const)))
         case Const(v):
             return np.full((N, n), INF if v else -INF)
         case And(args):
@@ -104,16 +106,24 @@ def _interval(draw, future: bool):
     return lo, hi
 
 
+# Shifts in samples: mostly none, a few steps either way, and past both ends of the
+# horizon (T <= 8), where the first / last value holds.
+LAGS = st.sampled_from([0, 0, 0, 0, -1, -2, -3, 1, 2, -12, 12])
+
+
 @st.composite
 def preds(draw, signals=("y0", "y1")):
     s = draw(st.sampled_from(signals))
     sign = draw(st.sampled_from([-1.0, 1.0]))
     terms = ((s, sign),)
+    lags = (draw(LAGS),)
     if draw(st.booleans()):
-        other = draw(st.sampled_from([x for x in signals if x != s]))
-        terms = terms + ((other, draw(st.sampled_from([-0.5, 0.5]))),)
+        # the other signal, or the same one at another lag (a windowed rate: y(k) - y(k - d))
+        other = draw(st.sampled_from(list(signals)))
+        terms = terms + ((other, draw(st.sampled_from([-0.5, 0.5, -1.0]))),)
+        lags = lags + (draw(LAGS),)
     const = draw(st.floats(-1.5, 1.5, allow_nan=False).map(lambda x: round(x, 3)))
-    return Pred(terms, const)
+    return Pred(terms, const, lags)
 
 
 @st.composite

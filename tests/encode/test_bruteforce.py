@@ -115,3 +115,20 @@ def test_backends_agree_on_small_cases(case):
     assert all(r.status is Status.OPTIMAL for r in results.values()), {n: r.status for n, r in results.items()}
     ref = objs["highs"]
     assert all(o == pytest.approx(ref, abs=1e-6) for o in objs.values()), objs
+
+
+@settings(max_examples=10 * SCALE)
+@given(cases())
+def test_state_rows_reach_the_same_optimum(case):
+    """The state-variable rows (x(k) as variables) give the optimum of the plain rows; a
+    shifted predicate reads other steps' states, so its rows stay over the binaries."""
+    plant, spec, margin = case
+
+    def solve(**kw):
+        enc = build_model(spec, plant, margins=margin, **kw)
+        return backend("highs").solve(enc.model, time_limit_s=30, threads=1, progress=None)
+
+    plain, states = solve(), solve(states=True)
+    assert plain.status is states.status
+    if plain.status is Status.OPTIMAL:
+        assert states.objective == pytest.approx(plain.objective, abs=1e-6)

@@ -1,4 +1,4 @@
-"""Hypothesis strategies: core-IR formulas over signals x, y and traces to monitor them on."""
+"""Hypothesis strategies: core-IR formulas over signals x, y (some terms shifted) and traces to monitor them on."""
 
 from __future__ import annotations
 
@@ -28,9 +28,13 @@ BINARY = (Until, Release, Since, Trigger)
 coefficient = st.sampled_from([1.0, -1.0, 2.0, -0.5, 0.25])
 constant = st.sampled_from([0.0, 0.5, -0.5, 1.0, -2.0, 0.1])
 
+# Mostly unshifted; small shifts either way; and shifts past both ends of a short trace
+# (traces have 1..24 samples; 150 in the long test), where the end values hold.
+lag = st.one_of(st.just(0), st.just(0), st.integers(-3, 3), st.integers(-40, 40))
+
 preds = st.builds(
-    lambda terms, c: Pred(tuple(terms), c),
-    st.lists(st.tuples(st.sampled_from(SIGNALS), coefficient), min_size=0, max_size=2),
+    lambda terms, c: Pred(tuple((s, k) for s, k, _ in terms), c, tuple(d for _, _, d in terms)),
+    st.lists(st.tuples(st.sampled_from(SIGNALS), coefficient, lag), min_size=0, max_size=2),
     constant,
 )
 leaves = st.one_of(preds, preds, preds, st.builds(Const, st.booleans()))

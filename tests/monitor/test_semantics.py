@@ -121,6 +121,28 @@ def test_predicates_are_affine_and_constants_infinite():
     assert robustness(Eventually(0, None, X), trace) == 2.0
 
 
+def test_shifted_terms_clip_at_both_ends_of_the_trace():
+    trace = {"x": np.array([1.0, -2.0, 3.0, 0.5])}
+    past = Pred((("x", 1.0),), 0.0, (-1,))  # x(k - 1); x(0) before the trace
+    future = Pred((("x", 1.0),), 0.0, (2,))  # x(k + 2); x(N-1) after it
+    rate = Pred((("x", 1.0), ("x", -1.0)), 0.0, (0, -1))  # x(k) - x(k - 1)
+    far = Pred((("x", 2.0),), 1.0, (-9,))  # past the start at every k
+    cases = [(past, [1.0, 1.0, -2.0, 3.0]), (future, [3.0, 0.5, 0.5, 0.5]),
+             (rate, [0.0, -3.0, 5.0, -2.5]), (far, [3.0, 3.0, 3.0, 3.0])]
+    for phi, expected in cases:
+        assert robustness_signal(phi, trace).tolist() == expected
+        assert reference.robustness_trace(phi, trace) == expected
+        assert robustness_signal(negate(phi), trace).tolist() == [-v for v in expected]
+
+
+def test_lags_are_part_of_a_predicates_identity():
+    assert Pred((("x", 1.0),), 0.0, (0,)) == X and hash(Pred((("x", 1.0),), 0.0, (0,))) == hash(X)
+    assert Pred((("x", 1.0),), 0.0, (-1,)) != X
+    assert Pred((("x", 1.0),), 0.0, (-1,)) != Pred((("x", 1.0),), 0.0, (1,))
+    with pytest.raises(ValueError):
+        Pred((("x", 1.0),), 0.0, (1, 2))
+
+
 def test_only_the_root_is_kept_on_request():
     trace = {"x": np.arange(5.0)}
     phi = Always(0, 2, Eventually(1, 1, X))
