@@ -34,6 +34,19 @@ class Ref(_Node):
 
 
 @dataclass(frozen=True, slots=True)
+class Shifted(_Node):
+    """A signal read at another time, `df(-500 ms)`: `sign` * `amount` from now (-1 is the past).
+
+    `amount` is a time or a param name as written; `+0.2 s` and `0.2 s` are the same node.
+    """
+
+    name: str
+    sign: int  # +1 or -1
+    amount: "Num | Ref"
+    shift_span: Span = field(default=NO_SPAN, compare=False, repr=False)  # the sign and the amount
+
+
+@dataclass(frozen=True, slots=True)
 class Neg(_Node):
     arg: "Expr"
 
@@ -50,7 +63,7 @@ class Abs(_Node):
     arg: "Expr"
 
 
-Expr = Union[Num, Ref, Neg, BinOp, Abs]
+Expr = Union[Num, Ref, Shifted, Neg, BinOp, Abs]
 
 
 # ---- formulas -----------------------------------------------------------------------------

@@ -3,7 +3,8 @@
 In order: params are evaluated (`--set` overrides first), numbers are converted to the unit of
 the signal they are compared with, `|e| <= c` / `|e| >= c` become pairs of linear predicates,
 `->` and `<->` are expanded, negation is pushed to the predicates (NNF), and interval bounds
-in seconds become whole numbers of samples for the given ts.
+and signal shifts (`df(-500 ms)`) in seconds become whole numbers of samples for the given ts.
+A term is a (signal, lag) pair, so `df - df(0 s)` cancels and `df - df(-1 s)` does not.
 
 Every problem is collected as a Diagnostic; `lower_spec` raises them together as a SpecError,
 `stlc lint` shows them (with the warnings this pass also finds) and goes on.
@@ -41,9 +42,9 @@ class Quantity:
 
 @dataclass
 class _Lin:
-    """sum(coefs[s] * s) + const + sum(c * |inner|) while lowering one side of a comparison."""
+    """sum(coefs[s, d] * s(k + d)) + const + sum(c * |inner|) while lowering one side of a comparison."""
 
-    coefs: dict[str, float] = field(default_factory=dict)
+    coefs: dict[tuple[str, int], float] = field(default_factory=dict)
     const: float = 0.0
     dim: str | None = None  # dimension of the constant part
     absolutes: list[tuple[float, "_Lin"]] = field(default_factory=list)
@@ -181,6 +182,8 @@ class _Lowerer:
                 return self._in_target(value * unit_scale(unit), unit_dim(unit), e.span, target)
             case ast.Ref():
                 return self._ref(e, allow_signals, target)
+            case ast.Shifted():
+                return self._shifted(e, allow_signals, target)
             case ast.Neg(arg):
                 inner = self._expr(arg, allow_signals=allow_signals, target=target)
                 return None if inner is None else inner.scaled(-1.0)
@@ -238,7 +241,29 @@ class _Lowerer:
             listing = ", ".join(known[:12]) + (", ..." if len(known) > 12 else "")
             self.error("E101", f"unknown signal '{name}'", e.span, *notes, f"note: the plant's signals are {listing}")
             return None
-        return _Lin(coefs={name: 1.0})
+        return _Lin(coefs={(name, 0): 1.0})
+
+    def _shifted(self, e: ast.Shifted, allow_signals: bool, target: "_Target | None") -> _Lin | None:
+        """A signal at a shift of whole samples; a param has no time to shift."""
+        name = e.name
+        if name in self.param_spans or any(isinstance(s, ast.ParamDef) and s.name == name for s in self.spec.statements):
+            self.used_params.add(name)
+            self.error("E113", f"'{name}' is a param, not a signal: only a signal can be shifted", e.span,
+                       f"help: write {name} without the shift, or shift a signal: df(-500 ms)")
+            return None
+        plain = self._ref(ast.Ref(name, span=e.span), allow_signals, target)
+        lag = self._lag(e)
+        if plain is None or lag is None:
+            return None
+        return _Lin(coefs={(name, lag): 1.0})
+
+    def _lag(self, e: ast.Shifted) -> int | None:
+        """The shift in samples (0 when there is no ts to count in: checked, not converted)."""
+        value = self._time(e.amount, "a signal's shift")
+        ts = self.opts.ts
+        if value is None or ts is None:
+            return None if value is None else 0
+        return self._steps(e.sign * value, e.shift_span, ts, *self._from_set(e.amount), what="shifts")
 
     def _binop(self, op: str, a: _Lin, b: _Lin, e: ast.BinOp) -> _Lin | None:
         if op in "+-":
@@ -295,7 +320,7 @@ class _Lowerer:
             if not diff.coefs:
                 holds = "always" if diff.const >= 0 else "never"
                 self.warn("W204", f"this comparison has no signal in it, so it {holds} holds", sp)
-            return logic.Pred(tuple(diff.coefs.items()), diff.const, span=sp)
+            return _pred(diff.coefs, 1.0, diff.const, sp)
         if len(diff.absolutes) > 1 or diff.coefs:
             self.error("E110", "an absolute value |e| can only be compared with a constant", sp,
                        "help: write |e| <= c or |e| >= c, with the signals inside the bars")
@@ -303,8 +328,8 @@ class _Lowerer:
         c, inner = diff.absolutes[0]
         kappa = diff.const
         # c*|e| + kappa >= 0 is max(c*e + kappa, -c*e + kappa) >= 0 when c > 0, and the min when c < 0.
-        plus = logic.Pred(tuple((s, c * a) for s, a in inner.coefs.items()), c * inner.const + kappa, span=sp)
-        minus = logic.Pred(tuple((s, -c * a) for s, a in inner.coefs.items()), -c * inner.const + kappa, span=sp)
+        plus = _pred(inner.coefs, c, c * inner.const + kappa, sp)
+        minus = _pred(inner.coefs, -c, -c * inner.const + kappa, sp)
         if c > 0:
             if kappa >= 0:
                 self.warn("W204", "an absolute value is never negative, so this always holds", sp)
@@ -392,6 +417,14 @@ class _Lowerer:
         return (f"note: {', '.join(dict.fromkeys(given))} from --set",) if given else ()
 
     def _seconds(self, bound: ast.Num | ast.Ref) -> float | None:
+        value = self._time(bound, "an interval bound")
+        if value is not None and value < 0:
+            self.error("E103", "an interval bound cannot be negative", bound.span, *self._from_set(bound))
+            return None
+        return value
+
+    def _time(self, bound: ast.Num | ast.Ref, what: str) -> float | None:
+        """A number or param in seconds; E105 when it is not a time."""
         if isinstance(bound, ast.Ref):
             lin = self._ref(bound, allow_signals=False, target=None)
             if lin is None:
@@ -404,14 +437,11 @@ class _Lowerer:
             value, dim = bound.value * unit_scale(bound.unit), unit_dim(bound.unit)
         given = self._from_set(bound)
         if dim not in (None, "time"):
-            self.error("E105", f"an interval bound must be a time, not a {dim} quantity", bound.span, *given)
-            return None
-        if value < 0:
-            self.error("E103", "an interval bound cannot be negative", bound.span, *given)
+            self.error("E105", f"{what} must be a time, not a {dim} quantity", bound.span, *given)
             return None
         return value
 
-    def _steps(self, seconds: float, span: Span, ts: float, *notes: str) -> int | None:
+    def _steps(self, seconds: float, span: Span, ts: float, *notes: str, what: str = "bounds") -> int | None:
         steps = seconds / ts
         if not math.isfinite(steps):  # a subnormal ts (from a trace's time stamps) overflows
             self.error("E104", f"{_shown(seconds)} s is too many samples of {_shown(ts)} s to count", span, *notes)
@@ -420,7 +450,7 @@ class _Lowerer:
         if abs(steps - k) > STEP_TOLERANCE:
             self.error("E104", f"{_shown(seconds)} s is not a whole number of samples of "
                        f"{_shown(ts)} s", span,
-                       f"help: the nearest bounds are {_shown(math.floor(steps) * ts)} s and "
+                       f"help: the nearest {what} are {_shown(math.floor(steps) * ts)} s and "
                        f"{_shown(math.ceil(steps) * ts)} s", *notes)
             return None
         return k
@@ -441,9 +471,22 @@ def _shown(seconds: float) -> str:
     return format_number(float(f"{seconds:.12g}"))
 
 
+def _pred(coefs: Mapping[tuple[str, int], float], scale: float, const: float, span: Span) -> logic.Pred:
+    """scale * sum(coefs[s, d] * s(k + d)) + const >= 0 as a core predicate (lags () when all 0).
+
+    A term that cancelled (coefficient 0) reads no sample, so its lag is dropped:
+    `df(-1 s) - df(-1 s)` lowers as `df - df` does.
+    """
+    terms: dict[tuple[str, int], float] = {}
+    for (s, d), c in coefs.items():
+        key = (s, d if c != 0.0 else 0)
+        terms[key] = terms.get(key, 0.0) + scale * c
+    return logic.Pred(tuple((s, c) for (s, _), c in terms.items()), const, tuple(d for _, d in terms), span=span)
+
+
 def _refs(e: ast.Expr) -> list[str]:
     match e:
-        case ast.Ref(name):
+        case ast.Ref(name) | ast.Shifted(name):
             return [name]
         case ast.Num():
             return []

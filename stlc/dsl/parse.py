@@ -148,6 +148,19 @@ class _Builder(Transformer):  # type: ignore[type-arg]
     def name(self, meta: Any, items: list[Any]) -> ast.Ref:
         return ast.Ref(str(items[0]), span=self._sp(meta))
 
+    @v_args(meta=True)
+    def shifted(self, meta: Any, items: list[Any]) -> ast.Shifted:
+        name, (sign, amount, shift_span) = items
+        return ast.Shifted(str(name), sign, amount, shift_span, span=self._sp(meta))
+
+    @v_args(meta=True)
+    def shift(self, meta: Any, items: list[Any]) -> tuple[int, ast.Num | ast.Ref, Span]:
+        return 1, items[-1], self._sp(meta)
+
+    @v_args(meta=True)
+    def shift_back(self, meta: Any, items: list[Any]) -> tuple[int, ast.Num | ast.Ref, Span]:
+        return -1, items[-1], self._sp(meta)
+
     def _binop(self, op: str, meta: Any, items: list[Any]) -> ast.BinOp:
         return ast.BinOp(op, items[0], items[1], span=self._sp(meta))
 
@@ -223,6 +236,10 @@ def _syntax_error(src: Source, exc: UnexpectedInput) -> SpecError:
     notes: list[str] = []
     if span.line > 1 and src.line_text(span.line).lstrip()[:1] in ("-", "+"):
         notes.append("help: a line break does not end a statement; put ';' before a statement that starts with a sign")
+    elif span.line > 1 and src.line_text(span.line).lstrip()[:1] == "(" and _NAME_AT_END.search(
+            "\n".join(src.text.split("\n")[: span.line - 1])):
+        notes.append("help: a name followed by '(' reads as a shifted signal, as in df(-500 ms); "
+                     "put ';' before a statement that starts with '('")
     if isinstance(exc, UnexpectedToken):
         notes.extend(_token_hints(str(exc.token), set(exc.expected)))
         if "COLON" in exc.expected and re.search(r"\brequirement\s+[A-Za-z_][\w.]*\s+$", src.text[: span.start]):

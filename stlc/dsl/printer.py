@@ -7,6 +7,7 @@ a child is parenthesised when its level is lower than the level its position req
 from __future__ import annotations
 
 import math
+import re
 
 from stlc.dsl import ast
 
@@ -57,6 +58,9 @@ def _expr(e: ast.Expr, in_abs: bool) -> str:
             return format_num(e)
         case ast.Ref(name):
             return name
+        case ast.Shifted(name, sign, amount):
+            shown = format_num(amount) if isinstance(amount, ast.Num) else amount.name
+            return f"{name}({'-' if sign < 0 else ''}{shown})"
         case ast.Neg(arg):
             return "-" + format_expr(arg, _FACTOR, in_abs)
         case ast.BinOp(op, left, right):
@@ -126,6 +130,13 @@ def format_statement(s: ast.Statement) -> str:
     raise TypeError(s)
 
 
+def _needs_separator(text: str, following: str) -> bool:
+    return following[:1] in "+-" or (following[:1] == "(" and _ENDS_IN_WORD.search(text) is not None)
+
+
+_ENDS_IN_WORD = re.compile(r"[A-Za-z0-9_.]$")
+
+
 def format_spec(spec: ast.SpecFile) -> str:
     """The canonical text of a spec: one statement a line; comments and paragraph breaks kept.
 
@@ -140,8 +151,9 @@ def format_spec(spec: ast.SpecFile) -> str:
     for i, stmt in enumerate(spec.statements):
         start, end = stmt.span.line, stmt.span.end_line
         # Newlines are not separators: a statement followed by one starting with a sign
-        # would read as a subtraction, so it gets an explicit ';'.
-        text = texts[i] + (";" if i + 1 < len(texts) and texts[i + 1][:1] in "+-" else "")
+        # would read as a subtraction, and a name followed by '(' as a shift, so such a
+        # statement gets an explicit ';'.
+        text = texts[i] + (";" if i + 1 < len(texts) and _needs_separator(texts[i], texts[i + 1]) else "")
         for j, c in enumerate(comments):
             if c.line == end and c.col >= stmt.span.end_col:
                 text += "  " + c.text.rstrip()

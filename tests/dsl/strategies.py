@@ -16,6 +16,16 @@ numbers = st.builds(
     st.sampled_from(UNITS),
 )
 refs = st.sampled_from(NAMES + PARAMS).map(ast.Ref)
+# df(-500 ms), x(0.2 s), y1(-ta): a signal at a signed time or param shift
+shifted = st.builds(
+    ast.Shifted,
+    st.sampled_from(NAMES),
+    st.sampled_from([-1, 1]),
+    st.one_of(
+        st.builds(ast.Num, st.integers(0, 50).map(lambda k: k * 0.02), st.sampled_from([None, "s", "ms"])),
+        st.sampled_from(PARAMS).map(ast.Ref),
+    ),
+)
 
 
 def exprs() -> st.SearchStrategy[ast.Expr]:
@@ -26,7 +36,7 @@ def exprs() -> st.SearchStrategy[ast.Expr]:
             st.builds(ast.Abs, sub),
         )
 
-    return st.recursive(st.one_of(numbers, refs), extend, max_leaves=5)
+    return st.recursive(st.one_of(numbers, refs, shifted), extend, max_leaves=5)
 
 
 bounds = st.one_of(
@@ -61,4 +71,5 @@ spec_files = st.lists(statements, min_size=1, max_size=4).map(lambda xs: ast.Spe
 # Characters of the language, for random and mutated text.
 ALPHABET = "abcdfxyz_.0123456789 \n\t()[]|,:;+-*/<>=!&#eE" + "GFU"
 TOKENS = ["always", "eventually", "until", "since", "not", "and", "or", "->", "<->", "param", "requirement",
-          "historically", "once", "abs", "true", "false", "Hz", "ms", "s", "[0, 1]", "|df|", ">=", "<="]
+          "historically", "once", "abs", "true", "false", "Hz", "ms", "s", "[0, 1]", "|df|", ">=", "<=",
+          "df(-500 ms)", "x(+win)", "(-"]

@@ -40,6 +40,11 @@ CASES = {
     "always_holds": ("always |df| >= -1", ["W204"]),
     "no_signal": ("always 1 <= 2", ["W204"]),
     "unbounded_nested": ("always (df <= 0 -> eventually df >= 0)", ["W205"]),
+    "shift_not_multiple_of_ts": ("always[0.5 s, 4 s] |df - df(-0.51 s)| <= 0.3 Hz", ["E104"]),
+    "shift_of_param": ("param fc = 0.45 Hz\nalways df - fc(-1 s) <= 0", ["E113"]),
+    "shift_not_a_time": ("always df(-1 Hz) <= 0.5", ["E105"]),
+    "shift_unit_mismatch": ("always df - df(-500 ms) <= 0.1 pu", ["E105"]),
+    "name_then_paren": ("requirement a: df >= -1 Hz + dPm\n(df <= 1)", ["E001"]),
 }
 
 

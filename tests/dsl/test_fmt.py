@@ -33,6 +33,19 @@ def test_messy_spec_golden(golden) -> None:
     assert format_spec(parse_spec(out)) == out
 
 
+SHIFTED = """param win=500ms
+requirement rate : always[ 500 ms , 4 s ] | df-df( - 500ms ) | <= 0.5 Hz
+requirement ahead: always df( +0.2 s )>=df(-win) - 1 Hz;(df(0.02)+df) / 2 >= -1 Hz
+"""
+
+
+def test_shifted_spec_golden(golden) -> None:
+    out = format_spec(parse_spec(SHIFTED))
+    golden("fmt/shifted.stl", out)
+    assert parse_spec(out) == parse_spec(SHIFTED)
+    assert format_spec(parse_spec(out)) == out
+
+
 @pytest.mark.parametrize("path", sorted((ROOT / "specs").glob("*.stl")), ids=lambda p: p.name)
 def test_shipped_specs_are_formatted(path: Path) -> None:
     text = path.read_text()
