@@ -2,13 +2,20 @@
 
 from __future__ import annotations
 
+import io
+import logging
+import re
+
 import numpy as np
 import pytest
+from lark import Lark
+from lark import logger as lark_logger
 
 from stlc import logic
 from stlc.dsl import format_spec, lower_text, parse_spec
 from stlc.dsl.ast import Compare, Num, Ref, Shifted
 from stlc.dsl.check import lint_text
+from stlc.dsl.grammar import grammar_text
 from stlc.errors import SpecError
 from stlc.logic import Always, And, Or, Pred
 from stlc.monitor import robustness_signal
@@ -91,3 +98,31 @@ def test_lint_checks_a_shifted_signals_unit_and_needs_no_plant() -> None:
 def test_horizon_counts_a_future_shift() -> None:
     assert logic.horizon(core("x(1 s) >= 0")) == 50
     assert logic.horizon(core("x(-1 s) >= 0")) == 0
+
+
+def test_the_grammar_conflicts_are_only_statement_boundaries() -> None:
+    """LALR resolves each by shifting: a statement goes on while the next token can continue it.
+    All are at the end of a statement written without ';' (a sign, a ';', and, with shifts, a
+    '(' after a name), which `stlc fmt` separates; any other conflict is a grammar bug."""
+    buf = io.StringIO()
+    handler = logging.StreamHandler(buf)
+    level = lark_logger.level
+    lark_logger.addHandler(handler)
+    lark_logger.setLevel(logging.DEBUG)
+    try:
+        Lark(grammar_text(), parser="lalr", debug=True)
+    finally:
+        lark_logger.removeHandler(handler)
+        lark_logger.setLevel(level)
+    found = set(re.findall(r"Shift/Reduce conflict for terminal (\w+): \(resolving as shift\)\n \* <([^>]*)>", buf.getvalue()))
+    assert "Reduce/Reduce" not in buf.getvalue()
+    assert found == {
+        ("SEMICOLON", "statement : formula"),
+        ("SEMICOLON", "requirement : REQUIREMENT NAME COLON formula"),
+        ("SEMICOLON", "param_def : PARAM NAME EQUAL sum"),
+        ("PLUS", "param_def : PARAM NAME EQUAL sum"),
+        ("MINUS", "param_def : PARAM NAME EQUAL sum"),
+        ("PLUS", "predicate : sum CMP sum"),
+        ("MINUS", "predicate : sum CMP sum"),
+        ("LPAR", "value : NAME"),  # `x >= y` then `(...)`: read as the shift y(...)
+    }
