@@ -26,6 +26,7 @@ along but ignored by equality, so the encoder can memoise on (formula, k).
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass, field
 from typing import Iterator, Union
 
@@ -53,10 +54,12 @@ class Pred(_Node):
         if not all(math.isfinite(c) for _, c in self.terms) or not math.isfinite(self.const):
             raise ValueError("predicate coefficients must be finite")
         if self.lags:
-            if len(self.lags) != len(self.terms) or not all(isinstance(d, int) for d in self.lags):
-                raise ValueError(f"lags {self.lags!r} must be one int per term ({len(self.terms)} terms)")
-            if not any(self.lags):  # one spelling of "unshifted", so equal predicates compare equal
-                object.__setattr__(self, "lags", ())
+            if len(self.lags) != len(self.terms):
+                raise ValueError(f"lags {self.lags!r} must be one per term ({len(self.terms)} terms)")
+            # plain ints (numpy's too; a float is a TypeError), and one spelling of "unshifted"
+            # so that equal predicates compare and hash equal
+            lags = tuple(operator.index(d) for d in self.lags)
+            object.__setattr__(self, "lags", lags if any(lags) else ())
 
     @property
     def shifted_terms(self) -> tuple[tuple[str, float, int], ...]:

@@ -139,8 +139,11 @@ def test_lags_are_part_of_a_predicates_identity():
     assert Pred((("x", 1.0),), 0.0, (0,)) == X and hash(Pred((("x", 1.0),), 0.0, (0,))) == hash(X)
     assert Pred((("x", 1.0),), 0.0, (-1,)) != X
     assert Pred((("x", 1.0),), 0.0, (-1,)) != Pred((("x", 1.0),), 0.0, (1,))
+    assert Pred((("x", 1.0),), 0.0, (np.int64(-1),)) == Pred((("x", 1.0),), 0.0, (-1,))
     with pytest.raises(ValueError):
         Pred((("x", 1.0),), 0.0, (1, 2))
+    with pytest.raises(TypeError):
+        Pred((("x", 1.0),), 0.0, (0.5,))
 
 
 def test_only_the_root_is_kept_on_request():
