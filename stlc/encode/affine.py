@@ -9,13 +9,15 @@ the value over all 2^(mT) schedules is the free response plus the sums of the ne
 
 A shifted predicate (``Pred.lags``, docs/semantics.md) reads each term at clip(k + d, 0, T):
 its value at k is the sum of its per-lag parts, each an unshifted predicate read at its own
-clipped step. That is no longer a convolution, so its rows are kept whole: ``coef[k]`` holds
-the coefficient of every b_i(j) at step k, and its bounds are taken row by row the same way.
+clipped step. That is no longer a convolution, so its row at k is summed from the parts'
+rows when asked for (a dense (T+1, T, m) array of all rows would grow as T^2), and its bounds
+are taken row by row the same way.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -38,7 +40,8 @@ class PredRows:
 
     For a shifted predicate ``h`` stacks the impulse responses of its per-lag parts (so an
     input whose columns are all zero, or equal to another input's, is so in every row too),
-    ``coef`` holds the rows, and ``cx``/``du`` are zero: it has no row over the states.
+    ``parts`` holds (lag, impulse response) per part and ``cut`` the magnitude at or below
+    which a summed coefficient is dropped; ``cx``/``du`` are zero: it has no row over the states.
     """
 
     free: Array  # (T+1,) value under the all-off schedule
@@ -49,7 +52,8 @@ class PredRows:
     cx: Array  # (n,) the predicate's weights on the states
     du: Array  # (m,) its feed-through weights on the input values
     const: float  # its constant (offsets included)
-    coef: Array | None = None  # (T+1, T, m) coefficient of b_i(j) at step k; shifted predicates only
+    parts: tuple[tuple[int, Array], ...] = ()  # shifted predicates only: (lag, undropped h) per part
+    cut: float = 0.0  # shifted predicates only: summed coefficients this small are dropped
 
 
 class PlantAffine:
@@ -131,25 +135,28 @@ class PlantAffine:
         for name, c, d in pred.shifted_terms:
             by_lag.setdefault(d, []).append((name, c))
         free = np.full(T + 1, float(pred.const))
-        coef = np.zeros((T + 1, T, m))
-        hs = []
+        parts = []
         steps = np.arange(T + 1)
         for d, terms in by_lag.items():
             part = self._raw(Pred(tuple(terms), 0.0))  # undropped: the sum is dropped once, below
-            at = np.clip(steps + d, 0, T)
-            free += part.free[at]
-            dense = _dense(part.h, T)
-            coef += dense[at]
-            hs.append(part.h)
-        big = float(np.max(np.abs(coef))) if coef.size else 0.0
-        tiny = (np.abs(coef) <= DROP_REL * big) & (coef != 0.0)
-        drop = np.abs(np.where(tiny, coef, 0.0)).sum(axis=(1, 2))
-        coef = np.where(tiny, 0.0, coef)
-        lo = free + np.minimum(coef, 0.0).sum(axis=(1, 2))
-        hi = free + np.maximum(coef, 0.0).sum(axis=(1, 2))
+            free += part.free[np.clip(steps + d, 0, T)]
+            parts.append((d, part.h))
+        # Two passes over the rows, one at a time: the largest summed coefficient, then each
+        # row's bounds with the coefficients at or below DROP_REL of it dropped.
+        big = max((float(np.max(np.abs(_summed_row(parts, k, T, m)), initial=0.0)) for k in range(T + 1)),
+                  default=0.0)
+        cut = DROP_REL * big
+        lo, hi, drop = free.copy(), free.copy(), np.zeros(T + 1)
+        for k in range(T + 1):
+            c = _summed_row(parts, k, T, m)
+            tiny = (np.abs(c) <= cut) & (c != 0.0)
+            drop[k] = np.abs(c[tiny]).sum()
+            c = np.where(tiny, 0.0, c)
+            lo[k] += np.minimum(c, 0.0).sum()
+            hi[k] += np.maximum(c, 0.0).sum()
         n = len(self.plant.states)
-        return PredRows(free=free, h=np.concatenate(hs), lo=lo, hi=hi, dropped=drop, cx=np.zeros(n),
-                        du=np.zeros(m), const=float(pred.const), coef=coef)
+        return PredRows(free=free, h=np.concatenate([h for _, h in parts]), lo=lo, hi=hi, dropped=drop,
+                        cx=np.zeros(n), du=np.zeros(m), const=float(pred.const), parts=tuple(parts), cut=cut)
 
     def _raw(self, pred: Pred) -> PredRows:
         """Rows of an unshifted predicate with no coefficient dropped (DROP_REL = 0)."""
@@ -177,17 +184,19 @@ class PlantAffine:
 
 def _coefs_at(pr: PredRows, k: int, T: int) -> Array:
     """Coefficients (steps, m) of b(j), j = 0, 1, ..., in the predicate's value at step k."""
-    if pr.coef is not None:
-        return pr.coef[k]
+    if pr.parts:
+        c = _summed_row(pr.parts, k, T, pr.h.shape[1])
+        return np.where(np.abs(c) <= pr.cut, 0.0, c)
     return pr.h[k::-1] if k < T else _coefs_at_T(pr.h, T)
 
 
-def _dense(h: Array, T: int) -> Array:
-    """(T+1, T, m): the coefficient of b(j) at every step k of an unshifted predicate."""
-    out = np.zeros((T + 1, T, h.shape[1]))
-    for k in range(T):
-        out[k, : k + 1] = h[k::-1]
-    out[T] = _coefs_at_T(h, T)
+def _summed_row(parts: Sequence[tuple[int, Array]], k: int, T: int, m: int) -> Array:
+    """(T, m): the coefficient of b(j) at step k of a shifted predicate, before any drop."""
+    out = np.zeros((T, m))
+    for d, h in parts:
+        at = min(max(k + d, 0), T)
+        c = h[at::-1] if at < T else _coefs_at_T(h, T)
+        out[: c.shape[0]] += c
     return out
 
 

@@ -70,3 +70,32 @@ def test_a_spec_that_shifts_one_twin_only_is_not_symmetric():
     lopsided, even = spec(-5, 0), spec(-5, -5)
     assert spec_signature(lopsided, {}, rename) != spec_signature(lopsided, {}, {})
     assert spec_signature(even, {}, rename) == spec_signature(even, {}, {})
+
+
+def test_a_shifted_predicate_keeps_no_dense_rows_and_matches_them():
+    """Its rows were once kept as one (T+1, T, m) array: 265 MB at T = 2000. They are now
+    summed from the parts when asked for; what is stored grows as T, and every row and bound
+    equals the dense construction's."""
+    plant = afr_plant(horizon=4.0)
+    T, m = plant.steps, len(plant.inputs)
+    aff = PlantAffine(plant)
+    p = Pred((("df", 1.0), ("df", -1.0), ("wtg1.dwr", 0.5)), 0.4, (0, -25, 30))
+    pr = aff.rows(p)
+    stored = sum(v.nbytes for v in vars(pr).values() if isinstance(v, np.ndarray))
+    stored += sum(h.nbytes for _, h in pr.parts)
+    assert stored < 20 * (T + 1) * m * 8  # O(T m), far below the (T+1) T m of dense rows
+    parts = [(d, aff.rows(Pred(((s, c),), 0.0)).h) for s, c, d in p.shifted_terms]
+    dense = np.zeros((T + 1, T, m))
+    for d, h in parts:
+        for k in range(T + 1):
+            at = _at(k, d, T)
+            c = h[at::-1] if at < T else np.vstack([h[T:1:-1], h[1:2] + h[0:1]])
+            dense[k, : c.shape[0]] += c
+    for k in (0, 1, 24, 25, 26, T // 2, T - 30, T - 1, T):
+        idx, coef, c0 = aff.row(p, k)
+        want = dense[k].T.reshape(-1)  # flat index i * T + j
+        assert np.allclose(coef, want[idx], rtol=0, atol=1e-15)
+        rest = np.delete(want, idx)
+        assert np.all(np.abs(rest) <= pr.cut + 1e-15)  # what the row leaves out is only the dropped round-off
+    assert np.allclose(pr.lo, pr.free + np.minimum(dense, 0).sum(axis=(1, 2)), rtol=0, atol=1e-12)
+    assert np.allclose(pr.hi, pr.free + np.maximum(dense, 0).sum(axis=(1, 2)), rtol=0, atol=1e-12)
