@@ -8,14 +8,13 @@ import math
 import os
 import sys
 import time
-from pathlib import Path
 from typing import Any
 
 import click
 
 from stlc.cli import main
 from stlc.cli.common import FiniteFloat, err, guarded, out, set_option, split_sets
-from stlc.cli.verify import check_output, writing
+from stlc.cli.verify import check_output, check_plot_suffix, writing
 from stlc.errors import PlantError
 
 PROGRESS_EVERY_S = 0.5
@@ -198,8 +197,7 @@ def _check_options(*, cost_cap: float | None, maximize_robustness: bool, auto_ma
     if plot is not None:
         if emit is not None:
             raise click.UsageError("--emit milp prints the model and stops; it does not go with --plot")
-        if Path(plot).suffix.lower() not in (".png", ".svg", ".pdf"):
-            raise click.BadParameter("the plot file must end in .png, .svg or .pdf", param_hint="--plot")
+        check_plot_suffix(plot)
         check_output(plot, "--plot", inputs)
         if output and os.path.realpath(plot) == os.path.realpath(output):  # atomic_open follows links
             raise click.BadParameter("the plot and the schedule (-o) must be different files", param_hint="--plot")

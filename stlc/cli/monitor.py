@@ -49,14 +49,13 @@ def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_co
 
     Exit 0 when all requirements hold, 1 when one fails, 2 on bad input.
     """
-    from stlc.cli.verify import check_output, writing
+    from stlc.cli.verify import check_output, check_plot_suffix, writing
     from stlc.dsl import load_spec  # the DSL is only needed once the trace has been read
 
     params, keys = split_sets(sets)
     if keys:
         raise click.BadParameter(f"{', '.join(keys)}: monitor takes spec params only (no plant keys)", param_hint="--set")
-    if plot is not None and os.path.splitext(plot)[1].lower() not in (".png", ".svg", ".pdf"):
-        raise click.BadParameter("the plot file must end in .png, .svg or .pdf", param_hint="--plot")
+    check_plot_suffix(plot)
     check_output(plot, "--plot", (spec, trace))
     with _reading(trace):
         data = read_trace(trace, time_column=time_column, resample=resample, step=step)
@@ -82,13 +81,14 @@ def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_co
                       f"sample at {data.t0 + (data.samples - 1) * data.ts:g} s): eventually/once give -inf, "
                       "always/historically +inf; no sample to point at", soft_wrap=True, markup=False)
     if plot is not None:
-        from stlc.report.plot import plot_trace
+        from stlc.report.plot import MAX_PANELS, plot_trace
 
         verdicts = {name: (r.satisfied, r.worst_time) for name, r in result.requirements.items()}
         with writing(plot):
             left_out = plot_trace(plot, core, data.signals, ts=data.ts, t0=data.t0, verdicts=verdicts,
                                   title=f"{spec} on {trace}")
-        note = f" (not shown, one panel per signal at most 6: {', '.join(left_out)})" if left_out else ""
+        note = (f" (not shown, one panel per signal at most {MAX_PANELS}: {', '.join(left_out)})"
+                if left_out else "")
         err.print(f"plot written to {plot}{note}", soft_wrap=True, markup=False)
     sys.exit(0 if result.satisfied else 1)
 

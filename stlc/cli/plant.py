@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import click
@@ -231,10 +230,9 @@ def _plant_json(p: LinearPlant, extrema: list[Extremum]) -> dict[str, Any]:
 @guarded
 def show(plant_file: str, sets: tuple[str, ...], as_json: bool, plot: str | None) -> None:
     """States, inputs, signals, matrices, eigenvalues and the unsupported response of PLANT."""
-    from stlc.cli.verify import check_output, writing
+    from stlc.cli.verify import check_output, check_plot_suffix, writing
 
-    if plot is not None and Path(plot).suffix.lower() not in (".png", ".svg", ".pdf"):
-        raise click.BadParameter("the plot file must end in .png, .svg or .pdf", param_hint="--plot")
+    check_plot_suffix(plot)
     check_output(plot, "--plot", (plant_file,))
     keys = _overrides(sets)
     p = load_plant(plant_file, overrides=keys)
@@ -250,9 +248,8 @@ def show(plant_file: str, sets: tuple[str, ...], as_json: bool, plot: str | None
     else:
         _show_rich(p, extrema)
     if plot is not None:
-        from stlc.report.plot import plot_plant_response
-
         from stlc.plant.model import simulate
+        from stlc.report.plot import plot_plant_response
 
         off = np.zeros((len(p.inputs), p.steps))
         on = np.array([float(u.boolean) for u in p.inputs]).reshape(-1, 1) * np.ones((1, p.steps))

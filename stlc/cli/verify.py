@@ -57,6 +57,15 @@ def check_output(path: str | None, option: str, inputs: tuple[str | None, ...] =
     os.unlink(probe)
 
 
+PLOT_SUFFIXES = (".png", ".svg", ".pdf")  # what stlc.report.plot.save_figure writes
+
+
+def check_plot_suffix(path: str | None) -> None:
+    """Fail before any work if `--plot` names a format the figures cannot be written in."""
+    if path is not None and Path(path).suffix.lower() not in PLOT_SUFFIXES:
+        raise click.BadParameter("the plot file must end in .png, .svg or .pdf", param_hint="--plot")
+
+
 @contextlib.contextmanager
 def writing(path: str) -> Iterator[None]:
     """Turn an OS error while writing `path` into `path: error: cannot write: ...` (exit 2)."""
@@ -143,8 +152,7 @@ def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: 
     from stlc.plant.load import load_plant
     from stlc.verify import make_models, verify_schedule
 
-    if plot is not None and Path(plot).suffix.lower() not in (".png", ".svg", ".pdf"):
-        raise click.BadParameter("the plot file must end in .png, .svg or .pdf", param_hint="--plot")
+    check_plot_suffix(plot)
     sf = read_schedule(schedule)
     if not sf.inputs:
         raise ScheduleError(f"{schedule}: inputs: error: the schedule is empty (status {sf.status}): nothing to verify")
