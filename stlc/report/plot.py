@@ -15,6 +15,12 @@ from stlc.schedule import true_runs
 from stlc.verify import Verification
 
 _COLORS = {"afr": "#1f77b4", "nonlinear": "#d62728"}
+_REQ_COLORS = ("#d62728", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
+MAX_EXTRA = 3  # verification figure: panels for the spec's signals besides the top one
+MAX_PANELS = 6  # monitor figure: panels, one per signal the spec reads
+# A panel draws at most this many points; longer traces are reduced to their min/max envelope
+# per bucket, so that no extreme (the thing a threshold is about) is dropped.
+_MAX_POINTS = 20_000
 
 
 def thresholds(spec: logic.CoreSpec, signal: str = "df") -> list[float]:
@@ -59,11 +65,13 @@ def violation_runs(req: logic.Requirement, samples: dict[str, np.ndarray]) -> li
     return true_runs(bad)
 
 
-def _spec_signals(spec: logic.CoreSpec) -> list[str]:
-    """The signals the spec reads, in the order the requirements first name them."""
-    out: list[str] = []
+def _readers(spec: logic.CoreSpec) -> dict[str, list[logic.Requirement]]:
+    """The signals the spec reads, in the order the requirements first name them, each with
+    the requirements that read it."""
+    out: dict[str, list[logic.Requirement]] = {}
     for req in spec.requirements:
-        out += [n for n in sorted(logic.signals_of(req.formula)) if n not in out]
+        for name in sorted(logic.signals_of(req.formula)):
+            out.setdefault(name, []).append(req)
     return out
 
 
@@ -107,7 +115,8 @@ def plot_verification(
     first = next(iter(ver.verdicts.values())).sim
     ts, t0, T = first.ts, first.t_trigger, first.steps
     shown = main_signal(spec, list(first.signals))
-    extra = [n for n in _spec_signals(spec) if n != shown and n in first.signals][:MAX_EXTRA]
+    readers = _readers(spec)
+    extra = [n for n in readers if n != shown and n in first.signals][:MAX_EXTRA]
     ratios = [3.0] + [1.6] * len(extra) + [0.35 * m + 0.4, 2.0]
     fig, axes = plt.subplots(len(ratios), 1, figsize=(9, 6.3 + 1.6 * len(extra)), sharex=True,
                              gridspec_kw={"height_ratios": ratios})
@@ -127,11 +136,10 @@ def plot_verification(
                 label = None
         for ax, sig in zip(ax_x, extra):
             ax.plot(sim.t, sim.signals[sig], color=color, lw=1.2, label=f"{name} {sig}")
-            for req in spec.requirements:
-                if sig in logic.signals_of(req.formula):
-                    for i, j in runs[req.name]:
-                        ax.axvspan(sim.sample_times[i] - ts / 2, sim.sample_times[j] + ts / 2, color=color, alpha=0.12,
-                                   lw=0)
+            for req in readers[sig]:
+                for i, j in runs[req.name]:
+                    ax.axvspan(sim.sample_times[i] - ts / 2, sim.sample_times[j] + ts / 2, color=color, alpha=0.12,
+                               lw=0)
         for k, wtg in enumerate(n.split(".")[0] for n in input_names):
             key = f"{wtg}.dPg"
             if key in sim.signals:
@@ -176,15 +184,6 @@ def plot_verification(
     plt.close(fig)
 
 
-MAX_EXTRA = 3  # panels for the spec's signals besides the top one
-
-# A panel draws at most this many points; longer traces are reduced to their min/max envelope
-# per bucket, so that no extreme (the thing a threshold is about) is dropped.
-_MAX_POINTS = 20_000
-_REQ_COLORS = ("#d62728", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
-MAX_PANELS = 6
-
-
 def envelope(t: np.ndarray, y: np.ndarray, max_points: int = _MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
     """(t, y) reduced to at most about `max_points` points that keep every bucket's min and max."""
     n = len(y)
@@ -225,13 +224,8 @@ def plot_trace(path: str | Path, spec: logic.CoreSpec, samples: dict[str, np.nda
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    used: list[str] = []
-    readers: dict[str, list[logic.Requirement]] = {}
-    for req in spec.requirements:
-        for name in sorted(logic.signals_of(req.formula)):
-            if name not in used:
-                used.append(name)
-            readers.setdefault(name, []).append(req)
+    readers = _readers(spec)
+    used = list(readers)
     shown, left_out = used[:MAX_PANELS], used[MAX_PANELS:]
     fig, axes = plt.subplots(max(len(shown), 1), 1, figsize=(9, 1.2 + 2.2 * max(len(shown), 1)), sharex=True, squeeze=False)
     n = len(next(iter(samples.values()))) if samples else 0
@@ -242,9 +236,7 @@ def plot_trace(path: str | Path, spec: logic.CoreSpec, samples: dict[str, np.nda
             if not verdicts[req.name][0]}
     for ax, name in zip(axes[:, 0], shown):
         ax.plot(*envelope(t, samples[name]), color="#1f77b4", lw=1.2, label=name)
-        for level in thresholds(spec, name):
-            ax.axhline(level, color="0.35", ls="--", lw=0.8)
-            ax.annotate(f"{level:g}", (t[0], level), fontsize=7, ha="left", va="bottom", color="0.3")
+        _draw_levels(ax, thresholds(spec, name), "", t[0])
         for req in readers[name]:
             ok, worst = verdicts[req.name]
             label = f"{req.name} fails" if not ok else None
