@@ -17,7 +17,7 @@ import numpy as np
 
 from stlc.errors import ScheduleError
 from stlc.fileio import atomic_write_text
-from stlc.source import shown_line
+from stlc.source import caret_excerpt
 
 STATUSES = ("optimal", "feasible", "infeasible", "timeout")
 
@@ -207,9 +207,8 @@ def read_schedule(path: str | Path) -> Schedule:
             lineno = text.rstrip().count("\n") + 1
             colno = len(text.rstrip().rsplit("\n", 1)[-1]) + 1
             msg += " (the file ends here: cut short?)"
-        line, at = shown_line(text.splitlines()[lineno - 1], colno)
         raise ScheduleError(f"{p}:{lineno}:{colno}: error: not valid JSON: {msg}"
-                            f"\n  {lineno:>4} | {line}\n       | {' ' * at}^") from None
+                            + caret_excerpt(lineno, text.splitlines()[lineno - 1], colno)) from None
     if not isinstance(data, dict):
         raise ScheduleError(f"{p}: error: expected a JSON object (a schedule written by stlc compile)")
     r = _Reader(p, data)

@@ -59,6 +59,13 @@ def shown_line(text: str, col: int) -> tuple[str, int]:
     return text.expandtabs(TAB_WIDTH), len(text[: max(0, col - 1)].expandtabs(TAB_WIDTH))
 
 
+def caret_excerpt(lineno: int, text: str, col: int) -> str:
+    """The source line and a caret under column `col`, indented as a Diagnostic draws them,
+    for errors raised outside the DSL (TOML, JSON) that point at one character."""
+    line, at = shown_line(text, col)
+    return f"\n  {lineno:>4} | {line}\n       | {' ' * at}^"
+
+
 class Severity(enum.Enum):
     ERROR = "error"
     WARNING = "warning"

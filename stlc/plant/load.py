@@ -29,7 +29,7 @@ from stlc.plant.model import Input, LinearPlant, Signal
 from stlc.plant.overrides import apply_overrides
 from stlc.plant.schema import MISSING, Table, did_you_mean
 from stlc.plant.trigger import first_crossing
-from stlc.source import shown_line
+from stlc.source import caret_excerpt
 
 Array = npt.NDArray[np.float64]
 
@@ -69,13 +69,13 @@ def load_plant(path: str | os.PathLike[str], *, overrides: Mapping[str, str] | N
         data = Path(name).read_bytes()
     except OSError as exc:
         raise PlantError(f"cannot read the plant file: {exc.strerror or exc}", path=name) from None
-    bom = data.startswith(b"\xef\xbb\xbf")  # a byte-order mark (Windows editors): not part of the text
+    body = data[3:] if data.startswith(b"\xef\xbb\xbf") else data  # a byte-order mark (Windows editors): not text
     try:
-        text = data[3 if bom else 0 :].decode("utf-8")
+        text = body.decode("utf-8")
     except UnicodeDecodeError as exc:
-        before = data[3 if bom else 0 : exc.start + (3 if bom else 0)].decode("utf-8")
+        before = body[: exc.start].decode("utf-8")
         line, col = before.count("\n") + 1, len(before) - (before.rfind("\n") + 1) + 1
-        raise PlantError(f"byte 0x{data[exc.start + (3 if bom else 0)]:02x} is not UTF-8 text; save the plant file as UTF-8",
+        raise PlantError(f"byte 0x{body[exc.start]:02x} is not UTF-8 text; save the plant file as UTF-8",
                          path=f"{name}:{line}:{col}") from None
     return loads_plant(text, path=name, overrides=overrides, sha256=hashlib.sha256(data).hexdigest())
 
@@ -110,8 +110,7 @@ def _syntax_error(exc: tomllib.TOMLDecodeError, path: str, text: str) -> PlantEr
     if m:
         line, col = int(m.group(1)), int(m.group(2))
         lines = text.splitlines()
-        text, at = shown_line(lines[line - 1], col) if line <= len(lines) else ("", 0)
-        shown = f"\n  {line:>4} | {text}\n       | {' ' * at}^" if line <= len(lines) else ""
+        shown = caret_excerpt(line, lines[line - 1], col) if line <= len(lines) else ""
         return PlantError(f"invalid TOML: {msg[: m.start()]}{shown}", path=f"{path}:{line}:{col}")
     return PlantError(f"invalid TOML: {msg}", path=path)
 
