@@ -114,7 +114,7 @@ def main() -> None:
     args = ap.parse_args()
     plant = load_plant(PLANT)
     out = [HEADING, ""]
-    started = datetime.datetime.now(datetime.timezone.utc)
+    started = datetime.datetime.now(datetime.UTC)
     out.append(f"Command: `python bench/compile.py --repeat {args.repeat} --limit {args.limit:g}`. "
                f"Measured {started:%Y-%m-%d %H:%M} UTC on {platform.machine()}, {os.cpu_count()} cores "
                f"(shared with other jobs), Python {platform.python_version()}. Medians over up to {args.repeat} runs; "

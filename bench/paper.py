@@ -96,7 +96,7 @@ def figures(out: Path, plant, results, auto, names) -> None:  # type: ignore[no-
     # Fig. 4: the scheduled inputs
     fig, axes = plt.subplots(len(results), 1, figsize=(8, 1.2 + 1.1 * len(results)), sharex=True)
     for ax, (label, _, sch, b, _, _) in zip(axes, results):
-        for i, n in enumerate(names):
+        for i, _n in enumerate(names):
             ax.fill_between(edges, i + 0.1, i + 0.1 + 0.8 * np.append(b[i], b[i][-1:]), step="post", color="#2ca02c", lw=0)
         ax.set_yticks([i + 0.5 for i in range(len(names))], names, fontsize=8)
         ax.set_title(f"{label}: cost {sch.objective:g}", fontsize=9)
@@ -106,7 +106,7 @@ def figures(out: Path, plant, results, auto, names) -> None:  # type: ignore[no-
     plt.close(fig)
     # Fig. 5: AFR frequency of the three cases
     fig, ax = plt.subplots(figsize=(8, 4))
-    for label, spec, _, _, ver, _ in results:
+    for label, _spec, _, _, ver, _ in results:
         sim = ver.verdicts["afr"].sim
         ax.plot(sim.t, sim.signals["df"], label=label)
     for level in thresholds(results[-1][1]):

@@ -132,7 +132,7 @@ def machine() -> str:
 
 
 def section(rows: list[dict], repeat: int) -> str:
-    when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    when = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
     return f"""{HEADING}
 
 `python bench/verify.py --repeat {repeat}`, measured {when} on the shared development VM

@@ -19,8 +19,9 @@ smallest on the searched segment, to within `tol`; each iteration is reported.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Generic, Sequence, TypeVar
+from typing import Generic, TypeVar
 
 C = TypeVar("C")  # what the compile step returns (a schedule and its cost)
 

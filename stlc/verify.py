@@ -7,8 +7,8 @@ behind `stlc.simulate.base.Model`) and measures how far the models disagree.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Sequence
 
 import numpy as np
 

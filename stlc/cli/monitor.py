@@ -8,7 +8,7 @@ import json
 import math
 import os
 import sys
-from typing import Callable, ContextManager
+from contextlib import AbstractContextManager as ContextManager
 
 import click
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
@@ -137,7 +137,8 @@ def _evaluate(core: CoreSpec, data: Trace) -> MonitorResult:
     columns = (TextColumn("monitoring"), BarColumn(), TextColumn("{task.completed}/{task.total} subformulas"), TimeElapsedColumn())
     with Progress(*columns, console=err, transient=True) as bar:
         task = bar.add_task("monitor", total=None)
-        update: Callable[[int, int], None] = lambda done, total: bar.update(task, completed=done, total=total)
+        def update(done: int, total: int) -> None:
+            return bar.update(task, completed=done, total=total)
         return evaluate(core, data.signals, ts=data.ts, t0=data.t0, progress=update)
 
 

@@ -7,7 +7,6 @@ Binary connectives stay binary (as parsed), so the printer can restore the user'
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Union
 
 from stlc.source import NO_SPAN, Span
 
@@ -63,7 +62,7 @@ class Abs(_Node):
     arg: "Expr"
 
 
-Expr = Union[Num, Ref, Shifted, Neg, BinOp, Abs]
+Expr = Num | Ref | Shifted | Neg | BinOp | Abs
 
 
 # ---- formulas -----------------------------------------------------------------------------
@@ -114,7 +113,7 @@ class TemporalBinary(_Node):
     right: "Formula"
 
 
-Formula = Union[Compare, BoolConst, Not, Binary, Temporal, TemporalBinary]
+Formula = Compare | BoolConst | Not | Binary | Temporal | TemporalBinary
 
 FUTURE_OPS = frozenset({"always", "eventually", "until"})
 PAST_OPS = frozenset({"historically", "once", "since"})
@@ -142,7 +141,7 @@ class BareFormula(_Node):
     formula: Formula
 
 
-Statement = Union[ParamDef, RequirementDef, BareFormula]
+Statement = ParamDef | RequirementDef | BareFormula
 
 
 @dataclass(frozen=True, slots=True)

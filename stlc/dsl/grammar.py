@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
-
-from typing import Callable
 
 from lark import Lark, Token
 

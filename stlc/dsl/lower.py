@@ -15,8 +15,8 @@ from __future__ import annotations
 import difflib
 import math
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Mapping
 
 from stlc import logic
 from stlc.dsl import ast

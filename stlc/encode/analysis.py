@@ -21,7 +21,19 @@ import numpy.typing as npt
 
 from stlc.encode.affine import PlantAffine
 from stlc.logic.formula import (
-    Always, And, Const, Eventually, Formula, Historically, Once, Or, Pred, Release, Since, Trigger, Until,
+    Always,
+    And,
+    Const,
+    Eventually,
+    Formula,
+    Historically,
+    Once,
+    Or,
+    Pred,
+    Release,
+    Since,
+    Trigger,
+    Until,
 )
 
 Array = npt.NDArray[np.float64]

@@ -23,7 +23,19 @@ from dataclasses import dataclass
 from stlc.encode.affine import PlantAffine
 from stlc.encode.analysis import Mono, RobustnessBounds, future_window, monotonicity, past_window
 from stlc.logic.formula import (
-    Always, And, Const, Eventually, Formula, Historically, Once, Or, Pred, Release, Since, Trigger, Until,
+    Always,
+    And,
+    Const,
+    Eventually,
+    Formula,
+    Historically,
+    Once,
+    Or,
+    Pred,
+    Release,
+    Since,
+    Trigger,
+    Until,
 )
 from stlc.milp.ir import Lit, Model, Origin, VarKind
 from stlc.source import Span

@@ -19,7 +19,20 @@ import numpy as np
 
 from stlc.encode.affine import PlantAffine
 from stlc.logic.formula import (
-    Always, And, Const, CoreSpec, Eventually, Formula, Historically, Once, Or, Pred, Release, Since, Trigger, Until,
+    Always,
+    And,
+    Const,
+    CoreSpec,
+    Eventually,
+    Formula,
+    Historically,
+    Once,
+    Or,
+    Pred,
+    Release,
+    Since,
+    Trigger,
+    Until,
 )
 
 _UNARY = (Always, Eventually, Historically, Once)

@@ -27,8 +27,8 @@ from __future__ import annotations
 
 import math
 import operator
+from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Iterator, Union
 
 from stlc.source import Span
 
@@ -146,7 +146,7 @@ class Trigger(_Binary):
     pass
 
 
-Formula = Union[Pred, Const, And, Or, Always, Eventually, Historically, Once, Until, Release, Since, Trigger]
+Formula = Pred | Const | And | Or | Always | Eventually | Historically | Once | Until | Release | Since | Trigger
 
 FUTURE = (Always, Eventually, Until, Release)
 PAST = (Historically, Once, Since, Trigger)

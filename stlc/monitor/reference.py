@@ -9,7 +9,7 @@ memoised per (subformula, k) only to keep nested formulas affordable.
 from __future__ import annotations
 
 import math
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 from stlc.logic.formula import (
     Always,

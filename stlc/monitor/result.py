@@ -17,8 +17,8 @@ is the first maximal run of samples in that window where the driving signal is <
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Mapping
 
 import numpy as np
 

@@ -17,7 +17,8 @@ from __future__ import annotations
 import copy
 import re
 import tomllib
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 from stlc.errors import PlantError
 from stlc.plant.schema import describe, did_you_mean

@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import difflib
 import math
-from typing import Any, Iterable, Sequence
+from collections.abc import Iterable, Sequence
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -56,7 +57,7 @@ _TYPE_NAMES: tuple[tuple[type, str], ...] = (
 
 def describe(value: Any) -> str:
     """A value as a user sees it in an error: its TOML type and a short rendering."""
-    for typ, name in _TYPE_NAMES:
+    for typ, name in _TYPE_NAMES:  # noqa: B007 (name is read after the loop)
         if isinstance(value, typ):
             break
     else:

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import io
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
@@ -161,7 +161,7 @@ def plot_verification(
     if title:
         ax_f.set_title(title, fontsize=10)
     edges = t0 + ts * np.arange(T + 1)
-    for i, name in enumerate(input_names):
+    for i, _name in enumerate(input_names):
         on = np.asarray(inputs[i], dtype=float)
         ax_u.fill_between(edges, i + 0.1, i + 0.1 + 0.8 * np.append(on, on[-1:]), step="post", color="#2ca02c", lw=0)
     ax_u.set_yticks([i + 0.5 for i in range(m)], list(input_names), fontsize=8)

@@ -14,8 +14,17 @@ import numpy as np
 import numpy.typing as npt
 
 from stlc.plant import dfig
-from stlc.simulate.equations import (N_DG, Aggregate, System, dg_current, kcl, local, solve_network, swing_rate,
-                                     wtg_voltage)
+from stlc.simulate.equations import (
+    N_DG,
+    Aggregate,
+    System,
+    dg_current,
+    kcl,
+    local,
+    solve_network,
+    swing_rate,
+    wtg_voltage,
+)
 
 Array = npt.NDArray[np.float64]
 H_CS = 1e-30  # complex-step size: derivatives exact to rounding

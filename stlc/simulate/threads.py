@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+from collections.abc import Iterator
 from functools import lru_cache
-from typing import Iterator
 
 
 @lru_cache(maxsize=1)

@@ -11,13 +11,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from stlc_fixtures import afr_plant, paper_spec
 
 from stlc.compiler import compile_schedule
 from stlc.encode import build_model
 from stlc.monitor import evaluate
 from stlc.plant.model import simulate
 from stlc.solve import Status, backend
-from stlc_fixtures import afr_plant, paper_spec
 
 BEST_KNOWN = 185.0  # the optimum
 COUNTS = np.array([int(c) for c in (Path(__file__).parent / "data" / "case3_185.txt").read_text().strip()])

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from stlc_fixtures import absle, afr_plant
 
 from stlc.compiler import compile_schedule
 from stlc.dsl import lower_text
@@ -17,7 +18,6 @@ from stlc.logic.formula import Always, And, CoreSpec, Pred, Requirement
 from stlc.monitor import robustness
 from stlc.solve import Status
 from stlc.source import Source, Span
-from stlc_fixtures import absle, afr_plant
 
 
 def test_minimal_subset_and_window():

@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from stlc_fixtures import afr_plant, paper_spec
 
 from stlc.compiler import compile_schedule
 from stlc.monitor import evaluate
 from stlc.plant.model import simulate
 from stlc.solve import Status
-from stlc_fixtures import afr_plant, paper_spec
 
 
 @pytest.fixture(scope="module")

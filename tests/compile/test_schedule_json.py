@@ -5,11 +5,11 @@ from __future__ import annotations
 import json
 
 import pytest
+from stlc_fixtures import afr_plant, paper_spec
 
 from stlc.compiler import compile_schedule
 from stlc.errors import ScheduleError
 from stlc.schedule import read_schedule, to_json, write_schedule
-from stlc_fixtures import afr_plant, paper_spec
 
 KEYS = {"status", "objective", "effort", "startups", "ts", "horizon", "inputs", "signals", "robustness",
         "solver", "model", "spec", "plant", "margins"}

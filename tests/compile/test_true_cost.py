@@ -7,11 +7,11 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from stlc_fixtures import afr_plant, paper_spec
 
 import stlc.compiler as compiler
 from stlc.errors import SolverError
 from stlc.solve import SolveResult, Status, backend
-from stlc_fixtures import afr_plant, paper_spec
 
 
 def result(status, objective, bound=100.0):

@@ -10,7 +10,19 @@ import numpy as np
 from hypothesis import strategies as st
 
 from stlc.logic.formula import (
-    Always, And, Const, Eventually, Formula, Historically, Once, Or, Pred, Release, Since, Trigger, Until,
+    Always,
+    And,
+    Const,
+    Eventually,
+    Formula,
+    Historically,
+    Once,
+    Or,
+    Pred,
+    Release,
+    Since,
+    Trigger,
+    Until,
 )
 from stlc.plant.model import LinearPlant
 

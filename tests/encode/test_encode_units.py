@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from stlc_fixtures import afr_plant, paper_spec, random_plant
+from stlc_oracle import all_schedules, batch_signals, formulas, rho
 
 from stlc.encode import build_model
 from stlc.encode.affine import PlantAffine
@@ -14,8 +16,6 @@ from stlc.encode.symmetry import aggregate_groups, exact_groups
 from stlc.errors import EncodeError
 from stlc.logic.formula import Always, CoreSpec, Pred, Requirement
 from stlc.plant.model import simulate
-from stlc_fixtures import afr_plant, paper_spec, random_plant
-from stlc_oracle import all_schedules, batch_signals, formulas, rho
 
 
 def test_affine_rows_reproduce_the_simulation():

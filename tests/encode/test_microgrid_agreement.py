@@ -40,13 +40,15 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
+from stlc_oracle import batch_cost, batch_signals
+from stlc_oracle import rho as oracle_rho
 
 from stlc.compiler import TIE_SLACK, compile_schedule
 from stlc.dsl import lower_text
@@ -56,7 +58,6 @@ from stlc.monitor import evaluate, reference
 from stlc.plant.load import load_plant
 from stlc.plant.model import LinearPlant, simulate
 from stlc.solve import Status
-from stlc_oracle import batch_cost, batch_signals, rho as oracle_rho
 
 PLANT = Path(__file__).resolve().parents[2] / "plants" / "microgrid.toml"
 TS = 0.02
@@ -76,7 +77,7 @@ WTG = ("wtg1.dwr", "wtg2.dwr", "wtg1.dPg", "wtg2.dPg")
 Key = tuple[int, "str | None"]  # (T, trigger threshold in Hz or None): one plant
 
 
-@lru_cache(maxsize=None)
+@cache
 def plant_at(key: Key) -> LinearPlant:
     """The microgrid at T steps; with a trigger, k = 0 is where the unsupported |df| reaches it."""
     T, trigger = key
@@ -88,7 +89,7 @@ def plant_at(key: Key) -> LinearPlant:
     return plant
 
 
-@lru_cache(maxsize=None)
+@cache
 def ranges(key: Key) -> dict[str, tuple[float, float]]:
     """Each signal's range over k under all-off, one-on and all-on: where thresholds matter."""
     plant, T = plant_at(key), key[0]
@@ -490,7 +491,7 @@ def check_schedule_meets(case: Case, spec: CoreSpec, plant: LinearPlant, b: np.n
     mon = evaluate(spec, sig, ts=plant.ts)
     surf = surface_rho(case, {k: v[None, :] for k, v in sig.items()})[0]
     rob = {}
-    for q, (req, s) in enumerate(zip(spec.requirements, surf)):
+    for _q, (req, s) in enumerate(zip(spec.requirements, surf)):
         r = float(mon.requirements[req.name].robustness)
         ref = reference.robustness(req.formula, sig)
         assert r == pytest.approx(ref, abs=FLOAT_TOL) or r == ref, (req.name, r, ref)

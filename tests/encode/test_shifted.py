@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from stlc_fixtures import afr_plant, random_plant
+from stlc_oracle import all_schedules, batch_signals, rho
 
 from stlc.encode.affine import PlantAffine
 from stlc.encode.analysis import RobustnessBounds
@@ -12,8 +14,6 @@ from stlc.encode.stl import _direction
 from stlc.encode.symmetry import spec_signature, swap_renaming
 from stlc.logic.formula import Always, CoreSpec, Pred, Requirement
 from stlc.plant.model import simulate
-from stlc_fixtures import afr_plant, random_plant
-from stlc_oracle import all_schedules, batch_signals, rho
 
 
 def _at(k, d, T):

@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 import pytest
+from stlc_fixtures import random_plant
 
 from stlc.encode import build_model
 from stlc.logic.formula import Always, And, CoreSpec, Eventually, Pred, Requirement
 from stlc.milp import Model, Origin, VarKind, dump
-from stlc_fixtures import random_plant
 
 
 def test_linearised_rows_are_vacuous_when_a_literal_is_false():

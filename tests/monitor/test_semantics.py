@@ -24,6 +24,7 @@ from stlc.logic.formula import (
     subformulas,
 )
 from stlc.monitor import reference, robustness, robustness_signal, robustness_signals
+
 from .strategies import BINARY, UNARY, formulas, traces
 
 X = Pred((("x", 1.0),), 0.0)
