@@ -29,6 +29,8 @@ ALLOWED: dict[str, set[str]] = {
     "margin": BASE | {"logic", "monitor"},
     "robust": BASE | {"logic", "plant", "monitor", "simulate", "solve", "compiler", "margin", "verify", "schedule"},
     "report": BASE | {"logic", "monitor", "schedule", "verify"},
+    # the sweep's one adapter (sweep/point.py) calls the pipeline a direct compile/verify calls
+    "sweep": BASE | {"logic", "dsl", "plant", "compiler", "robust", "verify", "schedule"},
     "cli": None,  # the edge: may import anything
     "__main__": {"cli"},
 }
