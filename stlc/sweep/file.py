@@ -65,11 +65,15 @@ class Options:
     margin_tol: float = 1e-3
     margin: float = 0.0  # `--margin R` for every requirement (not with auto_margin)
     threads: int = 1  # per solve; the sweep's parallelism is its workers
+    # Spec params the verifying model is judged against instead of the point's (eps = 0: a
+    # schedule compiled with a robust factor is checked against the original requirement).
+    verify_params: tuple[tuple[str, Value], ...] = ()
 
     def as_dict(self) -> dict[str, Any]:
         return {"solver": self.solver, "time_limit_s": self.time_limit_s, "verify": self.verify,
                 "auto_margin": self.auto_margin, "margin_tol": self.margin_tol, "margin": self.margin,
-                "threads": self.threads}
+                "threads": self.threads, **({"verify_params": [list(kv) for kv in self.verify_params]}
+                                            if self.verify_params else {})}
 
 
 @dataclass(frozen=True)
@@ -222,8 +226,21 @@ def _options(t: Table | None) -> Options:
         raise t.error("margin", "auto_margin chooses the margins itself; drop margin (or auto_margin)")
     if t.has("margin_tol") and not auto:
         raise t.error("margin_tol", "margin_tol only applies with auto_margin = true")
+    vp = t.table("verify_params", optional=True)
+    verify_params: tuple[tuple[str, Value], ...] = ()
+    if vp is not None:
+        for k in vp.keys():
+            if not k.isidentifier():
+                raise vp.error(k, f"{k!r} is not a spec param name (the verifying model is judged against the "
+                                  "point's plant; only spec params can differ)")
+        verify_params = tuple((k, _scalar(vp, k, vp.raw(k))) for k in vp.keys())
+        if verify == "none":
+            raise vp.error("", 'verify_params needs a verifying model (verify = "nonlinear", "afr" or "both")')
+        if auto:
+            raise vp.error("", "auto_margin judges each margin against the spec as written; drop verify_params")
     opts = Options(solver=t.str("solver", default="highs", choices=SOLVERS), time_limit_s=limit, verify=verify,
-                   auto_margin=auto, margin_tol=tol, margin=margin, threads=t.int("threads", default=1, positive=True))
+                   auto_margin=auto, margin_tol=tol, margin=margin, threads=t.int("threads", default=1, positive=True),
+                   verify_params=verify_params)
     t.done()
     return opts
 

@@ -114,11 +114,15 @@ def _compile(task: PointTask, core: Any, plant: Any, params: dict[str, str], key
     return compile_schedule(core, plant, margins=opts.margin, **common), None
 
 
-def _verify(task: PointTask, core: Any, plant: Any, schedule: Any) -> dict[str, dict[str, float]]:
-    """Each verifying model's robustness per requirement (the schedule replayed, as `stlc verify`)."""
+def _verify(task: PointTask, core: Any, plant: Any, schedule: Any, params: dict[str, str]) -> dict[str, dict[str, float]]:
+    """Each verifying model's robustness per requirement (the schedule replayed, as `stlc verify`,
+    with `--set` of the options' verify_params when there are some)."""
     if task.options.verify == "none":
         return {}
     from stlc.verify import make_models, verify_schedule
+
+    if task.options.verify_params:
+        core = _spec(task, plant, {**params, **{k: set_text(v) for k, v in task.options.verify_params}})
 
     inputs = schedule.matrix([u.name for u in plant.inputs])
     ver = verify_schedule(core, plant, inputs, make_models(plant, task.options.verify))
@@ -188,7 +192,7 @@ def _run(task: PointTask) -> dict[str, Any]:
                schedule=_schedule_json(task, s), holds_afr=all(r >= -1e-9 for r in s.robustness.values()),
                **{f"rho_afr.{q}": float(r) for q, r in s.robustness.items()})
     t = time.perf_counter()
-    verdicts = _verify(task, core, plant, s)
+    verdicts = _verify(task, core, plant, s, params)
     row["verify_s"] = time.perf_counter() - t
     if "nonlinear" in verdicts:
         rho = verdicts["nonlinear"]
@@ -204,6 +208,9 @@ def requirement_names(sweep: SweepFile) -> tuple[str, ...]:
     params, keys = overrides(sweep.fixed, ())
     plant = _in_file(sweep, "plant", lambda: _plant(task, keys))
     core = _in_file(sweep, "spec", lambda: _spec(task, plant, params))
+    if sweep.options.verify_params:
+        judged = {**params, **{k: set_text(v) for k, v in sweep.options.verify_params}}
+        _in_file(sweep, "spec (with [options.verify_params])", lambda: _spec(task, plant, judged))
     return tuple(r.name for r in core.requirements)
 
 
@@ -223,6 +230,8 @@ def check_axes(sweep: SweepFile) -> None:
                 plant = _plant(task, keys)
                 if axis.is_param or j == 0:
                     _spec(task, plant, params)
+                    if sweep.options.verify_params:
+                        _spec(task, plant, {**params, **{k: set_text(v) for k, v in sweep.options.verify_params}})
             except (PlantError, SpecError) as exc:
                 detail = exc.detail.replace(f" (from --set {exc.key}={keys.get(exc.key)})", "") \
                     if isinstance(exc, PlantError) else exc.render()

@@ -156,7 +156,7 @@ def open_results(results: str | os.PathLike[str], sweep: SweepFile, requirements
         if old.get("base_hash") != sweep.base_hash:
             raise SweepError(f"{results}: error: holds the results of another sweep ({old.get('sweep')}: a different "
                              "spec, plant, [set] table or [options]); write to a new folder with -o")
-        if old.get("columns") != _columns(sch):
+        if sorted(map(tuple, old.get("columns") or [])) != sorted(map(tuple, _columns(sch))):  # order: no matter
             raise SweepError(f"{results}: error: its rows have other columns (other axes or requirements); "
                              "write to a new folder with -o")
     elif p.is_dir() and done_keys(p):

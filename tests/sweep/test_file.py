@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -142,3 +143,40 @@ def test_stlc_help_does_not_import_dask():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=Path(__file__).resolve().parents[2])
     assert out.stdout.strip() == "[]"
+
+
+@pytest.mark.parametrize(("body", "where", "what"), [
+    ('[options]\nverify = "none"\nverify_params = { eps = 0 }\n', "options.verify_params", "needs a verifying model"),
+    ('[options]\nverify_params = { "a.b" = 0 }\n', "options.verify_params.a.b", "not a spec param name"),
+])
+def test_bad_verify_params(write_sweep, body, where, what):
+    path = write_sweep(body + '[[axis]]\nkey = "eps"\nvalues = [0]\n')
+    with pytest.raises(SweepError) as exc:
+        load_sweep(path)
+    assert f"{path}: {where}: error: " in str(exc.value) and what in str(exc.value), str(exc.value)
+
+
+def test_a_verify_param_the_spec_lacks_is_refused_before_any_work(write_sweep):
+    path = write_sweep('[options]\nverify_params = { epsilon = 0 }\n[[axis]]\nkey = "eps"\nvalues = [0]\n')
+    with pytest.raises(SweepError) as exc:
+        requirement_names(load_sweep(path))
+    assert "epsilon" in str(exc.value) and "verify_params" in str(exc.value)
+
+
+def test_verify_params_judge_the_schedule_against_the_spec_as_written(write_sweep):
+    """eps = -0.015 tightens the compile's recovery threshold; with verify_params eps = 0 the
+    nonlinear model judges the same schedule against 0.45 Hz, as `stlc verify --set eps=0`."""
+    from stlc.sweep import evaluate_point
+    from stlc.sweep.point import tasks
+
+    body = ('[set]\nschedule.horizon = 2.0\n"contingency.load_step" = 0.3\n[options]\n{vp}'
+            '[[axis]]\nkey = "eps"\nvalues = [-0.015]\n')
+    plain = evaluate_point(tasks(load_sweep(write_sweep(body.format(vp=""), "a.toml")))[0])
+    judged = evaluate_point(tasks(load_sweep(write_sweep(body.format(vp="verify_params = { eps = 0 }\n"),
+                                                         "b.toml")))[0])
+    assert plain["status"] == judged["status"] == "optimal"
+    assert json.loads(plain["schedule"])["inputs"] == json.loads(judged["schedule"])["inputs"]
+    # both sides of recovery's implication are distances to the threshold, which moves by 0.015 Hz
+    assert judged["rho_nonlinear.recovery"] == pytest.approx(plain["rho_nonlinear.recovery"] + 0.015, abs=1e-9)
+    assert judged["rho_nonlinear.nadir"] == plain["rho_nonlinear.nadir"]
+    assert judged["rho_afr.recovery"] == plain["rho_afr.recovery"]  # the compile's own prediction, unchanged
