@@ -10,6 +10,7 @@ import json
 import math
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import click
@@ -151,7 +152,7 @@ def show(results: str, points: tuple[str, ...], plot: str | None, x_axis: str | 
     else:
         _print_wide(_table(rows, axes, reqs, limit, man))
     if plot is not None:
-        _plot(plot, rows, axes, reqs, x_axis, y_axis, results)
+        _plot(plot, rows, axes, reqs, x_axis, y_axis, f"{Path(str(man.get('sweep'))).name} ({len(rows)} points)")
 
 
 def _parse_points(points: tuple[str, ...], axes: list[str]) -> list[tuple[str, Any]]:
@@ -306,7 +307,7 @@ def _export(path: str, rows: list[dict[str, Any]], points: tuple[str, ...]) -> N
 
 
 def _plot(path: str, rows: list[dict[str, Any]], axes: list[str], reqs: list[str], x: str | None, y: str | None,
-          results: str) -> None:
+          title: str) -> None:
     from stlc.plant.schema import did_you_mean
     from stlc.sweep.plot import MAX_FACETS, facets, plot_sweep
 
@@ -327,5 +328,5 @@ def _plot(path: str, rows: list[dict[str, Any]], axes: list[str], reqs: list[str
                                f"plot's axes; fix {'them' if len(rest) > 1 else 'it'} with --point KEY=VALUE "
                                f"(at most {MAX_FACETS} panels rows)")
     with writing(path):
-        plot_sweep(path, rows, x=x, y=y, others=rest, requirements=reqs, title=results)
+        plot_sweep(path, rows, x=x, y=y, others=rest, requirements=reqs, title=title)
     err.print(f"plot written to {path}", markup=False)
