@@ -82,7 +82,7 @@ def scheduler_overhead(n: int, workers: int = 2) -> float:
     from distributed import Client, LocalCluster, wait
 
     with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+                      silence_logs=logging.CRITICAL) as cluster, Client(cluster) as client:
         wait([client.submit(_noop, -1 - i, pure=False) for i in range(workers * 4)])  # warm
         t = time.perf_counter()
         futures = [client.submit(_noop, i, pure=False) for i in range(n)]

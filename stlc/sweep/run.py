@@ -111,7 +111,7 @@ class _client:
         else:
             self.cluster = LocalCluster(n_workers=self.workers or default_workers(), threads_per_worker=1,
                                         processes=True, dashboard_address=None,
-                                        silence_logs=logging.ERROR)  # type: ignore[no-untyped-call]
+                                        silence_logs=logging.CRITICAL)  # type: ignore[no-untyped-call]
             self.client = Client(self.cluster)  # type: ignore[no-untyped-call]
         return self.client
 
