@@ -81,12 +81,14 @@ def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_co
                       f"sample at {data.t0 + (data.samples - 1) * data.ts:g} s): eventually/once give -inf, "
                       "always/historically +inf; no sample to point at", soft_wrap=True, markup=False)
     if plot is not None:
-        from stlc.report.plot import MAX_PANELS, plot_trace
+        from stlc.cli.report import spec_units
+        from stlc.report.plot import MAX_PANELS, figure_title, plot_trace
 
         verdicts = {name: (r.satisfied, r.worst_time) for name, r in result.requirements.items()}
+        title = figure_title(f"{spec} on {trace}", status="holds" if result.satisfied else "fails", sets=params)
         with writing(plot):
             left_out = plot_trace(plot, core, data.signals, ts=data.ts, t0=data.t0, verdicts=verdicts,
-                                  title=f"{spec} on {trace}")
+                                  title=title, units=spec_units(spec))
         note = (f" (not shown, one panel per signal at most {MAX_PANELS}: {', '.join(left_out)})"
                 if left_out else "")
         err.print(f"plot written to {plot}{note}", soft_wrap=True, markup=False)

@@ -26,12 +26,15 @@ def verify_compiled(core: Any, plant: Any, schedule: Any, model: str, console: A
     if table:
         print_verification(ver, core.path, plant.path, console)
     if plot is not None:
+        from stlc.cli.report import plant_context
         from stlc.cli.verify import writing
-        from stlc.report.plot import plot_verification
+        from stlc.report.plot import figure_title, plot_verification
 
+        title = figure_title(f"{Path(core.path).name} on {plant.name}", status=schedule.status,
+                             gap=schedule.solver.get("gap"),
+                             sets={**(schedule.spec.get("params") or {}), **(schedule.plant.get("overrides") or {})})
         with writing(plot):
-            plot_verification(plot, core, ver, inputs, names, title=f"{Path(core.path).name} on {plant.name}",
-                              units={n: sig.unit for n, sig in plant.signals.items()})
+            plot_verification(plot, core, ver, inputs, names, title=title, **plant_context(plant))
         err.print(f"plot written to {plot}", markup=False)
     return all(v.satisfied for v in ver.verdicts.values())
 

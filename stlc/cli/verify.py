@@ -186,12 +186,14 @@ def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: 
         ver = verify_schedule(spec, plant, inputs, make_models(plant, model),
                               on_model=lambda name: status.update(f"simulating the {name} model ..."))
     if plot is not None:
-        from stlc.report.plot import plot_verification
+        from stlc.cli.report import plant_context
+        from stlc.report.plot import figure_title, plot_verification
 
+        title = figure_title(f"{Path(schedule).name} on {plant.name}", status=sf.status, gap=sf.solver.get("gap"),
+                             sets={**recorded_params, **recorded_keys, **params, **keys})
         with writing(plot):
-            plot_verification(plot, spec, ver, inputs, [u.name for u in plant.inputs],
-                              title=f"{Path(schedule).name} on {plant.name}",
-                              units={n: sig.unit for n, sig in plant.signals.items()})
+            plot_verification(plot, spec, ver, inputs, [u.name for u in plant.inputs], title=title,
+                              **plant_context(plant))
     if csv_path is not None:
         with writing(csv_path):
             write_trace_csv(csv_path, ver)
