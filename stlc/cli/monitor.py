@@ -42,9 +42,11 @@ PROGRESS_BYTES = 20_000_000
                    "`stlc verify --csv` trace.")
 @click.option("--plot", type=click.Path(dir_okay=False),
               help="Write a figure (.png, .svg or .pdf): each signal the spec reads, its thresholds, where requirements fail.")
+@click.option("--report", type=click.Path(dir_okay=False), metavar="FILE.html",
+              help="Write a self-contained HTML report (docs/report.md).")
 @guarded
 def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_column: str, resample: bool,
-            step: float | None, prefix: str, plot: str | None) -> None:
+            step: float | None, prefix: str, plot: str | None, report: str | None) -> None:
     """Check every requirement of SPEC on TRACE (.csv with a header, or .npz).
 
     Exit 0 when all requirements hold, 1 when one fails, 2 on bad input.
@@ -57,6 +59,9 @@ def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_co
         raise click.BadParameter(f"{', '.join(keys)}: monitor takes spec params only (no plant keys)", param_hint="--set")
     check_plot_suffix(plot)
     check_output(plot, "--plot", (spec, trace))
+    from stlc.cli.report import check_report_path, monitor_report
+
+    check_report_path(report, (spec, trace), (plot,))
     with _reading(trace):
         data = read_trace(trace, time_column=time_column, resample=resample, step=step)
     if prefix:
@@ -92,6 +97,9 @@ def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_co
         note = (f" (not shown, one panel per signal at most {MAX_PANELS}: {', '.join(left_out)})"
                 if left_out else "")
         err.print(f"plot written to {plot}{note}", soft_wrap=True, markup=False)
+    if report is not None:
+        monitor_report(report, spec_path=spec, trace_path=trace, core=core, data=data, result=result, params=params)
+        err.print(f"report written to {report}", soft_wrap=True, markup=False)
     sys.exit(0 if result.satisfied else 1)
 
 

@@ -87,3 +87,316 @@ def _children(node: Any) -> list[Any]:
         elif dataclasses.is_dataclass(v) and not isinstance(v, type):
             out.append(v)
     return out
+
+
+# ---- --report FILE.html: the HTML report of compile, verify and monitor -----------------------
+
+HTML_MAX_POINTS = 4_000  # points per curve in a report's figures (min/max envelope): a page, not a zoom
+
+
+def check_report_path(path: str | None, inputs: tuple[str | None, ...] = (), others: tuple[str | None, ...] = ()) -> None:
+    """Before any work: the report must end in .html and be writable, and not be another output."""
+    import os
+
+    import click
+
+    from stlc.cli.verify import check_output
+
+    if path is None:
+        return
+    if not path.lower().endswith((".html", ".htm")):
+        raise click.BadParameter("the report file must end in .html", param_hint="--report")
+    check_output(path, "--report", inputs)
+    for other in others:
+        if other and os.path.realpath(other) == os.path.realpath(path):
+            raise click.BadParameter(f"the report and {other} must be different files", param_hint="--report")
+
+
+def reproduce_command() -> str:
+    """The command line of the running click command, rebuilt from what was given on it
+    (defaults left out), so the report says how to make it again."""
+    import shlex
+
+    import click
+
+    ctx = click.get_current_context()
+    names: list[str] = []
+    c: click.Context | None = ctx
+    while c is not None and c.parent is not None:  # the root's name is how stlc was started (python -m stlc)
+        names.insert(0, str(c.info_name))
+        c = c.parent
+    words = ["stlc", *names]
+    args: list[str] = []
+    for param in ctx.command.params:
+        if param.name is None:
+            continue
+        source = ctx.get_parameter_source(param.name)
+        if source is None or source is click.core.ParameterSource.DEFAULT:
+            continue
+        value = ctx.params.get(param.name)
+        if isinstance(param, click.Argument):
+            args += [str(v) for v in value] if isinstance(value, (list, tuple)) else [str(value)]
+            continue
+        opt = max(param.opts, key=len)
+        if getattr(param, "is_flag", False):
+            if value:
+                words.append(opt)
+            continue
+        for v in value if isinstance(value, (list, tuple)) else (value,):
+            words += [opt, str(v)]
+    return shlex.join(words + args)
+
+
+def _digest(path: str | None) -> str:
+    from stlc.compiler import file_sha256
+
+    return file_sha256(path) if path else ""
+
+
+def _spec_notes(spec_path: str, plant: Any, params: dict[str, str]) -> tuple[str, tuple[Any, ...]]:
+    """The spec's text and its checker's warnings (with the plant's step and horizon when there is one)."""
+    from stlc.dsl import read_spec_text
+    from stlc.dsl.check import lint_text
+    from stlc.report.document import Note
+
+    text = read_spec_text(spec_path)
+    opts: dict[str, Any] = {"params": params}
+    if plant is not None:
+        opts.update(ts=plant.ts, horizon_steps=plant.steps, signal_units={n: s.unit for n, s in plant.signals.items()})
+    try:
+        report = lint_text(text, path=spec_path, **opts)
+    except Exception:  # the spec was loaded already; its notes are a courtesy
+        return text, ()
+    notes = tuple(Note(d.severity.value, d.code, d.message + "".join(f" ({n})" for n in d.notes), d.span.line,
+                       d.span.col) for d in report.diagnostics)
+    return text, notes
+
+
+def _created() -> str:
+    import datetime
+
+    return datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
+
+
+def _base(command: str, title: str, inputs: list[tuple[str, str | None]], sets: dict[str, Any]) -> dict[str, Any]:
+    import os
+
+    from stlc import __version__
+    from stlc.report.document import InputFile
+
+    return {"command": command, "title": title, "reproduce": reproduce_command(), "version": __version__,
+            "created": _created(), "cwd": os.getcwd(),
+            "inputs": tuple(InputFile(role, p, _digest(p)) for role, p in inputs if p),
+            "sets": {k: str(v) for k, v in sets.items()}}
+
+
+def _verification_figure(core: Any, plant: Any, ver: Any, inputs: Any, title: str) -> Any:
+    import matplotlib.pyplot as plt
+
+    from stlc.report.document import Figure
+    from stlc.report.plot import figure_svg, verification_figure
+
+    names = [u.name for u in plant.inputs]
+    fig = verification_figure(core, ver, inputs, names, title=title, max_points=HTML_MAX_POINTS, **plant_context(plant))
+    try:
+        svg = figure_svg(fig)
+    finally:
+        plt.close(fig)
+    models = " and ".join(ver.verdicts)
+    failing = sorted({n for v in ver.verdicts.values() for n, r in v.monitor.requirements.items() if not r.satisfied})
+    alt = (f"The response on the {models} model{'s' if len(ver.verdicts) > 1 else ''}, each signal the spec reads with "
+           f"its limits, the unsupported response, the schedule and the WTG power; "
+           + (f"shaded where {', '.join(failing)} fail{'s' if len(failing) == 1 else ''}." if failing
+              else "no requirement fails."))
+    caption = ("Signals the spec reads on each model (dashed grey: no support), limits dashed, shaded where a "
+               "requirement fails (hatched: the second model), worst times marked (✕: failing, ○: holding); "
+               "then the schedule and the WTG power.")
+    return Figure(caption, alt, svg)
+
+
+def write_report(path: str, report: Any) -> None:
+    from stlc.cli.verify import writing
+    from stlc.fileio import atomic_write_text
+    from stlc.report.html import render_html
+
+    with writing(path):
+        atomic_write_text(path, render_html(report))
+
+
+def compile_report(path: str, *, spec_path: str, plant_path: str, core: Any, plant: Any, params: dict[str, str],
+                   keys: dict[str, str], solver: str, time_limit: float | None, result: Any = None,
+                   schedule: Any = None, ver: Any = None, search: Any = None, failure: str = "",
+                   details: str = "") -> None:
+    """The report of `stlc compile`: the predicted robustness (and the --verify models'), or why
+    there is no schedule."""
+    import numpy as np
+
+    from stlc.monitor import evaluate
+    from stlc.report.document import (
+        Report,
+        margin_steps,
+        monitor_results,
+        requirement_rows,
+        schedule_results,
+        strips,
+    )
+    from stlc.report.plot import figure_title
+
+    text, notes = _spec_notes(spec_path, plant, params)
+    base = _base("compile", f"{_name(spec_path)} on {plant.name}", [("spec", spec_path), ("plant", plant_path)],
+                 {**params, **keys})
+    results: dict[str, dict[str, Any]] = {}
+    figures: tuple[Any, ...] = ()
+    sv: dict[str, Any] = {"name": solver, "settings": {"time limit": f"{time_limit:g} s" if time_limit else "none"}}
+    size: dict[str, int] = {}
+    objective: dict[str, Any] = {}
+    status = ""
+    if schedule is not None:
+        predicted = schedule_results(schedule)
+        sig = {k: np.asarray(v, dtype=float) for k, v in schedule.signals.items()}
+        where = monitor_results(evaluate(core, sig, ts=plant.ts))  # worst times on the prediction
+        results["predicted"] = {n: type(r)(r.robustness, r.satisfied, where[n].worst_time,
+                                           where[n].first_violation if not r.satisfied else None, r.margin)
+                                for n, r in predicted.items()}
+        if ver is not None:
+            for model, v in ver.verdicts.items():
+                results[model] = monitor_results(v.monitor)
+        names = [u.name for u in plant.inputs]
+        inputs = schedule.matrix(names)
+        if ver is None:
+            from stlc.verify import make_models, verify_schedule
+
+            ver_fig = verify_schedule(core, plant, inputs, make_models(plant, "afr"))
+        else:
+            ver_fig = ver
+        title = figure_title(base["title"], status=schedule.status, gap=schedule.solver.get("gap"), sets=base["sets"])
+        figures = (_verification_figure(core, plant, ver_fig, inputs, title),)
+        s_sv = schedule.solver
+        status = schedule.status
+        sv.update(status=status, gap=s_sv.get("gap"), bound=s_sv.get("bound"), detail=s_sv.get("detail"),
+                  times={"build": s_sv.get("build_s"), "solve": s_sv.get("time_s")})
+        size = dict(schedule.model)
+        objective = {"cost": schedule.objective, "effort": schedule.effort, "startups": schedule.startups,
+                     "mode": " — the most robust schedule" if schedule.mode == "max-robustness" else ""}
+    elif result is not None:
+        status = result.status.value
+        sv.update(status=status, gap=result.solve.gap, bound=result.solve.bound, detail=result.solve.detail,
+                  times={"build": result.build_time_s, "solve": result.solve.time_s})
+        size = dict(result.model)
+    models = tuple(results) or ("predicted",)
+    steps = margin_steps(search.steps) if search is not None else ()
+    summary = ""
+    if search is not None:
+        summary = (f"Smallest passing margin found ({search.reason}); cost {search.objective:g}."
+                   if search.found and search.objective is not None else f"No passing margin: {search.reason}.")
+    extra = {}
+    if ver is not None:
+        for model, v in ver.verdicts.items():
+            extra[model] = _sim_line(v)
+    report = Report(**base, models=models, requirements=requirement_rows(core, text, results), spec_text=text,
+                    notes=notes, failure=failure, details=details, solver=sv, model_size=size, objective=objective,
+                    ts=plant.ts, t0=0.0, strips=strips(schedule) if schedule is not None else (), figures=figures,
+                    margin_steps=steps, margin_summary=summary, extra=extra)
+    write_report(path, report)
+
+
+def _sim_line(v: Any) -> str:
+    d = v.sim.diagnostics
+    parts = []
+    if v.sim.t_trigger > 0:
+        parts.append(f"trigger at {v.sim.t_trigger:.4f} s")
+    if "equilibrium_residual" in d:
+        parts.append(f"equilibrium residual {d['equilibrium_residual']:.1e}")
+    if "wall_time" in d:
+        parts.append(f"simulated in {d['wall_time']:.2f} s")
+    return "; ".join(parts)
+
+
+def _name(path: str) -> str:
+    from pathlib import Path
+
+    return Path(path).name
+
+
+def verify_report(path: str, *, schedule_path: str, sf: Any, spec_path: str, plant_path: str, core: Any, plant: Any,
+                  ver: Any, inputs: Any, sets: dict[str, Any]) -> None:
+    """The report of `stlc verify`: each requirement on each model the schedule was replayed on."""
+    from stlc.report.document import Report, matrix_strips, monitor_results, requirement_rows
+    from stlc.report.plot import figure_title
+
+    params = {k: str(v) for k, v in (sf.spec.get("params") or {}).items()}
+    params.update({k: str(v) for k, v in sets.items() if k in params or "." not in k})
+    text, notes = _spec_notes(spec_path, plant, {k: v for k, v in params.items()})
+    base = _base("verify", f"{_name(schedule_path)} on {plant.name}",
+                 [("schedule", schedule_path), ("spec", spec_path), ("plant", plant_path)], sets)
+    results = {model: monitor_results(v.monitor) for model, v in ver.verdicts.items()}
+    title = figure_title(base["title"], status=sf.status, gap=sf.solver.get("gap"), sets=sets)
+    figures = (_verification_figure(core, plant, ver, inputs, title),)
+    s_sv = sf.solver or {}
+    sv = {"name": s_sv.get("name", "?"), "status": sf.status, "gap": s_sv.get("gap"), "bound": s_sv.get("bound"),
+          "detail": "recorded in the schedule by stlc compile" + (f"; {s_sv['detail']}" if s_sv.get("detail") else ""),
+          "times": {"build": s_sv.get("build_s"), "solve": s_sv.get("time_s")}}
+    mism = "; ".join(f"max |{m.signal}| difference {m.models[0]} vs {m.models[1]}: {m.max_abs:.4g} at {m.at_time:.3f} s"
+                     for m in ver.mismatches if m.signal == "df")
+    extra = {model: _sim_line(v) for model, v in ver.verdicts.items()}
+    if mism and len(ver.verdicts) > 1:
+        last = list(ver.verdicts)[-1]
+        extra[last] = "; ".join(x for x in (extra[last], mism) if x)
+    report = Report(**base, models=tuple(results), requirements=requirement_rows(core, text, results), spec_text=text,
+                    notes=notes, solver=sv, model_size=dict(sf.model or {}),
+                    objective={"cost": sf.objective, "effort": sf.effort, "startups": sf.startups},
+                    ts=plant.ts, t0=next(iter(ver.verdicts.values())).sim.t_trigger,
+                    strips=matrix_strips([u.name for u in plant.inputs], inputs), figures=figures, extra=extra)
+    write_report(path, report)
+
+
+def monitor_report(path: str, *, spec_path: str, trace_path: str, core: Any, data: Any, result: Any,
+                   params: dict[str, str]) -> None:
+    """The report of `stlc monitor`: each requirement on the trace, the trace's statistics and
+    its failing intervals."""
+    import matplotlib.pyplot as plt
+
+    from stlc.logic.formula import signals_of
+    from stlc.report.document import (
+        Figure,
+        Report,
+        failing_intervals,
+        monitor_results,
+        requirement_rows,
+        signal_stats,
+    )
+    from stlc.report.plot import figure_svg, figure_title, trace_figure
+
+    text, notes = _spec_notes(spec_path, None, params)
+    units = spec_units(spec_path)
+    base = _base("monitor", f"{_name(spec_path)} on {_name(trace_path)}", [("spec", spec_path), ("trace", trace_path)],
+                 params)
+    results = {"trace": monitor_results(result)}
+    used: list[str] = []
+    for req in core.requirements:
+        used += [n for n in sorted(signals_of(req.formula)) if n not in used]
+    verdicts = {name: (r.satisfied, r.worst_time) for name, r in result.requirements.items()}
+    title = figure_title(base["title"], status="holds" if result.satisfied else "fails", sets=params)
+    fig, left_out = trace_figure(core, data.signals, ts=data.ts, t0=data.t0, verdicts=verdicts, title=title,
+                                 units=units, max_points=HTML_MAX_POINTS)
+    try:
+        svg = figure_svg(fig)
+    finally:
+        plt.close(fig)
+    failing = [n for n, r in result.requirements.items() if not r.satisfied]
+    caption = ("Each signal the spec reads, its limits dashed, shaded where a failing requirement's body fails, "
+               "worst times marked (✕: failing, ○: holding)."
+               + (f" Not shown (one panel per signal, at most {len(used) - len(left_out)}): {', '.join(left_out)}."
+                  if left_out else "")
+               + (f" Curves of {data.samples} samples are drawn as their min/max envelope." if data.samples > HTML_MAX_POINTS
+                  else ""))
+    alt = (f"The trace's {', '.join(used[:6])} against the spec's limits; "
+           + (f"shaded where {', '.join(failing)} fail." if failing else "no requirement fails."))
+    intervals, total = failing_intervals(core, data.signals, result)
+    report = Report(**base, models=("trace",), requirements=requirement_rows(core, text, results), spec_text=text,
+                    notes=notes, ts=data.ts, t0=data.t0, figures=(Figure(caption, alt, svg),),
+                    trace={"path": trace_path, "samples": data.samples, "ts": data.ts, "t0": data.t0,
+                           "t_end": data.t0 + (data.samples - 1) * data.ts, "resampled": data.resampled},
+                    stats=signal_stats(data.signals, used, ts=data.ts, t0=data.t0, units=units),
+                    intervals=intervals, intervals_total=total)
+    write_report(path, report)

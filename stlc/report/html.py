@@ -1,0 +1,476 @@
+"""`render_html(report) -> str`: one self-contained HTML page of a `stlc.report.document.Report`.
+
+No network: styles inline, figures inline SVG, no script, and a Content-Security-Policy that
+forbids every request, so the file opens the same from an e-mail attachment. Numbers are
+rounded for reading; each carries its exact value in a title attribute, the requirement cells
+also as data attributes (data-robustness, data-verdict) for tools, and an "exact values"
+section lists them all. Verdicts are words and symbols, not only colours.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+import re
+from collections.abc import Iterable, Sequence
+
+from stlc.report.document import FAILS, HOLDS, INCONCLUSIVE, Figure, Note, Report, Strip
+
+CSP = "default-src 'none'; style-src 'unsafe-inline'; img-src data:; font-src data:"
+MODEL_LABEL = {"afr": "AFR model", "nonlinear": "nonlinear model", "predicted": "AFR prediction (compile)",
+               "trace": "recorded trace"}
+SYMBOL = {HOLDS: "✓", FAILS: "✗", INCONCLUSIVE: "?"}
+WORD = {HOLDS: "holds", FAILS: "fails", INCONCLUSIVE: "inconclusive"}
+
+STYLE = """
+:root { --ink: #1f2328; --muted: #59636e; --rule: #d1d9e0; --holds: #1a7f37; --holds-bg: #dafbe1;
+  --fails: #cf222e; --fails-bg: #ffebe9; --inc: #7d4e00; --inc-bg: #fff8c5; --mono: ui-monospace, "DejaVu Sans Mono",
+  Menlo, Consolas, monospace; }
+* { box-sizing: border-box; }
+html { color: var(--ink); background: #fff; font: 15px/1.45 system-ui, "DejaVu Sans", "Segoe UI", Arial, sans-serif; }
+body { margin: 0; }
+main { max-width: 1000px; margin: 0 auto; padding: 24px 28px 48px; }
+h1 { font-size: 1.6em; margin: 0 0 4px; }
+h2 { font-size: 1.2em; margin: 28px 0 8px; padding-bottom: 3px; border-bottom: 1px solid var(--rule); }
+h3 { font-size: 1.02em; margin: 16px 0 6px; }
+p.sub { color: var(--muted); margin: 0 0 12px; }
+code, pre, .mono { font-family: var(--mono); font-size: 0.88em; }
+pre { background: #f6f8fa; border: 1px solid var(--rule); padding: 8px 10px; overflow-x: auto; white-space: pre-wrap;
+  word-break: break-all; }
+table { border-collapse: collapse; width: 100%; margin: 6px 0 10px; font-size: 0.92em; }
+th, td { border: 1px solid var(--rule); padding: 4px 7px; text-align: left; vertical-align: top; }
+th { background: #f6f8fa; font-weight: 600; }
+td.num, th.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
+table.kv th { width: 11em; }
+.banner { display: grid; gap: 8px; margin: 8px 0 4px; }
+.verdict-box { border: 2px solid; border-radius: 6px; padding: 10px 14px; display: flex; gap: 12px; align-items: baseline; }
+.verdict-box .big { font-size: 1.35em; font-weight: 700; min-width: 1.2em; text-align: center; }
+.verdict-box p { margin: 2px 0 0; }
+.holds { color: var(--holds); } .fails { color: var(--fails); } .inconclusive { color: var(--inc); }
+.verdict-box.holds { background: var(--holds-bg); border-color: var(--holds); }
+.verdict-box.fails { background: var(--fails-bg); border-color: var(--fails); }
+.verdict-box.inconclusive { background: var(--inc-bg); border-color: var(--inc); }
+.verdict-box .what { color: var(--ink); }
+td.v { font-weight: 600; white-space: nowrap; }
+td.src code { white-space: pre-wrap; }
+.spec { border: 1px solid var(--rule); background: #fbfcfd; font-family: var(--mono); font-size: 0.85em;
+  padding: 6px 0; overflow-x: auto; }
+.spec .l { display: grid; grid-template-columns: 3.2em 1fr; }
+.spec .n { color: var(--muted); text-align: right; padding-right: 10px; user-select: none; }
+.spec .t { white-space: pre-wrap; word-break: break-word; padding-right: 8px; }
+.spec mark { color: inherit; border-radius: 2px; padding: 0 1px; }
+.spec mark.holds { background: var(--holds-bg); border-bottom: 2px solid var(--holds); }
+.spec mark.fails { background: var(--fails-bg); border-bottom: 2px solid var(--fails); }
+.spec mark.inconclusive { background: var(--inc-bg); border-bottom: 2px dashed var(--inc); }
+.spec .tag { font-family: system-ui, sans-serif; font-size: 0.85em; font-weight: 600; margin-left: 8px; }
+.spec .diag { margin: 2px 10px 4px 3.2em; padding: 3px 8px; border-left: 3px solid var(--inc); background: var(--inc-bg);
+  font-family: system-ui, sans-serif; }
+.spec .diag.error { border-color: var(--fails); background: var(--fails-bg); }
+.spec .c { color: #6e7781; }
+figure { margin: 12px 0 18px; break-inside: avoid; page-break-inside: avoid; }
+figure svg { width: 100%; height: auto; display: block; }
+figcaption { color: var(--muted); font-size: 0.9em; margin-top: 4px; }
+details { margin: 8px 0; } summary { cursor: pointer; color: var(--muted); }
+.legend { font-size: 0.85em; color: var(--muted); }
+.failure { white-space: pre-wrap; }
+footer { margin-top: 32px; color: var(--muted); font-size: 0.85em; border-top: 1px solid var(--rule); padding-top: 6px; }
+@page { size: A4; margin: 14mm 12mm 16mm; }
+@media print {
+  html { font-size: 9.5pt; }
+  main { max-width: none; padding: 0; }
+  h2 { break-after: avoid; page-break-after: avoid; }
+  table, .verdict-box, figure, .spec .l { break-inside: avoid; page-break-inside: avoid; }
+  .verdict-box, .spec mark, th { -webkit-print-color-adjust: exact; print-color-adjust: exact; }
+  summary { display: none; }
+}
+@media (max-width: 640px) { main { padding: 12px; } }
+"""
+
+
+def esc(x: object) -> str:
+    return html.escape(str(x), quote=True)
+
+
+def exact(x: float | None) -> str:
+    """The exact value of a float as text (repr: it reads back to the same float)."""
+    if x is None:
+        return "-"
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    return repr(float(x))
+
+
+def rounded(x: float | None, digits: int = 4, *, sign: bool = False) -> str:
+    if x is None:
+        return "–"
+    if math.isnan(x):
+        return "nan"
+    if math.isinf(x):
+        return "+∞" if x > 0 else "−∞"
+    x = float(x) + 0.0  # -0.0 reads as 0
+    text = f"{x:+.{digits}g}" if sign else f"{x:.{digits}g}"
+    return text.replace("-", "−")
+
+
+def num(x: float | None, digits: int = 4, *, sign: bool = False, unit: str = "") -> str:
+    """A rounded number with its exact value in the title (hover, and screen readers)."""
+    shown = rounded(x, digits, sign=sign) + (f" {unit}" if unit and x is not None else "")
+    return f'<span title="{esc(exact(x))}">{esc(shown)}</span>'
+
+
+def seconds(x: float | None) -> str:
+    return num(x, 6, unit="s") if x is not None else "–"
+
+
+def model_label(model: str) -> str:
+    return MODEL_LABEL.get(model, model)
+
+
+def _verdict_cell(verdict: str, model: str) -> str:
+    return (f'<td class="v {verdict}" data-model="{esc(model)}" data-verdict="{verdict}">'
+            f'<span aria-hidden="true">{SYMBOL[verdict]}</span> {WORD[verdict]}</td>')
+
+
+# ---- sections ---------------------------------------------------------------------------------
+
+
+def _banner(rep: Report) -> str:
+    boxes = []
+    if rep.failure:
+        boxes.append(f'<div class="verdict-box inconclusive" data-model="*" data-verdict="{INCONCLUSIVE}" role="status">'
+                     f'<span class="big" aria-hidden="true">?</span><div><strong>Inconclusive: {esc(rep.failure)}</strong>'
+                     + (f'<pre class="failure">{esc(rep.details)}</pre>' if rep.details else "") + "</div></div>")
+    for model in rep.models if not rep.failure else ():
+        v = rep.model_verdict(model)
+        rows = rep.requirements
+        held = sum(r.verdict(model) == HOLDS for r in rows)
+        worst = [(r.results[model].robustness - r.results[model].margin, r.name, r.results[model])
+                 for r in rows if model in r.results and math.isfinite(r.results[model].robustness)]
+        detail = f"{held} of {len(rows)} requirements hold"
+        if worst:
+            slack, name, res = min(worst)
+            detail += f"; smallest robustness {num(res.robustness, sign=True)} ({esc(name)})"
+            if res.margin:
+                detail += f", margin {num(res.margin)}"
+        failing = [r.name for r in rows if r.verdict(model) == FAILS]
+        if failing:
+            detail += "; fails: " + ", ".join(f"<strong>{esc(n)}</strong>" for n in failing)
+        extra = rep.extra.get(model, "")
+        boxes.append(f'<div class="verdict-box {v}" data-model="{esc(model)}" data-verdict="{v}" role="status">'
+                     f'<span class="big" aria-hidden="true">{SYMBOL[v]}</span><div>'
+                     f'<strong>{esc(model_label(model))}: {WORD[v].upper()}</strong>'
+                     f'<p class="what">{detail}</p>' + (f'<p class="what">{esc(extra)}</p>' if extra else "")
+                     + "</div></div>")
+    return '<section aria-labelledby="h-verdict"><h2 id="h-verdict">Verdict</h2><div class="banner">' + "".join(boxes) + "</div></section>"
+
+
+def _provenance(rep: Report) -> str:
+    rows = [f'<tr><th scope="row">{esc(f.role)}</th><td><code>{esc(f.path)}</code><br>'
+            f'<span class="mono legend">sha256 {esc(f.sha256 or "(unreadable)")}</span></td></tr>' for f in rep.inputs]
+    sets = " ".join(f"{k}={v}" for k, v in rep.sets.items())
+    rows.append(f'<tr><th scope="row">--set</th><td>{"<code>" + esc(sets) + "</code>" if sets else "none"}</td></tr>')
+    if rep.solver.get("name"):
+        settings = ", ".join(f"{k} {v}" for k, v in (rep.solver.get("settings") or {}).items())
+        rows.append(f'<tr><th scope="row">solver</th><td>{esc(rep.solver["name"])}'
+                    + (f" ({esc(settings)})" if settings else "") + "</td></tr>")
+    rows.append(f'<tr><th scope="row">stlc</th><td>{esc(rep.version)}</td></tr>')
+    rows.append(f'<tr><th scope="row">date</th><td>{esc(rep.created)}</td></tr>')
+    rows.append(f'<tr><th scope="row">folder</th><td><code>{esc(rep.cwd)}</code></td></tr>')
+    return ('<section aria-labelledby="h-prov"><h2 id="h-prov">Provenance</h2><table class="kv">' + "".join(rows)
+            + '</table><p>To reproduce (from the folder above):</p>'
+            f'<pre><code>{esc(rep.reproduce)}</code></pre></section>')
+
+
+def _requirements(rep: Report) -> str:
+    if not rep.requirements:
+        return ""
+    models = rep.models
+    head = ['<th scope="col" rowspan="2">requirement</th>', '<th scope="col" rowspan="2">source</th>']
+    sub = []
+    for m in models:
+        head.append(f'<th scope="colgroup" colspan="4">{esc(model_label(m))}</th>')
+        sub += ['<th scope="col" class="num">robustness</th>', '<th scope="col">verdict</th>',
+                '<th scope="col" class="num">worst t</th>', '<th scope="col">first violation</th>']
+    body = []
+    for row in rep.requirements:
+        cells = [f'<th scope="row" id="req-{esc(row.name)}">{esc(row.name)}</th>',
+                 f'<td class="src"><code>{esc(row.text)}</code>'
+                 + (f' <span class="legend">(line {row.line})</span>' if row.line else "") + "</td>"]
+        for m in models:
+            r = row.results.get(m)
+            if r is None:
+                cells += [f'<td class="num" data-model="{esc(m)}" data-robustness="">–</td>',
+                          _verdict_cell(INCONCLUSIVE, m), "<td>–</td>", "<td>–</td>"]
+                continue
+            margin = f' <span class="legend">(margin {num(r.margin)})</span>' if r.margin else ""
+            fv = "–" if r.first_violation is None else f"{seconds(r.first_violation[0])} – {seconds(r.first_violation[1])}"
+            cells += [f'<td class="num rob" data-model="{esc(m)}" data-robustness="{esc(exact(r.robustness))}">'
+                      f"{num(r.robustness, sign=True)}{margin}</td>",
+                      _verdict_cell(r.verdict, m), f'<td class="num">{seconds(r.worst_time)}</td>', f"<td>{fv}</td>"]
+        body.append(f'<tr data-requirement="{esc(row.name)}">' + "".join(cells) + "</tr>")
+    note = ('<p class="legend">Robustness: how far the requirement is from failing, in the unit of its signal '
+            "(negative: it fails by that much). Worst t: the sample that sets it. First violation: the first run "
+            "of samples where it fails. Hover a number for its exact value.</p>")
+    return ('<section aria-labelledby="h-req"><h2 id="h-req">Requirements</h2><table class="reqs"><thead><tr>'
+            + "".join(head) + "</tr><tr>" + "".join(sub) + "</tr></thead><tbody>" + "".join(body)
+            + "</tbody></table>" + note + "</section>")
+
+
+def _spec(rep: Report) -> str:
+    if not rep.spec_text:
+        return ""
+    text = rep.spec_text
+    owner = [-1] * len(text)
+    for i, row in enumerate(rep.requirements):
+        for k in range(max(0, row.start), min(len(text), row.end)):
+            owner[k] = i
+    notes_at: dict[int, list[Note]] = {}
+    for n in rep.notes:
+        notes_at.setdefault(n.line, []).append(n)
+    out = []
+    offset = 0
+    for lineno, line in enumerate(text.split("\n"), 1):
+        parts = []
+        k = 0
+        tags = []
+        while k < len(line):
+            o = owner[offset + k]
+            j = k
+            while j < len(line) and owner[offset + j] == o:
+                j += 1
+            chunk = esc(line[k:j])
+            if o < 0:
+                hash_at = line[k:j].find("#")
+                if hash_at >= 0:  # a comment: muted
+                    chunk = esc(line[k:k + hash_at]) + f'<span class="c">{esc(line[k + hash_at:j])}</span>'
+                parts.append(chunk)
+            else:
+                row = rep.requirements[o]
+                verdicts = {m: row.verdict(m) for m in rep.models}
+                v = _combined(verdicts.values()) if not rep.failure else INCONCLUSIVE
+                title = "; ".join(f"{model_label(m)}: {WORD[x]}" for m, x in verdicts.items())
+                parts.append(f'<mark class="{v}" title="{esc(row.name)}: {esc(title)}">{chunk}</mark>')
+                if offset + j >= row.end:  # the requirement ends here: say its verdict in words
+                    tags.append(f'<span class="tag {v}"><span aria-hidden="true">{SYMBOL[v]}</span> {esc(row.name)} '
+                                f"{WORD[v]}</span>")
+            k = j
+        diags = "".join(f'<div class="diag {esc(n.severity)}" role="note"><strong>{esc(n.severity)}'
+                        f'{" " + esc(n.code) if n.code else ""}</strong>'
+                        f'{f" (column {n.col})" if n.col else ""}: {esc(n.message)}</div>' for n in notes_at.get(lineno, []))
+        out.append(f'<div class="l"><span class="n">{lineno}</span><span class="t">{"".join(parts) or " "}'
+                   f'{"".join(dict.fromkeys(tags))}</span></div>{diags}')
+        offset += len(line) + 1
+    unplaced = [n for n in rep.notes if n.line <= 0]
+    extra = "".join(f'<div class="diag {esc(n.severity)}" role="note"><strong>{esc(n.severity)} {esc(n.code)}</strong>: '
+                    f"{esc(n.message)}</div>" for n in unplaced)
+    return ('<section aria-labelledby="h-spec"><h2 id="h-spec">Specification</h2>'
+            f'<p class="legend">Each requirement is marked by its verdict (on every model: fails if it fails on one); '
+            f"the checker's warnings are shown under their line.</p>"
+            f'<div class="spec" role="region" aria-label="spec source">{"".join(out)}{extra}</div></section>')
+
+
+def _combined(verdicts: Iterable[str]) -> str:
+    vs = set(verdicts)
+    if FAILS in vs:
+        return FAILS
+    if INCONCLUSIVE in vs or not vs:
+        return INCONCLUSIVE
+    return HOLDS
+
+
+def strip_svg(strips: Sequence[Strip], ts: float, t0: float = 0.0) -> str:
+    """The schedule as one row per input, its on-intervals as bars (each with a title)."""
+    steps = max((s.steps for s in strips), default=0)
+    if not strips or steps == 0:
+        return ""
+    label_w = 8 + 7 * max(len(s.name) for s in strips)
+    width, row_h = 900, 16
+    plot_w = width - label_w - 12
+    height = row_h * len(strips) + 30
+    sx = plot_w / steps
+    parts = [f'<svg viewBox="0 0 {width} {height}" role="img" aria-label="schedule: '
+             f'{esc(", ".join(f"{s.name} on {len(s.runs)} times" for s in strips[:8]))}'
+             f'{" ..." if len(strips) > 8 else ""}" xmlns="http://www.w3.org/2000/svg" font-family="sans-serif" font-size="11">']
+    for i, s in enumerate(strips):
+        y = i * row_h
+        parts.append(f'<text x="{label_w - 6}" y="{y + 12}" text-anchor="end">{esc(s.name)}</text>'
+                     f'<rect x="{label_w}" y="{y + 2}" width="{plot_w:.1f}" height="{row_h - 4}" fill="#f3f4f6"/>')
+        for a, b in s.runs:
+            t_on, t_off = t0 + a * ts, t0 + (b + 1) * ts
+            parts.append(f'<rect x="{label_w + a * sx:.2f}" y="{y + 2}" width="{max((b - a + 1) * sx, 0.8):.2f}" '
+                         f'height="{row_h - 4}" fill="#2da44e"><title>{esc(s.name)} on {t_on:.6g} s to {t_off:.6g} s'
+                         f"</title></rect>")
+    base = row_h * len(strips) + 4
+    ticks = _ticks(t0, t0 + steps * ts)
+    for t in ticks:
+        x = label_w + (t - t0) / ts * sx
+        parts.append(f'<line x1="{x:.1f}" x2="{x:.1f}" y1="0" y2="{base}" stroke="#d1d9e0" stroke-width="0.6"/>'
+                     f'<text x="{x:.1f}" y="{base + 13}" text-anchor="middle">{t:g}</text>')
+    parts.append(f'<text x="{label_w + plot_w}" y="{base + 25}" text-anchor="end" fill="#59636e">time [s]</text></svg>')
+    return "".join(parts)
+
+
+def _ticks(lo: float, hi: float) -> list[float]:
+    span = hi - lo
+    if span <= 0:
+        return [lo]
+    raw = span / 8
+    mag = 10 ** math.floor(math.log10(raw))
+    step = next(m * mag for m in (1, 2, 2.5, 5, 10) if m * mag >= raw)
+    first = math.ceil(lo / step) * step
+    return [round(first + i * step, 10) for i in range(int((hi - first) / step + 1e-9) + 1)]
+
+
+def _schedule(rep: Report) -> str:
+    if not rep.strips:
+        return ""
+    rows = "".join(
+        f"<tr><th scope=\"row\">{esc(s.name)}</th><td class=\"num\">{sum(b - a + 1 for a, b in s.runs)}</td><td>"
+        + (", ".join(f"{rep.t0 + a * rep.ts:.6g}–{rep.t0 + (b + 1) * rep.ts:.6g}" for a, b in s.runs) or "never")
+        + "</td></tr>" for s in rep.strips)
+    obj = ""
+    if rep.objective:
+        o = rep.objective
+        obj = (f"<p>Cost {num(o.get('cost'))} (effort {esc(o.get('effort'))} steps, "
+               f"{esc(o.get('startups'))} start-ups){esc(o.get('mode', ''))}.</p>")
+    return ('<section aria-labelledby="h-sched"><h2 id="h-sched">Schedule</h2>' + obj
+            + f'<figure>{strip_svg(rep.strips, rep.ts, rep.t0)}<figcaption>Support on per input (green), '
+            f"ts = {rep.ts:g} s; hover a bar for its interval.</figcaption></figure>"
+            f'<details><summary>On-intervals [s] of each input</summary><table><thead><tr><th scope="col">input</th>'
+            f'<th scope="col" class="num">on steps</th><th scope="col">intervals [s]</th></tr></thead><tbody>{rows}'
+            "</tbody></table></details></section>")
+
+
+_SVG_HEAD = re.compile(r"^.*?(<svg\b)", re.S)
+_SVG_SIZE = re.compile(r'(<svg\b[^>]*?)\s(?:width|height)="[^"]*"')
+_SVG_ID = re.compile(r'\bid="([^"]+)"')
+
+
+def inline_svg(svg: str, alt: str, prefix: str) -> str:
+    """A matplotlib SVG document as an inline element: no XML prolog, scalable, ids made unique
+    to this figure (two figures must not share a clip path id), labelled for screen readers."""
+    body = _SVG_HEAD.sub(r"\1", svg, count=1)
+    for _ in range(2):
+        body = _SVG_SIZE.sub(r"\1", body, count=1)
+    ids = set(_SVG_ID.findall(body))
+    if ids:
+        body = re.sub(r'\bid="([^"]+)"', lambda m: f'id="{prefix}-{m.group(1)}"', body)
+        body = re.sub(r"#([A-Za-z_][\w.-]*)", lambda m: f"#{prefix}-{m.group(1)}" if m.group(1) in ids else m.group(0), body)
+    return body.replace("<svg", f'<svg role="img" aria-label="{esc(alt)}"', 1)
+
+
+def _figures(figs: Sequence[Figure], heading: str = "Signals") -> str:
+    if not figs:
+        return ""
+    items = "".join(f"<figure>{inline_svg(f.svg, f.alt, f'fig{i}')}<figcaption>{esc(f.caption)}</figcaption></figure>"
+                    for i, f in enumerate(figs, 1))
+    return f'<section aria-labelledby="h-fig"><h2 id="h-fig">{esc(heading)}</h2>{items}</section>'
+
+
+def _solver(rep: Report) -> str:
+    sv, m = rep.solver, rep.model_size
+    if not sv and not m:
+        return ""
+    rows = []
+    if m:
+        ints = f", {m['integers']} integer" if m.get("integers") else ""
+        rows.append(f'<tr><th scope="row">model</th><td>{esc(m.get("variables", "?"))} variables '
+                    f'({esc(m.get("binaries", 0))} binary{esc(ints)}), {esc(m.get("constraints", "?"))} constraints, '
+                    f'{esc(m.get("nonzeros", "?"))} nonzeros</td></tr>')
+    if sv:
+        rows.append(f'<tr><th scope="row">status</th><td><strong>{esc(sv.get("status", "?"))}</strong></td></tr>')
+        gap = sv.get("gap")
+        rows.append(f'<tr><th scope="row">gap</th><td>{"–" if gap is None else num(100 * float(gap), 4, unit="%")}</td></tr>')
+        if sv.get("bound") is not None:
+            rows.append(f'<tr><th scope="row">bound</th><td>{num(float(sv["bound"]), 8)}</td></tr>')
+        times = ", ".join(f"{k} {num(float(v), 3, unit='s')}" for k, v in (sv.get("times") or {}).items() if v is not None)
+        if times:
+            rows.append(f'<tr><th scope="row">times</th><td>{times}</td></tr>')
+        if sv.get("detail"):
+            rows.append(f'<tr><th scope="row">solver says</th><td>{esc(sv["detail"])}</td></tr>')
+    return ('<section aria-labelledby="h-solve"><h2 id="h-solve">Model and solve</h2><table class="kv">'
+            + "".join(rows) + "</table></section>")
+
+
+def _margin(rep: Report) -> str:
+    if not rep.margin_steps:
+        return ""
+    rows = []
+    for i, s in enumerate(rep.margin_steps, 1):
+        margins = ", ".join(f"{k} {rounded(v)}" for k, v in s.margins.items() if v) or "none"
+        v = {"pass": HOLDS, "fail": FAILS}.get(s.verdict, INCONCLUSIVE)
+        rows.append(f'<tr><td class="num">{i}</td><td>{esc(s.phase)}</td><td>{esc(margins)}</td><td>{esc(s.status)}</td>'
+                    f'<td class="num">{num(s.objective, 6)}</td><td class="num">{num(s.worst, sign=True)}</td>'
+                    f'<td class="v {v}"><span aria-hidden="true">{SYMBOL[v]}</span> {esc(s.verdict)}</td></tr>')
+    return ('<section aria-labelledby="h-margin"><h2 id="h-margin">Margin search</h2><table><thead><tr>'
+            '<th scope="col" class="num">#</th><th scope="col">phase</th><th scope="col">margins</th>'
+            '<th scope="col">status</th><th scope="col" class="num">cost</th>'
+            '<th scope="col" class="num">worst robustness</th><th scope="col">verdict</th></tr></thead><tbody>'
+            + "".join(rows) + f"</tbody></table><p>{esc(rep.margin_summary)}</p></section>")
+
+
+def _trace(rep: Report) -> str:
+    if not rep.trace:
+        return ""
+    tr = rep.trace
+    head = (f"<p><code>{esc(tr.get('path', ''))}</code>: {esc(tr.get('samples'))} samples, ts = {num(tr.get('ts'), 6)} s, "
+            f"from {num(tr.get('t0'), 6)} s to {num(tr.get('t_end'), 6)} s"
+            + (" (resampled)" if tr.get("resampled") else "") + ".</p>")
+    stats = "".join(f'<tr><th scope="row">{esc(s.name)}</th><td>{esc(s.unit) or "–"}</td><td class="num">{num(s.minimum)}</td>'
+                    f'<td class="num">{seconds(s.t_min)}</td><td class="num">{num(s.maximum)}</td>'
+                    f'<td class="num">{seconds(s.t_max)}</td><td class="num">{num(s.mean)}</td>'
+                    f'<td class="num">{num(s.final)}</td></tr>' for s in rep.stats)
+    table = ('<h3>Signals the spec reads</h3><table><thead><tr><th scope="col">signal</th><th scope="col">unit</th>'
+             '<th scope="col" class="num">min</th><th scope="col" class="num">at</th><th scope="col" class="num">max</th>'
+             '<th scope="col" class="num">at</th><th scope="col" class="num">mean</th><th scope="col" class="num">last</th>'
+             f"</tr></thead><tbody>{stats}</tbody></table>")
+    if rep.intervals_total:
+        rows = "".join(f'<tr data-requirement="{esc(iv.requirement)}"><td>{esc(iv.requirement)}</td>'
+                       f'<td class="num">{seconds(iv.start)}</td><td class="num">{seconds(iv.end)}</td>'
+                       f'<td class="num">{seconds(iv.duration)}</td></tr>' for iv in rep.intervals)
+        more = (f"<p>{rep.intervals_total - len(rep.intervals)} more intervals are not listed "
+                f"({rep.intervals_total} in all).</p>" if rep.intervals_total > len(rep.intervals) else "")
+        fails = ('<h3>Failing intervals</h3><p class="legend">Runs of samples where a failing requirement\'s body '
+                 "fails (first and last sample).</p><table><thead><tr><th scope=\"col\">requirement</th>"
+                 '<th scope="col" class="num">from</th><th scope="col" class="num">to</th>'
+                 f'<th scope="col" class="num">duration</th></tr></thead><tbody>{rows}</tbody></table>{more}')
+    else:
+        fails = "<h3>Failing intervals</h3><p>None: no requirement fails on this trace.</p>"
+    return f'<section aria-labelledby="h-trace"><h2 id="h-trace">Trace</h2>{head}{table}{fails}</section>'
+
+
+def _exact(rep: Report) -> str:
+    if not rep.requirements:
+        return ""
+    rows = []
+    for row in rep.requirements:
+        for m, r in row.results.items():
+            fv = "–" if r.first_violation is None else f"{exact(r.first_violation[0])} .. {exact(r.first_violation[1])}"
+            rows.append(f"<tr><td>{esc(row.name)}</td><td>{esc(m)}</td><td class=\"mono\">{esc(exact(r.robustness))}</td>"
+                        f'<td class="mono">{esc(exact(r.margin))}</td><td class="mono">{esc(exact(r.worst_time))}</td>'
+                        f'<td class="mono">{esc(fv)}</td></tr>')
+    return ('<details><summary>Exact values</summary><table><thead><tr><th scope="col">requirement</th>'
+            '<th scope="col">model</th><th scope="col">robustness</th><th scope="col">margin</th>'
+            '<th scope="col">worst t [s]</th><th scope="col">first violation [s]</th></tr></thead><tbody>'
+            + "".join(rows) + "</tbody></table></details>")
+
+
+def render_html(rep: Report) -> str:
+    """The whole page. Pure: the same Report gives the same text."""
+    title = f"stlc {rep.command}: {rep.title}"
+    overall = _combined(rep.model_verdict(m) for m in rep.models) if rep.models and not rep.failure else INCONCLUSIVE
+    body = "".join([
+        f'<header><h1>{esc(rep.title)}</h1><p class="sub">stlc {esc(rep.command)} report · '
+        f'<span class="{overall}">{SYMBOL[overall]} {WORD[overall]}</span> · {esc(rep.created)}</p></header>',
+        _banner(rep), _provenance(rep), _requirements(rep), _exact(rep), _spec(rep), _schedule(rep),
+        _figures(rep.figures), _trace(rep), _solver(rep), _margin(rep),
+        f"<footer>Written by stlc {esc(rep.version)}. Self-contained: no scripts, no network.</footer>",
+    ])
+    return ("<!DOCTYPE html>\n"
+            f'<html lang="en"><head><meta charset="utf-8">'
+            f'<meta http-equiv="Content-Security-Policy" content="{CSP}">'
+            '<meta name="viewport" content="width=device-width, initial-scale=1">'
+            f'<meta name="generator" content="stlc {esc(rep.version)}">'
+            f"<title>{esc(title)}</title><style>{STYLE}</style></head>"
+            f'<body data-overall="{overall}"><main>{body}</main></body></html>\n')
+
