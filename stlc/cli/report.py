@@ -119,7 +119,11 @@ def reproduce_command() -> str:
 
     import click
 
-    ctx = click.get_current_context()
+    ctx = click.get_current_context(silent=True)
+    if ctx is None:  # called from Python, not from the command line
+        import sys
+
+        return shlex.join(sys.argv)
     names: list[str] = []
     c: click.Context | None = ctx
     while c is not None and c.parent is not None:  # the root's name is how stlc was started (python -m stlc)
@@ -148,9 +152,15 @@ def reproduce_command() -> str:
 
 
 def _digest(path: str | None) -> str:
-    from stlc.compiler import file_sha256
+    import hashlib
 
-    return file_sha256(path) if path else ""
+    if not path:
+        return ""
+    try:
+        with open(path, "rb") as fh:
+            return hashlib.file_digest(fh, "sha256").hexdigest()
+    except OSError:
+        return ""
 
 
 def _spec_notes(spec_path: str, plant: Any, params: dict[str, str]) -> tuple[str, tuple[Any, ...]]:
@@ -360,6 +370,7 @@ def monitor_report(path: str, *, spec_path: str, trace_path: str, core: Any, dat
     from stlc.report.document import (
         Figure,
         Report,
+        failing_bounds,
         failing_intervals,
         monitor_results,
         requirement_rows,
@@ -377,8 +388,9 @@ def monitor_report(path: str, *, spec_path: str, trace_path: str, core: Any, dat
         used += [n for n in sorted(signals_of(req.formula)) if n not in used]
     verdicts = {name: (r.satisfied, r.worst_time) for name, r in result.requirements.items()}
     title = figure_title(base["title"], status="holds" if result.satisfied else "fails", sets=params)
+    bounds = failing_bounds(core, data.signals, result)
     fig, left_out = trace_figure(core, data.signals, ts=data.ts, t0=data.t0, verdicts=verdicts, title=title,
-                                 units=units, max_points=HTML_MAX_POINTS)
+                                 units=units, max_points=HTML_MAX_POINTS, bounds=bounds)
     try:
         svg = figure_svg(fig)
     finally:
@@ -392,7 +404,7 @@ def monitor_report(path: str, *, spec_path: str, trace_path: str, core: Any, dat
                   else ""))
     alt = (f"The trace's {', '.join(used[:6])} against the spec's limits; "
            + (f"shaded where {', '.join(failing)} fail." if failing else "no requirement fails."))
-    intervals, total = failing_intervals(core, data.signals, result)
+    intervals, total = failing_intervals(bounds, ts=data.ts, t0=data.t0)
     report = Report(**base, models=("trace",), requirements=requirement_rows(core, text, results), spec_text=text,
                     notes=notes, ts=data.ts, t0=data.t0, figures=(Figure(caption, alt, svg),),
                     trace={"path": trace_path, "samples": data.samples, "ts": data.ts, "t0": data.t0,

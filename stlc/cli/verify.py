@@ -141,10 +141,12 @@ def _warn_if_changed(path: str, sha: str | None, what: str) -> None:
 @click.option("--plot", type=click.Path(dir_okay=False), help="Write a figure (.png, .svg or .pdf).")
 @click.option("--csv", "csv_path", type=click.Path(dir_okay=False), help="Write the trace as CSV (readable by stlc monitor).")
 @click.option("--json", "as_json", is_flag=True, help="Print the verdicts as JSON.")
+@click.option("--report", type=click.Path(dir_okay=False), metavar="FILE.html",
+              help="Write a self-contained HTML report (docs/report.md).")
 @set_option
 @guarded
 def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: str | None, plot: str | None,
-           csv_path: str | None, as_json: bool, sets: tuple[str, ...]) -> None:
+           csv_path: str | None, as_json: bool, report: str | None, sets: tuple[str, ...]) -> None:
     """Replay SCHEDULE on the chosen model(s) and report each requirement's robustness.
 
     Exit 0 when every requirement holds on every chosen model, 1 when one fails.
@@ -164,6 +166,9 @@ def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: 
         check_output(path, option, (schedule, spec_file, plant_file))
     if plot is not None and csv_path is not None and os.path.realpath(plot) == os.path.realpath(csv_path):
         raise click.BadParameter("the trace and the plot (--plot) must be different files", param_hint="--csv")
+    from stlc.cli.report import check_report_path, verify_report
+
+    check_report_path(report, (schedule, spec_file, plant_file), (plot, csv_path))
     if spec_path is None:
         _warn_if_changed(spec_file, sf.spec.get("sha256"), "spec")
     if plant_path is None:
@@ -197,12 +202,15 @@ def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: 
     if csv_path is not None:
         with writing(csv_path):
             write_trace_csv(csv_path, ver)
+    if report is not None:
+        verify_report(report, schedule_path=schedule, sf=sf, spec_path=spec_file, plant_path=plant_file, core=spec,
+                      plant=plant, ver=ver, inputs=inputs, sets={**params, **keys})
     ok = all(v.satisfied for v in ver.verdicts.values())
     if as_json:
         click.echo(json.dumps(_as_json(ver), indent=2))
     else:
         print_verification(ver, spec_file, plant_file)
-        for label, path in (("plot", plot), ("trace", csv_path)):
+        for label, path in (("plot", plot), ("trace", csv_path), ("report", report)):
             if path:
                 out.print(f"{label} written to {path}")
     sys.exit(0 if ok else 1)

@@ -230,23 +230,30 @@ def signal_stats(samples: Mapping[str, np.ndarray], names: Sequence[str], *, ts:
     return tuple(out)
 
 
-def failing_intervals(spec: logic.CoreSpec, samples: Mapping[str, np.ndarray], result: MonitorResult, *,
-                      limit: int = MAX_INTERVAL_ROWS) -> tuple[tuple[Interval, ...], int]:
-    """Every run of samples where a failing requirement's body fails (the top-level always's
-    body, as the figures shade it), as times; the first `limit` of them and how many there are."""
-    from stlc.report.plot import violation_runs
+def failing_bounds(spec: logic.CoreSpec, samples: Mapping[str, np.ndarray],
+                   result: MonitorResult) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """`violation_bounds` of each failing requirement (±inf is an empty window: nothing failed)."""
+    from stlc.report.plot import violation_bounds
 
-    listed: list[Interval] = []
-    total = 0
-    ts, t0 = result.ts, result.t0
+    out = {}
     for req in spec.requirements:
         r = result.requirements.get(req.name)
-        if r is None or r.satisfied or not math.isfinite(r.robustness):  # ±inf: an empty window, nothing failed
+        if r is None or r.satisfied or not math.isfinite(r.robustness):
             continue
-        runs = violation_runs(req, dict(samples))
-        if not runs and r.first_violation is not None:
-            runs = [tuple(r.first_violation_index or (0, 0))]  # type: ignore[list-item]
-        total += len(runs)
-        for i, j in runs[: max(0, limit - len(listed))]:
-            listed.append(Interval(req.name, t0 + i * ts, t0 + j * ts))
+        starts, ends = violation_bounds(req, dict(samples))
+        if not starts.size and r.first_violation_index is not None:  # a nested failure: the monitor's run
+            starts, ends = np.array([r.first_violation_index[0]]), np.array([r.first_violation_index[1]])
+        out[req.name] = (starts, ends)
+    return out
+
+
+def failing_intervals(bounds: Mapping[str, tuple[np.ndarray, np.ndarray]], *, ts: float, t0: float,
+                      limit: int = MAX_INTERVAL_ROWS) -> tuple[tuple[Interval, ...], int]:
+    """The runs of `failing_bounds` as times: the first `limit` of them and how many there are."""
+    listed: list[Interval] = []
+    total = 0
+    for name, (starts, ends) in bounds.items():
+        total += int(starts.size)
+        room = max(0, limit - len(listed))
+        listed += [Interval(name, t0 + i * ts, t0 + j * ts) for i, j in zip(starts[:room].tolist(), ends[:room].tolist())]
     return tuple(listed), total

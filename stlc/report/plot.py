@@ -6,15 +6,16 @@ import io
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from stlc import logic
 from stlc.fileio import atomic_write_bytes
 from stlc.monitor import robustness_signal
-from stlc.schedule import true_runs
-from stlc.verify import Verification
+
+if TYPE_CHECKING:
+    from stlc.verify import Verification
 
 _COLORS = {"afr": "#1f77b4", "nonlinear": "#d62728"}
 # Requirement colours (shading, worst-time marks): none is a model's line colour.
@@ -60,18 +61,38 @@ def main_signal(spec: logic.CoreSpec, available: Sequence[str], preferred: str =
     return next(iter(available))
 
 
-def violation_runs(req: logic.Requirement, samples: dict[str, np.ndarray]) -> list[tuple[int, int]]:
-    """Sample ranges [i, j] where the requirement's body fails (the body of a top-level always)."""
+def violation_bounds(req: logic.Requirement, samples: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """First and last samples (two int arrays) of each run where the requirement's body fails
+    (the body of a top-level always; the requirement itself at 0 otherwise). Arrays, not
+    tuples: a noisy 1e6-sample trace fails in hundreds of thousands of runs."""
     f = req.formula
     body = f.arg if isinstance(f, logic.Always) else f
     lo = f.lo if isinstance(f, logic.Always) else 0
     rho = robustness_signal(body, samples)
     if not isinstance(f, logic.Always):
-        return [(0, 0)] if rho[0] < 0 else []
+        hit = np.array([0] if rho[0] < 0 else [], dtype=np.int64)
+        return hit, hit.copy()
     hi = len(rho) - 1 if f.hi is None else min(f.hi, len(rho) - 1)
     bad = np.zeros(len(rho), dtype=bool)
     bad[lo : hi + 1] = rho[lo : hi + 1] < 0
-    return true_runs(bad)
+    edges = np.diff(np.concatenate(([False], bad, [False])).astype(np.int8))
+    return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+
+
+def violation_runs(req: logic.Requirement, samples: dict[str, np.ndarray]) -> list[tuple[int, int]]:
+    """Sample ranges [i, j] where the requirement's body fails (`violation_bounds` as pairs)."""
+    starts, ends = violation_bounds(req, samples)
+    return list(zip(starts.tolist(), ends.tolist()))
+
+
+def merged_bounds(starts: np.ndarray, ends: np.ndarray, gap: int) -> list[tuple[int, int]]:
+    """`merged_runs` on arrays, without a Python loop over the runs."""
+    if starts.size == 0:
+        return []
+    keep = np.flatnonzero(starts[1:] - ends[:-1] > gap)  # a gap wide enough ends a merged run
+    first = np.concatenate(([0], keep + 1))
+    last = np.concatenate((keep, [starts.size - 1]))
+    return list(zip(starts[first].tolist(), ends[last].tolist()))
 
 
 def _readers(spec: logic.CoreSpec) -> dict[str, list[logic.Requirement]]:
@@ -185,10 +206,13 @@ def _power_axis(ax: Any, bases: dict[str, float] | None, keys: Sequence[str]) ->
 
 def _shade(ax: Any, runs: Sequence[tuple[int, int]], times: np.ndarray, ts: float, *, color: str, hatch: str | None,
            label: str | None) -> None:
-    for i, j in runs:
-        ax.axvspan(times[i] - ts / 2, times[j] + ts / 2, facecolor=color, alpha=0.16, lw=0, hatch=hatch,
-                   edgecolor=color if hatch else None, label=label)
-        label = None
+    """The runs as one collection of full-height bars (one artist, however many runs: a noisy
+    trace fails in thousands of them)."""
+    if not runs:
+        return
+    bars = [(times[i] - ts / 2, times[j] - times[i] + ts) for i, j in runs]
+    ax.broken_barh(bars, (0, 1), transform=ax.get_xaxis_transform(), facecolor=color, alpha=0.16, lw=0,
+                   hatch=hatch, edgecolor=color if hatch else "none", label=label)
 
 
 def verification_figure(
@@ -252,15 +276,16 @@ def verification_figure(
         for req in spec.requirements:
             res = verdict.monitor.requirements.get(req.name)
             reads = logic.signals_of(req.formula)
-            runs = violation_runs(req, sim.samples) if res is not None and not res.satisfied else []
+            runs = violation_bounds(req, sim.samples) if res is not None and not res.satisfied else None
             labelled = False
             for sig, ax in panel_of.items():
                 if sig not in reads:
                     continue
-                label = None if labelled or not runs else f"{name}: {req.name} fails"
-                _shade(ax, merged_runs(runs, max(1, len(sim.sample_times) // 2000)), sim.sample_times, ts,
+                label = None if labelled or runs is None or not runs[0].size else f"{name}: {req.name} fails"
+                merged = [] if runs is None else merged_bounds(*runs, max(1, len(sim.sample_times) // 2000))
+                _shade(ax, merged, sim.sample_times, ts,
                        color=req_color[req.name], hatch=hatches[mi % len(hatches)], label=label)
-                labelled = labelled or bool(runs)
+                labelled = labelled or bool(merged)
                 if res is not None and res.worst_time is not None and res.worst_index is not None:
                     k = min(res.worst_index, len(sim.samples[sig]) - 1)
                     ax.plot([res.worst_time], [sim.samples[sig][k]], ls="none", marker="o" if res.satisfied else "X",
@@ -386,11 +411,13 @@ def merged_runs(runs: Sequence[tuple[int, int]], gap: int) -> list[tuple[int, in
 
 def trace_figure(spec: logic.CoreSpec, samples: dict[str, np.ndarray], *, ts: float, t0: float,
                  verdicts: dict[str, tuple[bool, float | None]], title: str = "", units: dict[str, str] | None = None,
-                 max_points: int = _MAX_POINTS) -> tuple[Any, list[str]]:
+                 max_points: int = _MAX_POINTS,
+                 bounds: dict[str, tuple[np.ndarray, np.ndarray]] | None = None) -> tuple[Any, list[str]]:
     """The figure of `stlc monitor --plot` and the signals left out for want of panels: one panel
     per signal the spec reads (at most MAX_PANELS), its thresholds, the samples where each failing
     requirement's body fails, and each requirement's worst time. `verdicts` maps a requirement to
-    (satisfied, worst time); `units` labels the axes and the thresholds."""
+    (satisfied, worst time); `units` labels the axes and the thresholds; `bounds` gives each
+    failing requirement's `violation_bounds` when the caller has them already."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -409,8 +436,9 @@ def trace_figure(spec: logic.CoreSpec, samples: dict[str, np.ndarray], *, ts: fl
     t = t0 + ts * np.arange(n)
     colors = {req.name: _REQ_COLORS[i % len(_REQ_COLORS)] for i, req in enumerate(spec.requirements)}
     gap = max(1, n // 2000)  # about a pixel of a 9-inch figure
-    runs = {req.name: merged_runs(violation_runs(req, samples), gap) for req in spec.requirements
-            if not verdicts[req.name][0]}
+    if bounds is None:
+        bounds = {req.name: violation_bounds(req, samples) for req in spec.requirements if not verdicts[req.name][0]}
+    runs = {name: merged_bounds(starts, ends, gap) for name, (starts, ends) in bounds.items()}
     for ax, name in zip(axes[:, 0], shown):
         unit = units.get(name, "")
         ax.plot(*envelope(t, samples[name], max_points), color="#1f77b4", lw=1.2, label=name)

@@ -165,3 +165,17 @@ def test_verify_plot_title_from_the_cli(tmp_path: Path) -> None:
     assert r.exit_code == 0, r.stderr
     svg = fig.read_text(encoding="utf-8")
     assert "s.json on paper-microgrid · optimal · gap 0.00 % · --set schedule.horizon=2.0" in svg
+
+
+def test_merged_bounds_is_merged_runs() -> None:
+    from stlc.report.plot import merged_bounds, merged_runs
+    from stlc.schedule import true_runs
+
+    rng = np.random.default_rng(5)
+    for gap in (1, 3, 40):
+        mask = rng.random(5000) < 0.3
+        runs = true_runs(mask)
+        starts = np.array([a for a, _ in runs])
+        ends = np.array([b for _, b in runs])
+        assert merged_bounds(starts, ends, gap) == merged_runs(runs, gap)
+    assert merged_bounds(np.array([], dtype=int), np.array([], dtype=int), 2) == []
