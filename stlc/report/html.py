@@ -52,7 +52,8 @@ table.kv th { width: 11em; }
 .verdict-box.inconclusive { background: var(--inc-bg); border-color: var(--inc); }
 .verdict-box .what { color: var(--ink); }
 td.v { font-weight: 600; white-space: nowrap; }
-td.src code { white-space: pre-wrap; }
+th.src { font-weight: 600; } th.src code { white-space: pre-wrap; font-weight: 400; word-break: break-word; }
+td.when { white-space: nowrap; font-variant-numeric: tabular-nums; }
 .spec { border: 1px solid var(--rule); background: #fbfcfd; font-family: var(--mono); font-size: 0.85em;
   padding: 6px 0; overflow-x: auto; }
 .spec .l { display: grid; grid-template-columns: 3.2em 1fr; }
@@ -185,32 +186,34 @@ def _requirements(rep: Report) -> str:
     if not rep.requirements:
         return ""
     models = rep.models
-    head = ['<th scope="col" rowspan="2">requirement</th>', '<th scope="col" rowspan="2">source</th>']
+    # The source under the name, and worst time over first violation: two models fit an A4 width.
+    head = ['<th scope="col" rowspan="2">requirement and its source</th>']
     sub = []
     for m in models:
-        head.append(f'<th scope="colgroup" colspan="4">{esc(model_label(m))}</th>')
+        head.append(f'<th scope="colgroup" colspan="3">{esc(model_label(m))}</th>')
         sub += ['<th scope="col" class="num">robustness</th>', '<th scope="col">verdict</th>',
-                '<th scope="col" class="num">worst t</th>', '<th scope="col">first violation</th>']
+                '<th scope="col">worst t<br>first violation</th>']
     body = []
     for row in rep.requirements:
-        cells = [f'<th scope="row" id="req-{esc(row.name)}">{esc(row.name)}</th>',
-                 f'<td class="src"><code>{esc(row.text)}</code>'
-                 + (f' <span class="legend">(line {row.line})</span>' if row.line else "") + "</td>"]
+        cells = [f'<th scope="row" id="req-{esc(row.name)}" class="src">{esc(row.name)}'
+                 + (f' <span class="legend">(line {row.line})</span>' if row.line else "")
+                 + f'<br><code>{esc(row.text)}</code></th>']
         for m in models:
             r = row.results.get(m)
             if r is None:
                 cells += [f'<td class="num" data-model="{esc(m)}" data-robustness="">–</td>',
-                          _verdict_cell(INCONCLUSIVE, m), "<td>–</td>", "<td>–</td>"]
+                          _verdict_cell(INCONCLUSIVE, m), "<td>–</td>"]
                 continue
-            margin = f' <span class="legend">(margin {num(r.margin)})</span>' if r.margin else ""
-            fv = "–" if r.first_violation is None else f"{seconds(r.first_violation[0])} – {seconds(r.first_violation[1])}"
+            margin = f'<br><span class="legend">margin {num(r.margin)}</span>' if r.margin else ""
+            fv = "" if r.first_violation is None else (
+                f'<br><span class="fails">{seconds(r.first_violation[0])} – {seconds(r.first_violation[1])}</span>')
             cells += [f'<td class="num rob" data-model="{esc(m)}" data-robustness="{esc(exact(r.robustness))}">'
                       f"{num(r.robustness, sign=True)}{margin}</td>",
-                      _verdict_cell(r.verdict, m), f'<td class="num">{seconds(r.worst_time)}</td>', f"<td>{fv}</td>"]
+                      _verdict_cell(r.verdict, m), f'<td class="when">{seconds(r.worst_time)}{fv}</td>']
         body.append(f'<tr data-requirement="{esc(row.name)}">' + "".join(cells) + "</tr>")
     note = ('<p class="legend">Robustness: how far the requirement is from failing, in the unit of its signal '
-            "(negative: it fails by that much). Worst t: the sample that sets it. First violation: the first run "
-            "of samples where it fails. Hover a number for its exact value.</p>")
+            "(negative: it fails by that much). Worst t: the sample that sets it; under it, in red, the first "
+            "violation: the first run of samples where it fails. Hover a number for its exact value.</p>")
     return ('<section aria-labelledby="h-req"><h2 id="h-req">Requirements</h2><table class="reqs"><thead><tr>'
             + "".join(head) + "</tr><tr>" + "".join(sub) + "</tr></thead><tbody>" + "".join(body)
             + "</tbody></table>" + note + "</section>")

@@ -24,6 +24,7 @@ FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-background-ne
          "--disable-component-update", "--disable-sync", "--no-first-run", "--no-default-browser-check",
          "--disable-extensions", "--mute-audio", "--hide-scrollbars", "--remote-debugging-pipe")
 TIMEOUT_S = 60.0
+A4_CSS_PX = 794  # 210 mm at 96 CSS px per inch
 
 
 def chromium_path() -> str | None:
@@ -40,6 +41,8 @@ class PageResult:
     requests: list[str] = field(default_factory=list)  # every URL the page asked for, the page's own first
     screenshot: bytes = b""
     values: dict[str, Any] = field(default_factory=dict)
+    narrow_overflow: int = 0  # px the page is wider than an A4 width (794 CSS px) viewport
+    pdf: bytes = b""  # printed on A4 with the page's print styles
 
 
 class _Pipe:
@@ -97,8 +100,9 @@ class _Pipe:
 
 
 def open_page(path: str | Path, *, expressions: dict[str, str] | None = None, width: int = 1100,
-              height: int = 900, settle_s: float = 0.3) -> PageResult:
-    """Load `path` (a local file) in a fresh headless Chromium and report on it."""
+              height: int = 900, settle_s: float = 0.3, print_a4: bool = False) -> PageResult:
+    """Load `path` (a local file) in a fresh headless Chromium and report on it; with `print_a4`,
+    also how far it overflows an A4-wide viewport, and the page printed to PDF on A4."""
     exe = chromium_path()
     if exe is None:
         raise FileNotFoundError("chromium is not installed (Debian: apt-get install chromium)")
@@ -143,6 +147,15 @@ def open_page(path: str | Path, *, expressions: dict[str, str] | None = None, wi
                                                              "height": min(float(size["height"]), 16_000.0),
                                                              "scale": 1}}, session=session)
         out.screenshot = base64.b64decode(shot["data"])
+        if print_a4:
+            pipe.send("Emulation.setDeviceMetricsOverride", {"width": A4_CSS_PX, "height": height,
+                                                             "deviceScaleFactor": 1, "mobile": False}, session=session)
+            r = pipe.send("Runtime.evaluate", {"expression": "document.documentElement.scrollWidth - window.innerWidth",
+                                               "returnByValue": True}, session=session)
+            out.narrow_overflow = int(r["result"]["value"])
+            pdf = pipe.send("Page.printToPDF", {"paperWidth": 8.27, "paperHeight": 11.69, "preferCSSPageSize": True,
+                                                "printBackground": True}, session=session)
+            out.pdf = base64.b64decode(pdf["data"])
         for e in pipe.events:
             method, p = e.get("method"), e.get("params", {})
             if method == "Runtime.consoleAPICalled" and p.get("type") in ("error", "assert"):

@@ -51,7 +51,7 @@ def _num(x: object) -> float:
 
 
 def _open(path: Path, shot: Path | None = None):
-    page = open_page(path, expressions=EXPR)
+    page = open_page(path, expressions=EXPR, print_a4=True)
     assert page.console_errors == [], page.console_errors
     assert page.requests == [path.resolve().as_uri()], page.requests  # the file itself, nothing else
     white, colours = blank_fraction(page.screenshot)
@@ -59,6 +59,9 @@ def _open(path: Path, shot: Path | None = None):
     headings = page.values["headings"]
     assert headings[0] == 1 and all(b - a <= 1 for a, b in zip(headings, headings[1:]))
     assert page.values["unlabelled"] == 0
+    assert page.narrow_overflow <= 0, page.narrow_overflow  # readable at A4 width: nothing sticks out
+    assert page.pdf.startswith(b"%PDF") and 1 <= page.pdf.count(b"/Type /Page\n") + page.pdf.count(b"/Type /Page>") \
+        + page.pdf.count(b"/Type /Page/") + page.pdf.count(b"/Type /Page ") <= 30
     if shot is not None:
         shot.write_bytes(page.screenshot)
     return page
