@@ -53,7 +53,8 @@ def _num(x: object) -> float:
 def _open(path: Path, shot: Path | None = None):
     page = open_page(path, expressions=EXPR, print_a4=True)
     assert page.console_errors == [], page.console_errors
-    assert page.requests == [path.resolve().as_uri()], page.requests  # the file itself, nothing else
+    # The file itself, and inline data (a heat strip is an embedded PNG): nothing that leaves the file.
+    assert [u for u in page.requests if not u.startswith("data:")] == [path.resolve().as_uri()], page.requests
     white, colours = blank_fraction(page.screenshot)
     assert white < 0.97 and colours > 50, (white, colours)  # text, tables and plots: not a blank page
     headings = page.values["headings"]
