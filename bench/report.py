@@ -61,10 +61,10 @@ def main() -> None:
         t0 = time.perf_counter()
         result = evaluate(core, data.signals, ts=data.ts, t0=data.t0)
         t_monitor = time.perf_counter() - t0
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         import matplotlib.pyplot  # noqa: F401  (what any figure costs first; timed on its own)
 
-        t_import = time.perf_counter() - t0
+        t_import, c_import = time.perf_counter() - t0, time.process_time() - c0
         t0, c0 = time.perf_counter(), time.process_time()
         monitor_report(str(out), spec_path=str(spec), trace_path=str(trace), core=core, data=data, result=result,
                        params={})
@@ -73,10 +73,11 @@ def main() -> None:
         fails = {n: r.satisfied for n, r in result.requirements.items()}
     print(f"{args.samples} samples at ts = {args.ts:g} s; verdicts {fails}")
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    print("| read the trace | monitor | import matplotlib | report (beyond the monitor) | its CPU time | report size |")
-    print("|---:|---:|---:|---:|---:|---:|")
-    print(f"| {t_read:.2f} s | {t_monitor:.2f} s | {t_import:.2f} s | {t_report:.2f} s | {c_report:.2f} s "
-          f"| {size / 1e6:.2f} MB |")
+    print("| read the trace | monitor | import matplotlib (CPU) | report beyond the monitor (CPU) | report size |")
+    print("|---:|---:|---:|---:|---:|")
+    print(f"| {t_read:.2f} s | {t_monitor:.2f} s | {t_import:.2f} s ({c_import:.2f} s) | {t_report:.2f} s "
+          f"({c_report:.2f} s) | {size / 1e6:.2f} MB |")
+    # Wall time is what the bound is about; on a loaded machine CPU time says what the work costs.
     ok = size < 2e6 and t_import + t_report < 2.0
     print("within the bounds (< 2 MB, < 2 s)" if ok else "OUTSIDE the bounds (< 2 MB, < 2 s)")
 
