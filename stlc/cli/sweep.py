@@ -80,6 +80,9 @@ def run(sweep_file: str, results: str, workers: int | None, scheduler: str | Non
         click.echo(f"the failed points are rows with status error: stlc sweep show {results} shows their messages")
 
 
+LOG_EVERY_S = 30.0  # without a terminal (a log file), a progress line this often
+
+
 class _Printer:
     """The progress bar on stderr: points done, failed, running, and the ETA."""
 
@@ -87,7 +90,7 @@ class _Printer:
         self.progress: Any = None
         self.task: Any = None
         self.done = 0
-        self.started = time.perf_counter()
+        self.printed = time.perf_counter()
 
     def start(self, total: int, have: int, workers: int) -> None:
         if total == have:
@@ -109,6 +112,10 @@ class _Printer:
         self.done = p.done
         eta = "-" if p.eta_s is None else time.strftime("%H:%M:%S", time.gmtime(p.eta_s))
         self.progress.update(self.task, completed=p.done, failed=p.failed, running=p.running, eta=eta)
+        now = time.perf_counter()
+        if not err.is_terminal and now - self.printed >= LOG_EVERY_S:  # a log file gets a line now and then
+            self.printed = now
+            err.print(f"  {p.done}/{p.todo} points, {p.failed} failed, {p.running} running, ETA {eta}", markup=False)
 
     def stop(self) -> None:
         if self.progress is not None:

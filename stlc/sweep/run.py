@@ -14,6 +14,7 @@ import logging
 import os
 import time
 import uuid
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -109,6 +110,9 @@ class _client:
         if self.address is not None:
             self.client = Client(self.address, timeout="20s")  # type: ignore[no-untyped-call]
         else:
+            # With the dashboard off the scheduler still serves its HTTP routes, on 8787 or, when a
+            # cluster already holds that port, on another one, with a warning that is not the user's news.
+            warnings.filterwarnings("ignore", message=r"Port \d+ is already in use")
             self.cluster = LocalCluster(n_workers=self.workers or default_workers(), threads_per_worker=1,
                                         processes=True, dashboard_address=None,
                                         silence_logs=logging.CRITICAL)  # type: ignore[no-untyped-call]
@@ -182,7 +186,8 @@ def _row(fut: Any, task: PointTask) -> dict[str, Any]:
 
 
 def _running(client: Any, pending: int) -> int:
+    """Points being computed: each worker runs one at a time (it may hold one more, queued)."""
     try:
-        return min(pending, sum(len(v) for v in client.processing().values()))
+        return min(pending, sum(min(1, len(v)) for v in client.processing().values()))
     except Exception:  # the progress line is not worth a failed sweep
         return 0
