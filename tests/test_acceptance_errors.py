@@ -407,3 +407,29 @@ def test_monitor_csv_starting_with_a_blank_line(tmp_path: Path) -> None:
     r = run("monitor", _spec(tmp_path), trace)
     assert_clean_failure(r)
     assert f"{trace}:1: error: the first line is blank" in r.stderr and "header" in r.stderr
+
+
+# ---- issue 13: hostile input --------------------------------------------------------------
+
+OVERFLOWS = {
+    "product": "requirement a: always |df| <= 1e308 * 10\n",
+    "sum": "requirement a: always |df| <= 1e308 + 1e308\n",
+    "param": "param x = 1e308*10\nrequirement a: always |df| <= x\n",
+    "coefficient": "requirement a: always df*1e200*1e200 <= 1\n",
+}
+
+
+@pytest.mark.parametrize("case", sorted(OVERFLOWS))
+@pytest.mark.parametrize("command", ["lint", "compile", "monitor"])
+def test_overflowing_constant_is_a_diagnostic_with_a_caret(tmp_path: Path, command: str, case: str) -> None:
+    """`1e308 * 10` is inf in floating point: a ValueError traceback from the core IR, exit 1."""
+    spec = _spec(tmp_path, OVERFLOWS[case])
+    trace = tmp_path / "t.csv"
+    trace.write_text(TRACE_CSV, encoding="utf-8")
+    args = {"lint": ("lint", spec, "--plant", MICROGRID),
+            "compile": ("compile", spec, "--plant", MICROGRID, *FAST, "-o", tmp_path / "out.json"),
+            "monitor": ("monitor", spec, trace)}[command]
+    r = run(*args)
+    assert_clean_failure(r, 1 if command == "lint" else 2)
+    assert "overflows" in r.output and "[E107]" in r.output and "^" in r.output
+    assert not (tmp_path / "out.json").exists()

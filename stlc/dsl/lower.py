@@ -15,6 +15,7 @@ from __future__ import annotations
 import difflib
 import math
 import re
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -25,6 +26,7 @@ from stlc.dsl.units import UNITS, unit_dim, unit_scale
 from stlc.errors import SpecError
 from stlc.source import NO_SPAN, Diagnostic, Severity, Source, Span
 
+_FLOAT_MAX = sys.float_info.max
 STEP_TOLERANCE = 1e-9  # a bound may miss a whole number of samples by this much (in samples)
 
 _OVERRIDE = re.compile(
@@ -48,6 +50,11 @@ class _Lin:
     const: float = 0.0
     dim: str | None = None  # dimension of the constant part
     absolutes: list[tuple[float, "_Lin"]] = field(default_factory=list)
+
+    @property
+    def finite(self) -> bool:
+        return (math.isfinite(self.const) and all(math.isfinite(c) for c in self.coefs.values())
+                and all(math.isfinite(c) and inner.finite for c, inner in self.absolutes))
 
     @property
     def constant(self) -> bool:
@@ -174,6 +181,19 @@ class _Lowerer:
     # ---- expressions -------------------------------------------------------------------
     def _expr(self, e: ast.Expr, *, allow_signals: bool, target: "_Target | None" = None) -> _Lin | None:
         """Lower an expression. `target` is the (scale, dim) of the predicate's signals' unit."""
+        return self._finite(self._expr_raw(e, allow_signals=allow_signals, target=target), e.span)
+
+    def _finite(self, lin: _Lin | None, span: Span, what: str = "this expression") -> _Lin | None:
+        """None (and E107) when a sum or product of finite numbers overflowed: `1e308 * 10` is
+        inf in floating point, and an inf (or the nan of inf - inf) is no bound a solver or
+        monitor can use. Checked at every operation, so the caret is on the one that overflowed."""
+        if lin is None or lin.finite:
+            return lin
+        self.error("E107", f"{what} overflows: its value is beyond the largest number, ±{_FLOAT_MAX:.3g}", span,
+                   "help: every constant, and every sum and product of them, must stay below 1.8e308 in magnitude")
+        return None
+
+    def _expr_raw(self, e: ast.Expr, *, allow_signals: bool, target: "_Target | None" = None) -> _Lin | None:
         match e:
             case ast.Num(value, unit):
                 if not math.isfinite(value):
@@ -314,8 +334,11 @@ class _Lowerer:
         right = self._expr(f.right, allow_signals=True, target=target)
         if left is None or right is None:
             return None
-        diff = left.plus(right.scaled(-1.0)) if f.op in (">", ">=") else right.plus(left.scaled(-1.0))
         sp = f.span
+        diff = self._finite(left.plus(right.scaled(-1.0)) if f.op in (">", ">=") else right.plus(left.scaled(-1.0)),
+                            sp, "the difference of the two sides")
+        if diff is None:
+            return None
         if not diff.absolutes:
             if not diff.coefs:
                 holds = "always" if diff.const >= 0 else "never"
@@ -328,6 +351,9 @@ class _Lowerer:
         c, inner = diff.absolutes[0]
         kappa = diff.const
         # c*|e| + kappa >= 0 is max(c*e + kappa, -c*e + kappa) >= 0 when c > 0, and the min when c < 0.
+        if self._finite(inner.scaled(c).plus(_Lin(const=kappa)), sp, "the comparison's bound") is None or \
+                self._finite(inner.scaled(-c).plus(_Lin(const=kappa)), sp, "the comparison's bound") is None:
+            return None
         plus = _pred(inner.coefs, c, c * inner.const + kappa, sp)
         minus = _pred(inner.coefs, -c, -c * inner.const + kappa, sp)
         if c > 0:
