@@ -209,6 +209,9 @@ def read_schedule(path: str | Path) -> Schedule:
             msg += " (the file ends here: cut short?)"
         raise ScheduleError(f"{p}:{lineno}:{colno}: error: not valid JSON: {msg}"
                             + caret_excerpt(lineno, text.splitlines()[lineno - 1], colno)) from None
+    except RecursionError:  # json's decoder recurses once per '[' or '{'
+        raise ScheduleError(f"{p}: error: the JSON nests too deeply (arrays or objects inside one another "
+                            "hundreds of times); expected a schedule.json written by stlc compile") from None
     if not isinstance(data, dict):
         raise ScheduleError(f"{p}: error: expected a JSON object (a schedule written by stlc compile)")
     r = _Reader(p, data)

@@ -59,10 +59,30 @@ def shown_line(text: str, col: int) -> tuple[str, int]:
     return text.expandtabs(TAB_WIDTH), len(text[: max(0, col - 1)].expandtabs(TAB_WIDTH))
 
 
+# A longer source line is shown as a window of this many columns around the caret: a generated
+# spec or a minified JSON file can be one line of megabytes, which no terminal can show.
+MAX_SHOWN = 100
+_BEFORE = 40  # columns of context kept before the caret
+_CUT = "..."
+
+
+def clipped(line: str, at: int, width: int = 1) -> tuple[str, int, int]:
+    """`line` cut to MAX_SHOWN columns around column `at` (0-based), with `...` where text was
+    cut, and where the caret's `at` and `width` land in what is shown."""
+    if len(line) <= MAX_SHOWN:
+        return line, at, width
+    lo = max(0, min(at - _BEFORE, len(line) - MAX_SHOWN))
+    hi = min(len(line), lo + MAX_SHOWN)
+    head = _CUT if lo > 0 else ""
+    shown = head + line[lo:hi] + (_CUT if hi < len(line) else "")
+    return shown, at - lo + len(head), max(1, min(width, hi - at))
+
+
 def caret_excerpt(lineno: int, text: str, col: int) -> str:
     """The source line and a caret under column `col`, indented as a Diagnostic draws them,
     for errors raised outside the DSL (TOML, JSON) that point at one character."""
     line, at = shown_line(text, col)
+    line, at, _ = clipped(line, at)
     return f"\n  {lineno:>4} | {line}\n       | {' ' * at}^"
 
 
@@ -91,12 +111,13 @@ class Diagnostic:
         if source is not None and self.span.line > 0:
             raw = source.line_text(self.span.line)
             text, start = shown_line(raw, self.span.col)
-            out.append(f"  {self.span.line:>4} | {text}")
             if self.span.end_line == self.span.line and self.span.end_col > self.span.col:
                 width = shown_line(raw, self.span.end_col)[1] - start
             else:
                 width = max(1, len(text) - start) if self.span.end_line > self.span.line else 1
-            caret = " " * start + "^" * max(1, width)
+            text, start, width = clipped(text, start, max(1, width))
+            out.append(f"  {self.span.line:>4} | {text}")
+            caret = " " * start + "^" * width
             if self.label:
                 caret += f" {self.label}"
             out.append(f"       | {caret}")

@@ -433,3 +433,40 @@ def test_overflowing_constant_is_a_diagnostic_with_a_caret(tmp_path: Path, comma
     assert_clean_failure(r, 1 if command == "lint" else 2)
     assert "overflows" in r.output and "[E107]" in r.output and "^" in r.output
     assert not (tmp_path / "out.json").exists()
+
+
+def test_schedule_of_deeply_nested_json_is_bad_input(tmp_path: Path) -> None:
+    """`[` x 2000: a RecursionError traceback from json's decoder in stlc verify."""
+    for i, text in enumerate(("[" * 2000, '{"a": ' * 2000)):
+        path = tmp_path / f"deep{i}.json"
+        path.write_text(text, encoding="utf-8")
+        r = run("verify", path)
+        assert_clean_failure(r)
+        assert f"{path}: error: the JSON nests too deeply" in r.stderr
+
+
+def test_plant_of_deeply_nested_toml_is_bad_input(tmp_path: Path) -> None:
+    plant = tmp_path / "deep.toml"
+    plant.write_text('kind = "linear"\nx = ' + "[" * 2000 + "\n", encoding="utf-8")
+    r = run("plant", "show", plant)
+    assert_clean_failure(r)
+    assert f"{plant}: error: invalid TOML: arrays or inline tables nest too deeply" in r.stderr
+
+
+DEEP_ALWAYS = "requirement a: " + "always[0, 0.02] " * 600 + "df >= -1\n"
+
+
+@pytest.mark.parametrize("command", ["lint", "fmt", "monitor", "compile"])
+def test_deeply_nested_temporal_operators_get_the_nesting_help(tmp_path: Path, command: str) -> None:
+    """600 nested `always` leaked "maximum recursion depth exceeded while calling a Python object
+    [E001]"; `and` chains got the proper help."""
+    spec = _spec(tmp_path, DEEP_ALWAYS)
+    trace = tmp_path / "t.csv"
+    trace.write_text(TRACE_CSV, encoding="utf-8")
+    args = {"lint": ("lint", spec), "fmt": ("fmt", spec), "monitor": ("monitor", spec, trace),
+            "compile": ("compile", spec, "--plant", MICROGRID, *FAST)}[command]
+    r = run(*args)
+    assert_clean_failure(r, 1 if command == "lint" else 2)
+    assert "recursion" not in r.output
+    assert "nests too deeply" in r.output and "split the formula" in r.output
+    assert f"{spec}:1:" in r.output and "^" in r.output

@@ -6,7 +6,7 @@ import difflib
 import re
 from typing import Any
 
-from lark import Token, Transformer, v_args
+from lark import Token, Transformer, Tree, v_args
 from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedInput, UnexpectedToken, VisitError
 
 from stlc.dsl import ast
@@ -309,6 +309,37 @@ def _unit_hint(word: str) -> list[str]:
     return [f"help: '{word}' after a number is not a unit (units: {', '.join(UNITS)}){guess}"]
 
 
+# Every later walk (lowering, fmt, the encoder, the monitor) recurses once or twice per level of
+# the formula, within Python's limit of 1000 frames: a spec nested deeper than this is refused here,
+# with a caret, instead of failing somewhere downstream. A chain `a and b and ...` is one level per
+# operator. docs/language.md states the limit.
+MAX_NESTING = 200
+
+_TOO_DEEP = "the spec nests too deeply to parse"
+_SPLIT_HELP = "help: split the formula into several requirements (the spec holds when every one does)"
+
+
+def _too_deep(src: Source, start: int, end: int) -> SpecError:
+    msg = f"{_TOO_DEEP}: more than {MAX_NESTING} levels of operators in one formula"
+    return SpecError([Diagnostic(Severity.ERROR, "E001", msg, src.span_at(start, end), src.path,
+                                 notes=(_SPLIT_HELP,))], src)
+
+
+def _check_nesting(src: Source, tree: Tree) -> None:  # type: ignore[type-arg]
+    """Refuse a parse tree deeper than MAX_NESTING, pointing at the operator that goes past it.
+    Iterative: a recursive walk would itself overflow on the input it is there to refuse."""
+    stack: list[tuple[Tree, int]] = [(tree, 0)]  # type: ignore[type-arg]
+    while stack:
+        node, depth = stack.pop()
+        if depth > MAX_NESTING:
+            meta = node.meta
+            start = getattr(meta, "start_pos", 0) if not meta.empty else 0
+            end = getattr(meta, "end_pos", start) if not meta.empty else start
+            # The whole nested formula would underline the rest of the line: point at its operator.
+            raise _too_deep(src, start, min(end, start + 1))
+        stack.extend((child, depth + 1) for child in node.children if isinstance(child, Tree))
+
+
 def parse_spec(text: str, *, path: str = "<string>") -> ast.SpecFile:
     """Parse spec text; raises SpecError (and only SpecError) on any problem."""
     src = Source(text, path)
@@ -319,15 +350,17 @@ def parse_spec(text: str, *, path: str = "<string>") -> ast.SpecFile:
 
     comment_sinks.append(keep)
     try:
-        statements = _Builder(src).transform(parser().parse(text))
+        tree = parser().parse(text)
+        _check_nesting(src, tree)
+        statements = _Builder(src).transform(tree)
     except UnexpectedInput as exc:
         raise _syntax_error(src, exc) from None
     except VisitError as exc:
+        if isinstance(exc.orig_exc, RecursionError):  # lark wraps what a transformer callback raised
+            raise _too_deep(src, 0, 0) from None
         raise SpecError([Diagnostic(Severity.ERROR, "E001", str(exc.orig_exc), src.span_at(0), path)], src) from None
     except RecursionError:
-        msg = "the spec nests too deeply to parse (hundreds of operators in one chain)"
-        help_ = "help: split the formula into several requirements (the spec holds when every one does)"
-        raise SpecError([Diagnostic(Severity.ERROR, "E001", msg, src.span_at(0), path, notes=(help_,))], src) from None
+        raise _too_deep(src, 0, 0) from None
     except LarkError as exc:
         raise SpecError([Diagnostic(Severity.ERROR, "E001", f"cannot parse: {type(exc).__name__}", src.span_at(0), path)], src) from None
     finally:

@@ -93,6 +93,9 @@ def loads_plant(
         tree = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise _syntax_error(exc, path, text) from None
+    except RecursionError:  # tomllib recurses once per nested array or inline table
+        raise PlantError("invalid TOML: arrays or inline tables nest too deeply (hundreds of levels); "
+                         "a plant's deepest value is a matrix, two levels", path=path) from None
     overrides = dict(overrides or {})
     tree = apply_overrides(tree, overrides, path=path)
     digest = sha256 if sha256 is not None else hashlib.sha256(text.encode("utf-8")).hexdigest()

@@ -30,7 +30,7 @@ def parse_value(text: str) -> Any:
     """A `--set` value as TOML (number, boolean, string, array); not TOML -> the bare string."""
     try:
         return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
+    except (tomllib.TOMLDecodeError, RecursionError):  # too deep an array is no value either
         return text
 
 
