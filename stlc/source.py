@@ -6,7 +6,9 @@ tests and terminals without colour.
 
 from __future__ import annotations
 
+import bisect
 import enum
+import re
 from dataclasses import dataclass, field
 
 
@@ -31,6 +33,9 @@ class Source:
 
     text: str
     path: str = "<string>"
+    # Offsets where each line starts, built on first use: a span per AST node, each found by
+    # counting newlines from the start, was quadratic (13 s to lint a 960 KB one-line spec).
+    _starts: list[int] | None = field(default=None, init=False, repr=False, compare=False)
 
     def line_text(self, line: int) -> str:
         lines = self.text.splitlines()
@@ -45,9 +50,13 @@ class Source:
 
     def position(self, offset: int) -> tuple[int, int]:
         offset = max(0, min(offset, len(self.text)))
-        line = self.text.count("\n", 0, offset) + 1
-        col = offset - (self.text.rfind("\n", 0, offset) + 1) + 1
-        return line, col
+        if self._starts is None:
+            starts = [0] + [m.end() for m in re.finditer("\n", self.text)]
+            object.__setattr__(self, "_starts", starts)
+        starts = self._starts
+        assert starts is not None
+        line = bisect.bisect_right(starts, offset)
+        return line, offset - starts[line - 1] + 1
 
 
 TAB_WIDTH = 4

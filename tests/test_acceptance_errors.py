@@ -470,3 +470,25 @@ def test_deeply_nested_temporal_operators_get_the_nesting_help(tmp_path: Path, c
     assert "recursion" not in r.output
     assert "nests too deeply" in r.output and "split the formula" in r.output
     assert f"{spec}:1:" in r.output and "^" in r.output
+
+
+def test_error_excerpt_of_a_huge_line_is_a_window_around_the_caret(tmp_path: Path) -> None:
+    """A 960 KB one-line spec printed a 960,042-character line under its error."""
+    body = " and ".join(["|df| <= 0.5 Hz"] * 150)
+    spec = _spec(tmp_path, "requirement a: " + " " * 960_000 + body + " and |dff| <= 1\n")
+    r = run("lint", spec, "--plant", MICROGRID)
+    assert_clean_failure(r, 1)
+    assert len(r.output) < 2000
+    line, caret = [x for x in r.output.splitlines() if x.startswith(("     1 |", "       | "))][:2]
+    assert line.endswith("|dff| <= 1") and line[len("     1 | "):].startswith("...")
+    assert line[caret.index("^")] + line[caret.index("^") + 1: caret.rindex("^") + 1] == "dff"
+
+
+def test_json_error_excerpt_of_a_huge_line_is_a_window_around_the_caret(tmp_path: Path) -> None:
+    path = tmp_path / "min.json"
+    path.write_text('{"status": "optimal", "x": [' + "1, " * 300_000 + "1,]}", encoding="utf-8")
+    r = run("verify", path)
+    assert_clean_failure(r)
+    assert len(r.stderr) < 1000 and "not valid JSON" in r.stderr
+    line, caret = r.stderr.splitlines()[-2:]
+    assert line[caret.index("^")] == "]" and "..." in line
