@@ -445,7 +445,9 @@ class _Lowerer:
     def _seconds(self, bound: ast.Num | ast.Ref) -> float | None:
         value = self._time(bound, "an interval bound")
         if value is not None and value < 0:
-            self.error("E103", "an interval bound cannot be negative", bound.span, *self._from_set(bound))
+            typed = ("help: bounds count from each instant; to look back, use historically[a, b] or once[a, b]",)
+            self.error("E103", "an interval bound cannot be negative", bound.span,
+                       *(typed if isinstance(bound, ast.Num) else ()), *self._from_set(bound))
             return None
         return value
 

@@ -134,6 +134,10 @@ class _Builder(Transformer):  # type: ignore[type-arg]
         return ast.Interval(items[0], items[1], span=self._sp(meta))
 
     @v_args(meta=True)
+    def neg_bound(self, meta: Any, items: list[Any]) -> ast.Num:
+        return ast.Num(-items[0].value, items[0].unit, span=self._sp(meta))
+
+    @v_args(meta=True)
     def param_ref(self, meta: Any, items: list[Any]) -> ast.Ref:
         return ast.Ref(str(items[0]), span=self._sp(meta))
 

@@ -23,6 +23,7 @@ CASES = {
     "unknown_signal": ("always |dff| <= 0.5", ["E101"]),
     "undefined_param": ("always[0, tb] df >= 0", ["E102"]),
     "empty_interval": ("eventually[2, 1] df >= 0", ["E103"]),
+    "negative_bound": ("always[-1, 1] df >= 0", ["E103"]),
     "not_multiple_of_ts": ("eventually[0, 0.03] df >= 0", ["E104"]),
     "unit_mismatch": ("always df >= -1 MW", ["E105"]),
     "time_bound_with_frequency": ("always[0, 1 Hz] df >= 0", ["E105"]),
