@@ -492,3 +492,14 @@ def test_json_error_excerpt_of_a_huge_line_is_a_window_around_the_caret(tmp_path
     assert len(r.stderr) < 1000 and "not valid JSON" in r.stderr
     line, caret = r.stderr.splitlines()[-2:]
     assert line[caret.index("^")] == "]" and "..." in line
+
+
+@pytest.mark.parametrize(("text", "where"), [("t,df\n0;0\n0.1;0.2\n", ":2: error: 1 fields"),
+                                             ("t,df\n0,0\n0.1\t0.2\n", ":3: error: 1 fields")])
+def test_monitor_rows_with_another_separator_say_so(tmp_path: Path, text: str, where: str) -> None:
+    """Only a header with ';' got the separator hint; a row with it was '1 fields, expected 2'."""
+    trace = tmp_path / "t.csv"
+    trace.write_text(text, encoding="utf-8")
+    r = run("monitor", _spec(tmp_path), trace)
+    assert_clean_failure(r)
+    assert where in r.stderr and "fields must be separated by ','" in r.stderr

@@ -129,6 +129,12 @@ def _check_header(path: Path, names: list[str], time_column: str) -> None:
                          f"the header has {', '.join(names)}{hint}")
 
 
+def _separator_hint(text: str) -> str:
+    """A row of a CSV written with ';' or tabs (a spreadsheet's export in many locales) reads as one field."""
+    sep = next((s for s in (";", "\t") if s in text), None)
+    return f" (fields must be separated by ',', this line uses {sep!r})" if sep else ""
+
+
 def _col_of(names: list[str], i: int) -> int:
     return sum(len(n) + 1 for n in names[:i]) + 1
 
@@ -156,14 +162,16 @@ def _slow_rows(path: Path, body: str, names: list[str]) -> tuple[np.ndarray, np.
             continue
         fields = _fields(path, lineno, line)
         if len(fields) != len(names):
-            raise TraceError(f"{path}:{lineno}: error: {len(fields)} fields, expected {len(names)} ({', '.join(names)})")
+            raise TraceError(f"{path}:{lineno}: error: {len(fields)} fields, expected {len(names)} ({', '.join(names)})"
+                             + _separator_hint(line))
         row: list[float] = []
         col = 1
         for name, field in zip(names, fields):
             try:
                 row.append(float(field))
             except ValueError:
-                raise TraceError(f"{path}:{lineno}:{col}: error: {field.strip()!r} in column {name!r} is not a number") from None
+                raise TraceError(f"{path}:{lineno}:{col}: error: {field.strip()!r} in column {name!r} is not a number"
+                                 + _separator_hint(field)) from None
             col += len(field) + 1
         rows.append(row)
         lines.append(lineno)
