@@ -7,6 +7,8 @@ left behind by a run that failed. Solves use a 2 s horizon at ts = 0.05 s (a sec
 
 from __future__ import annotations
 
+import os
+import stat
 from pathlib import Path
 
 import numpy as np
@@ -503,3 +505,41 @@ def test_monitor_rows_with_another_separator_say_so(tmp_path: Path, text: str, w
     r = run("monitor", _spec(tmp_path), trace)
     assert_clean_failure(r)
     assert where in r.stderr and "fields must be separated by ','" in r.stderr
+
+
+def _special_output(tmp_path: Path, kind: str) -> Path:
+    """A FIFO, a folder or a character device (a copy of /dev/null's node, made here: the code
+    before the fix replaced the device it was given, and the real /dev/null is everyone's)."""
+    path = tmp_path / kind
+    if kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "folder":
+        path.mkdir()
+    else:
+        try:
+            os.mknod(path, 0o666 | stat.S_IFCHR, os.makedev(1, 3))
+        except (PermissionError, AttributeError):
+            pytest.skip("making a device node needs root")
+    return path
+
+
+@pytest.mark.parametrize("kind", ["fifo", "folder", "device"])
+def test_compile_output_onto_a_non_regular_file_is_refused_before_the_solve(tmp_path: Path, kind: str) -> None:
+    """`-o f` onto a FIFO (or a character device) replaced it with JSON and exited 0."""
+    target = _special_output(tmp_path, kind)
+    before = os.stat(target).st_mode
+    r = run("compile", ROOT / "specs" / "paper_no_tls.stl", "--plant", MICROGRID, *FAST, "-o", target)
+    assert_clean_failure(r)
+    # click's own check (dir_okay=False) catches a folder first.
+    assert ("is a directory" if kind == "folder" else "only a regular file is replaced") in r.stderr
+    assert "solving" not in r.stderr and os.stat(target).st_mode == before
+
+
+def test_fmt_write_on_a_read_only_spec_is_refused(tmp_path: Path) -> None:
+    """`fmt --write` on a mode-0444 file rewrote it and exited 0."""
+    spec = _spec(tmp_path, "always   |df| <= 0.5\n")
+    spec.chmod(0o444)
+    r = run("fmt", "--write", spec)
+    assert_clean_failure(r)
+    assert f"{spec}: error: cannot write: the file is read-only" in r.stderr
+    assert spec.read_text() == "always   |df| <= 0.5\n"

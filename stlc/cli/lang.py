@@ -4,10 +4,7 @@ from __future__ import annotations
 
 import difflib
 import json
-import os
-import stat
 import sys
-from pathlib import Path
 
 import click
 
@@ -88,12 +85,9 @@ def fmt(spec: str, check: bool, write: bool) -> None:
         sys.exit(1)
     if write:
         if formatted != src.text:
-            # Rewrite what a symlink points to, keeping the file's permissions: atomic_open's
-            # temporary file would replace the link and leave the spec readable by its owner only.
-            target = Path(spec).resolve()
-            mode = stat.S_IMODE(target.stat().st_mode)
-            atomic_write_text(target, formatted)
-            os.chmod(target, mode)
+            # atomic_open rewrites what a symlink points to and keeps the file's mode; a read-only
+            # spec, or one in a folder where no file can be created, is an error naming SPEC.
+            atomic_write_text(spec, formatted)
         click.echo(f"{spec}: {'reformatted' if formatted != src.text else 'unchanged'}", err=True)
         return
     click.echo(formatted, nl=False)

@@ -8,7 +8,6 @@ import json
 import os
 import re
 import sys
-import tempfile
 from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
@@ -19,43 +18,31 @@ import numpy as np
 from rich.table import Table
 from rich.text import Text
 
+from stlc import fileio
 from stlc.cli import main
 from stlc.cli.common import err, guarded, out, set_option, split_sets
 from stlc.errors import PlantError, ScheduleError, SpecError, StlcError
-from stlc.fileio import atomic_open
+from stlc.fileio import STDOUT, atomic_open
 from stlc.schedule import Schedule, read_schedule
 
 
 def check_output(path: str | None, option: str, inputs: tuple[str | None, ...] = ()) -> None:
     """Fail before any solve or simulation if `path` cannot be written (the work would be lost).
 
-    Missing folders are fine (atomic_open creates them); a file where a folder must be, a
-    folder we may not write into, or one of the command's own input files is bad input.
+    stlc.fileio.check_output holds the rules (regular files only, not read-only, a folder where
+    a file can be created, `-` for stdout); one of the command's own input files is refused too.
     """
     if path is None:
         return
-    if path.endswith(("/", os.sep)):
-        raise click.BadParameter(f"{path} names a folder (it ends in '/'); give a file name", param_hint=option)
     for given in inputs:
-        if given is not None and Path(path).exists() and Path(given).exists() and os.path.samefile(path, given):
+        if (path != STDOUT and given is not None and Path(path).exists() and Path(given).exists()
+                and os.path.samefile(path, given)):
             raise click.BadParameter(f"{path} is an input of this command ({given}); write somewhere else",
                                      param_hint=option)
-    parent = Path(path).absolute().parent
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir():
-        raise click.BadParameter(f"cannot write {path}: {parent} is a file, not a folder", param_hint=option)
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise click.BadParameter(f"cannot write {path}: no permission to write in {parent}", param_hint=option)
-    # os.access says yes to root everywhere and to file systems that refuse new files (/proc):
-    # only creating a file there shows that the atomic write at the end will work.
     try:
-        fd, probe = tempfile.mkstemp(prefix=".stlc-probe.", dir=parent)
-    except OSError as exc:
-        raise click.BadParameter(f"cannot write {path}: cannot create a file in {parent} ({exc.strerror or exc})",
-                                 param_hint=option) from None
-    os.close(fd)
-    os.unlink(probe)
+        fileio.check_output(path)
+    except fileio.OutputError as exc:
+        raise click.BadParameter(f"cannot write {exc.filename}: {exc.reason}", param_hint=option) from None
 
 
 PLOT_SUFFIXES = (".png", ".svg", ".pdf")  # what stlc.report.plot.save_figure writes
