@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import sys
@@ -11,6 +12,7 @@ from typing import Any, TypeVar
 import click
 from rich.console import Console
 
+from stlc.cli import signals
 from stlc.errors import StlcError
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -26,7 +28,16 @@ def guarded(fn: F) -> F:
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
-            return fn(*args, **kwargs)
+            with signals.handled():
+                try:
+                    return fn(*args, **kwargs)
+                finally:
+                    _flush_stdout()  # here, where a closed pipe can still be told apart
+        except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: atomic_open has removed its temporary file
+            click.echo("interrupted: nothing was written", err=True)
+            sys.exit(signals.exit_code(exc))
+        except BrokenPipeError:
+            signals.quiet_broken_pipe()
         except StlcError as exc:
             click.echo(str(exc), err=True)
             sys.exit(exc.exit_code)
@@ -41,6 +52,12 @@ def guarded(fn: F) -> F:
             sys.exit(3)
 
     return wrapper  # type: ignore[return-value]
+
+
+def _flush_stdout() -> None:
+    """Flush stdout now: a BrokenPipeError at the interpreter's exit would be printed, not caught."""
+    with contextlib.suppress(ValueError):  # already closed
+        sys.stdout.flush()
 
 
 class FiniteFloat(click.FloatRange):

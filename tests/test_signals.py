@@ -1,0 +1,83 @@
+"""Signals, as docs/cli.md states them: Ctrl-C exits 130 and SIGTERM 143 in every command, with
+nothing half-written; a closed stdout pipe exits 141 without a word."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from stlc.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+TRACE = "t,df\n0,0\n0.1,-0.2\n0.2,-0.1\n"
+
+
+def _ctrl_c(*args: object, **kwargs: object) -> None:
+    raise KeyboardInterrupt
+
+
+def test_ctrl_c_in_monitor_exits_130(tmp_path: Path, monkeypatch) -> None:
+    """monitor printed "Aborted!" and exited 1, the code of a requirement that fails."""
+    import stlc.cli.monitor
+
+    (tmp_path / "t.csv").write_text(TRACE, encoding="utf-8")
+    (tmp_path / "s.stl").write_text("always |df| <= 0.5\n", encoding="utf-8")
+    monkeypatch.setattr(stlc.cli.monitor, "_evaluate", _ctrl_c)
+    r = CliRunner().invoke(main, ["monitor", str(tmp_path / "s.stl"), str(tmp_path / "t.csv")])
+    assert r.exit_code == 130, r.output
+    assert "Aborted!" not in r.output and "interrupted" in r.stderr
+
+
+def test_ctrl_c_in_verify_exits_130(tmp_path: Path, monkeypatch) -> None:
+    import stlc.cli.verify
+
+    monkeypatch.setattr(stlc.cli.verify, "read_schedule", _ctrl_c)
+    (tmp_path / "s.json").write_text("{}", encoding="utf-8")
+    r = CliRunner().invoke(main, ["verify", str(tmp_path / "s.json")])
+    assert r.exit_code == 130, r.output
+    assert "Aborted!" not in r.output
+
+
+def test_sigterm_while_writing_leaves_the_old_file_and_exits_143(tmp_path: Path, monkeypatch) -> None:
+    """SIGTERM is handled as Ctrl-C is: the temporary file is removed, the target untouched."""
+    import stlc.fileio
+
+    spec = tmp_path / "s.stl"
+    spec.write_text("always   |df| <= 0.5\n", encoding="utf-8")
+
+    def terminate(fd: int) -> None:
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    def unhandled(signum: int, frame: object) -> None:  # what runs if the command installs no handler
+        raise RuntimeError("SIGTERM reached the test's handler: the command did not handle it")
+
+    monkeypatch.setattr(stlc.fileio.os, "fsync", terminate)
+    previous = signal.signal(signal.SIGTERM, unhandled)
+    try:
+        r = CliRunner().invoke(main, ["fmt", "--write", str(spec)])
+        assert signal.getsignal(signal.SIGTERM) is unhandled  # the command's handler is gone after it
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert r.exit_code == 143, r.output
+    assert spec.read_text(encoding="utf-8") == "always   |df| <= 0.5\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.stl"]  # no temporary file left
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX pipes")
+@pytest.mark.parametrize("args", [("fmt", "specs/paper.stl"), ("lint", "specs/paper.stl", "--json")])
+def test_closed_stdout_pipe_exits_141_quietly(args: tuple[str, ...]) -> None:
+    """`stlc fmt spec | head -0`: no BrokenPipeError traceback, no 'error: Broken pipe' (exit 2)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    p = subprocess.Popen([sys.executable, "-m", "stlc", *args], cwd=ROOT, env=env,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert p.stdout is not None and p.stderr is not None
+    p.stdout.close()  # the reader is gone before the first write
+    stderr = p.stderr.read().decode()
+    assert p.wait(timeout=120) == 141, stderr
+    assert stderr == ""
