@@ -211,7 +211,8 @@ def requirement_names(sweep: SweepFile) -> tuple[str, ...]:
     if sweep.options.verify_params:
         judged = {**params, **{k: set_text(v) for k, v in sweep.options.verify_params}}
         _in_file(sweep, "spec (with [options.verify_params])", lambda: _spec(task, plant, judged))
-    return tuple(r.name for r in core.requirements)
+    # a CoreSpec's requirements are Requirements, the pipeline's Spec lists their names: either reads here
+    return tuple(getattr(r, "name", r) for r in core.requirements)
 
 
 def check_axes(sweep: SweepFile) -> None:
