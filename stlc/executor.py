@@ -1,0 +1,53 @@
+"""The Dask executor the long commands share: a LocalCluster of N single-threaded worker
+processes (closed after), or the existing cluster at an address. Generic: it knows nothing of
+what runs on it. Dask is imported only when a cluster is opened.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from typing import Any
+
+
+def default_workers() -> int:
+    """The cores this process may use."""
+    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1))
+
+
+class cluster:
+    """``with cluster(workers, address) as client:`` a `distributed.Client` on a LocalCluster of
+    `workers` processes (default: the cores), or on the running cluster at `address`."""
+
+    def __init__(self, workers: int | None = None, address: str | None = None):
+        self.workers, self.address = workers, address
+        self.cluster: Any = None
+        self.client: Any = None
+
+    def __enter__(self) -> Any:
+        from distributed import Client, LocalCluster
+
+        if self.address is not None:
+            self.client = Client(self.address, timeout="20s")
+        else:
+            self.cluster = LocalCluster(n_workers=self.workers or default_workers(), threads_per_worker=1,
+                                        processes=True, dashboard_address=None, silence_logs=logging.ERROR)
+            self.client = Client(self.cluster)
+        return self.client
+
+    def __exit__(self, *exc: object) -> None:
+        # The shutdown chatter (connections closed while workers stop) is not the user's news.
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)
+        try:
+            if self.client is not None:
+                self.client.close()
+        finally:
+            if self.cluster is not None:
+                self.cluster.close()
+
+
+def worker_count(client: Any, asked: int | None) -> int:
+    try:
+        return len(client.scheduler_info().get("workers", {})) or (asked or 0)
+    except Exception:  # the count is for the report, not worth a failed run
+        return asked or 0
