@@ -57,16 +57,20 @@ def plot_day(path: str | Path, rep: Replay, resched_rows: list[dict[str, Any]]) 
         if getattr(cond.states[0], q) is not None:
             panels.append((label, [(q, [getattr(s, q) for s in cond.states])]))
     if cond.states[0].online is not None:
-        panels.append(("WTGs online", [("online", [sum(s.online) for s in cond.states])]))  # type: ignore[arg-type]
+        panels.append(("WTGs online", [("online", [float(sum(s.online)) for s in cond.states])]))  # type: ignore[arg-type]
     policies = [p for p in inp.policies if p.kind.value != "no-support"]
     fig, axs = plt.subplots(len(panels) + 1, 1, figsize=(11, 1.9 * len(panels) + 0.45 * len(policies) + 1.2),
                             sharex=True, squeeze=False,
-                            gridspec_kw={"height_ratios": [2] * len(panels) + [0.35 * len(policies) + 0.3]})
+                            gridspec_kw={"height_ratios": [1 if p[0] == "WTGs online" else 2 for p in panels]
+                                         + [0.35 * len(policies) + 0.3]})
     axs = axs[:, 0]
     for ax, (ylabel, lines) in zip(axs, panels):
         for name, ys in lines:
             ax.step(hours, [*ys, ys[-1]], where="post", lw=1.1, label=name)
         ax.set_ylabel(ylabel, fontsize=8)
+        if ylabel == "WTGs online":
+            ax.set_yticks(range(0, len(cond.wtgs) + 1))
+            ax.set_ylim(-0.2, len(cond.wtgs) + 0.2)
         if len(lines) > 1:
             ax.legend(fontsize=7, loc="upper left", ncol=len(lines))
         ax.grid(alpha=0.3)
@@ -86,11 +90,12 @@ def plot_day(path: str | Path, rep: Replay, resched_rows: list[dict[str, Any]]) 
     for ax in axs:
         for ev in inp.events:
             ax.axvline(ev.time / 60, color=_EVENT_COLOR, lw=0.9, alpha=0.7)
-    for ev in inp.events:
-        axs[0].annotate(f"{ev.name}\n{ev.load_step:g} MW", (ev.time / 60, 1.0), xycoords=("data", "axes fraction"),
-                        fontsize=6, color=_EVENT_COLOR, ha="center", va="bottom")
+    for k, ev in enumerate(inp.events):  # staggered, so that close events stay readable
+        axs[0].annotate(f"{ev.name} {ev.load_step:g}", (ev.time / 60, 1.0 + 0.09 * (k % 3)),
+                        xycoords=("data", "axes fraction"), fontsize=6, color=_EVENT_COLOR, ha="center", va="bottom")
     _hours_axis(axs[-1], inp.start, inp.end)
-    fig.suptitle(f"{Path(inp.day.path).name}: conditions, re-schedules and events (red)", fontsize=10, y=0.995)
+    fig.suptitle(f"{Path(inp.day.path).name}: conditions, re-schedules and events (red, with their load step in MW)",
+                 fontsize=10, y=0.998)
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)
@@ -124,8 +129,12 @@ def plot_events(path: str | Path, rep: Replay, event_rows: list[dict[str, Any]])
             same = id(run) in drawn  # one line per distinct run; the legend still names each label
             ax.plot(run.t, run.df, label=f"{label} {mark}", **_style(label, j), **({"alpha": 0} if same else {}))
             drawn.add(id(run))
+        lows = [min(r.df) for r in res.runs.values()]
+        highs = [max(r.df) for r in res.runs.values()]
+        down = bool(lows) and -min(lows) >= max(highs)  # a load step: the frequency falls
         for level in levels:
-            ax.axhline(level, color="0.35", ls="--", lw=0.7)
+            if not lows or (level < 0) == down or level == 0:  # the side the trace is on
+                ax.axhline(level, color="0.35", ls="--", lw=0.7)
         if res.fired and res.t_trigger is not None:
             ax.axvline(res.t_trigger, color="0.6", lw=0.6, ls="-.")
         fired = "" if res.status != "ok" else ("" if res.fired else ", no trigger")

@@ -99,9 +99,25 @@ def _clean(v: Any) -> Any:
     return None if isinstance(v, float) and not math.isfinite(v) else v
 
 
+_INT = ("effort", "startups", "event", "attempt", "row")
+_BOOL = ("fired", "holds", "fresh_holds", "produced", "kept_previous")
+_STR = ("message", "schedule", "worker", "status", "name", "policy", "kind", "reason", "key", "clock")
+
+
+def column_type(name: str) -> str:
+    """The type of a column by its name, for one that is None in every row."""
+    if name in _STR:
+        return "string"
+    if name in _INT:
+        return "int64"
+    if name in _BOOL or name.startswith(("online.", "schedule.online.")):
+        return "bool"
+    return "float64"
+
+
 def write_parquet(path: str | Path, rows: list[dict[str, Any]]) -> None:
     """The rows as one Parquet file, written atomically; a column that is None throughout is
-    typed by its name (a string), so every file of this kind has the same columns."""
+    typed by its name, so every file of this kind has the same columns and types."""
     import io
 
     import pyarrow as pa
@@ -110,7 +126,8 @@ def write_parquet(path: str | Path, rows: list[dict[str, Any]]) -> None:
     from stlc.fileio import atomic_write_bytes
 
     table = pa.Table.from_pylist([{k: _clean(v) for k, v in r.items()} for r in rows])
-    fields = [pa.field(f.name, pa.string()) if pa.types.is_null(f.type) else f for f in table.schema]
+    types = {"int64": pa.int64(), "bool": pa.bool_(), "string": pa.string(), "float64": pa.float64()}
+    fields = [pa.field(f.name, types[column_type(f.name)]) if pa.types.is_null(f.type) else f for f in table.schema]
     table = table.cast(pa.schema(fields))
     buf = io.BytesIO()
     pq.write_table(table, buf)

@@ -75,4 +75,5 @@ def test_generator_is_seeded() -> None:
     winds = [w for s in day.states for w in s.wind_speed]
     assert m.v_min <= min(winds) and max(winds) <= m.v_max
     assert sum(1 for s in day.states if not s.online[1]) == 12  # 13:00 to 15:00, wtg2 in maintenance
-    assert len(a.event_times) == m.n_events and set(a.event_steps) <= set(m.steps)
+    assert len(a.event_times) == m.n_events
+    assert m.step_range[0] - 1e-9 <= min(a.event_steps) and max(a.event_steps) <= m.step_range[1] + 1e-9
