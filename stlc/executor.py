@@ -28,11 +28,12 @@ class cluster:
         from distributed import Client, LocalCluster
 
         if self.address is not None:
-            self.client = Client(self.address, timeout="20s")
+            self.client = Client(self.address, timeout="20s")  # type: ignore[no-untyped-call]
         else:
-            self.cluster = LocalCluster(n_workers=self.workers or default_workers(), threads_per_worker=1,
-                                        processes=True, dashboard_address=None, silence_logs=logging.ERROR)
-            self.client = Client(self.cluster)
+            self.cluster = LocalCluster(  # type: ignore[no-untyped-call]
+                n_workers=self.workers or default_workers(), threads_per_worker=1, processes=True,
+                dashboard_address=None, silence_logs=logging.ERROR, scheduler_kwargs={"dashboard": False})
+            self.client = Client(self.cluster)  # type: ignore[no-untyped-call]
         return self.client
 
     def __exit__(self, *exc: object) -> None:

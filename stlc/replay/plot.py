@@ -104,7 +104,7 @@ def plot_day(path: str | Path, rep: Replay, resched_rows: list[dict[str, Any]]) 
 def plot_events(path: str | Path, rep: Replay, event_rows: list[dict[str, Any]]) -> None:
     """One panel per event: df after the step under each policy's schedule in force, the
     baselines and the fresh schedule, with the spec's thresholds on df."""
-    from stlc.report.plot import thresholds, save_figure
+    from stlc.report.plot import save_figure, thresholds
 
     plt = _pyplot()
     inp = rep.inputs
@@ -127,7 +127,10 @@ def plot_events(path: str | Path, rep: Replay, event_rows: list[dict[str, Any]])
                 continue
             mark = "✓" if holds.get((i, label)) else "✗"
             same = id(run) in drawn  # one line per distinct run; the legend still names each label
-            ax.plot(run.t, run.df, label=f"{label} {mark}", **_style(label, j), **({"alpha": 0} if same else {}))
+            style = _style(label, j)
+            if same:
+                style["alpha"] = 0.0
+            ax.plot(run.t, run.df, label=f"{label} {mark}", **style)
             drawn.add(id(run))
         lows = [min(r.df) for r in res.runs.values()]
         highs = [max(r.df) for r in res.runs.values()]

@@ -95,6 +95,20 @@ def prepare(path: str | os.PathLike[str]) -> Inputs:
     return Inputs(day, spec, plant, conditions, events, start, end)
 
 
+def untriggered(plant: Any) -> Any:
+    """The day's plant without its [trigger] (see `stlc.replay.tasks.evaluate_event`)."""
+    from dataclasses import replace
+
+    from stlc.pipeline import Plant
+    from stlc.plant.assemble import assemble
+
+    lp = plant.linear
+    if lp.data.trigger is None:
+        return plant
+    return Plant(assemble(replace(lp.data, trigger=None), path=lp.path, sha256=lp.sha256), plant.overrides,
+                 on_disk=plant.on_disk)
+
+
 @dataclass(frozen=True)
 class Plan:
     attempts: dict[str, tuple[Attempt, ...]]  # policy name -> its attempts
@@ -142,9 +156,11 @@ def schedules_for(plan_: Plan, event: Event, index: int, done: dict[str, Resched
                   ) -> list[tuple[str, dict[str, tuple[int, ...]] | None]]:
     """(label, schedule in force) for each policy at the event, then the fresh schedule."""
     out: list[tuple[str, dict[str, tuple[int, ...]] | None]] = []
-    for name, tried in plan_.attempts.items():
-        i = in_force(tried, [done[k].produced for k in plan_.attempt_keys[name]], event.time)
-        out.append((name, None if i is None else done[plan_.attempt_keys[name][i]].inputs))
+    for name, every in plan_.attempts.items():
+        tried = [a for a in every if a.time <= event.time + 1e-9]  # the later ones may not be back yet
+        keys = plan_.attempt_keys[name][: len(tried)]
+        i = in_force(tried, [done[k].produced for k in keys], event.time)
+        out.append((name, None if i is None else done[keys[i]].inputs))
     out.append((FRESH, done[plan_.event_keys[index]].inputs))
     return out
 
@@ -176,7 +192,7 @@ def run_replay(inputs: Inputs, *, workers: int | None = None, scheduler: str | N
     from stlc.executor import cluster, worker_count
 
     pl = plan(inputs)
-    shared = Shared(inputs.spec, inputs.plant, inputs.day.compile)
+    shared = Shared(inputs.spec, inputs.plant, inputs.day.compile, untriggered(inputs.plant))
     with cluster(workers, scheduler) as client:
         n = worker_count(client, workers)
         if on_start is not None:
@@ -200,7 +216,7 @@ def run_replay(inputs: Inputs, *, workers: int | None = None, scheduler: str | N
                                      time.perf_counter() - t0))
 
         report()
-        stream = as_completed(futures)
+        stream = as_completed(futures)  # type: ignore[no-untyped-call]
         try:
             for fut in stream:
                 what, ref = kind.pop(fut)
@@ -216,7 +232,7 @@ def run_replay(inputs: Inputs, *, workers: int | None = None, scheduler: str | N
                             f = client.submit(evaluate_event, sh, i, ev, state, schedules_for(pl, ev, i, done),
                                               pure=False)
                             kind[f] = ("event", i)
-                            stream.add(f)
+                            stream.add(f)  # type: ignore[no-untyped-call]
                 else:
                     results[ref] = value
                 report()

@@ -87,7 +87,9 @@ def event_rows(rep: Replay) -> list[dict[str, Any]]:
             row["worst"] = None if run is None else run.worst
             row["holds"] = None if run is None else run.holds
             row["nadir_hz"] = None if run is None else run.nadir
-            row["fresh_holds"] = None if fresh is None else fresh.holds
+            fresh_compile = rep.compiles[pl.event_keys[i]]
+            row["fresh_status"] = fresh_compile.status
+            row["fresh_holds"] = None if fresh is None or not fresh_compile.produced else fresh.holds
             row["fresh_worst"] = None if fresh is None else fresh.worst
             row["load_mw"] = res.load_mw
             row["worker"] = res.worker
@@ -101,7 +103,7 @@ def _clean(v: Any) -> Any:
 
 _INT = ("effort", "startups", "event", "attempt", "row")
 _BOOL = ("fired", "holds", "fresh_holds", "produced", "kept_previous")
-_STR = ("message", "schedule", "worker", "status", "name", "policy", "kind", "reason", "key", "clock")
+_STR = ("message", "schedule", "worker", "status", "fresh_status", "name", "policy", "kind", "reason", "key", "clock")
 
 
 def column_type(name: str) -> str:

@@ -37,6 +37,7 @@ class Shared:
     spec: Any  # stlc.pipeline.Spec
     plant: Any  # stlc.pipeline.Plant: the day's plant, its [set] applied
     settings: CompileSettings
+    untriggered: Any = None  # the same plant without its [trigger]: events of any size build on it
 
 
 @dataclass(frozen=True)
@@ -143,7 +144,7 @@ def plant_at(plant: Any, state: State, load_step: float | None = None) -> Any:
     the plant's own, the worst case). Its overrides are the `--set` keys that load the same plant
     from the file, so a schedule compiled on it records them (and `stlc verify` can rebuild it)."""
     from stlc.pipeline import Plant
-    from stlc.plant import operating_point_overrides, with_operating_point
+    from stlc.plant.operating_point import operating_point_overrides, with_operating_point
 
     kw = operating_point(plant, state, load_step)
     linear = with_operating_point(plant.linear, **kw)
@@ -170,24 +171,23 @@ def reschedule(shared: Shared, key: str, state: State) -> Rescheduled:
         s = shared.settings
         options = pipeline.CompileOptions(solver=s.solver, time_limit_s=s.time_limit_s, threads=s.threads,
                                           explain=False)
-        out = pipeline.compile(shared.spec, plant, options)
+        out = pipeline.compile(spec_for(shared.spec, plant), plant, options)
     except StlcError as exc:
         return Rescheduled(key, "error", None, message=str(exc), total_s=time.perf_counter() - t0,
                            worker=worker_name())
     except Exception as exc:  # a bug in one point must not end the day: it is that point's row
         return Rescheduled(key, "error", None, message=f"{type(exc).__name__}: {exc}",
                            total_s=time.perf_counter() - t0, worker=worker_name())
-    done = time.perf_counter()
-    timing = dict(sma_s=t1 - t0, build_s=out.timings.build_s, solve_s=out.timings.solve_s, total_s=done - t0,
-                  worker=worker_name())
-    if not out.met:
+    base = Rescheduled(key, out.status.value, None, sma_s=t1 - t0, build_s=out.timings.build_s,
+                       solve_s=out.timings.solve_s, total_s=time.perf_counter() - t0, worker=worker_name())
+    sch = out.schedule
+    if not out.met or sch is None:
         why = {"infeasible": "no schedule meets the spec at these conditions",
                "timeout": f"no schedule within the time limit ({shared.settings.time_limit_s:g} s)"}
-        return Rescheduled(key, out.status.value, None, message=why.get(out.status.value, "no schedule"), **timing)
-    sch = out.schedule
+        return replace(base, message=why.get(out.status.value, "no schedule"))
     inputs = {name: tuple(int(x) for x in row) for name, row in sch.inputs.items()}
-    return Rescheduled(key, out.status.value, inputs, objective=float(sch.objective), effort=int(sch.effort),
-                       startups=int(sch.startups), record=to_json(sch), **timing)
+    return replace(base, inputs=inputs, objective=float(sch.objective), effort=int(sch.effort),
+                   startups=int(sch.startups), record=to_json(sch))
 
 
 # -- an event ------------------------------------------------------------------------------------
@@ -216,38 +216,62 @@ def _run_of(sim: Any, robustness: dict[str, float]) -> Run:
     return Run(robustness, float(np.min(sim.signals["df"])), t, df)
 
 
+def spec_for(spec: Any, plant: Any) -> Any:
+    """The spec without the requirements that read a signal the plant does not have: those of a
+    WTG that is offline (its rotor speed does not move; there is nothing to judge)."""
+    from stlc.logic import signals_of
+
+    have = set(plant.linear.signals)
+    keep = tuple(r for r in spec.core.requirements if signals_of(r.formula) <= have)
+    if len(keep) == len(spec.core.requirements):
+        return spec
+    return replace(spec, core=replace(spec.core, requirements=keep))
+
+
+def _monitored(spec: Any, sim: Any, ts: float) -> Run:
+    from stlc import pipeline
+
+    mon = pipeline.monitor(spec, sim.samples, ts=ts, t0=sim.t_trigger)
+    return _run_of(sim, {q: float(r.robustness) for q, r in mon.requirements.items()})
+
+
 def evaluate_event(shared: Shared, index: int, event: Event, state: State,
                    schedules: Sequence[tuple[str, Mapping[str, Sequence[int]] | None]]) -> EventResult:
-    """Replay each labelled schedule at the event (never raises). Identical schedules run once."""
-    from stlc import pipeline
+    """Replay each labelled schedule at the event on the nonlinear model (never raises).
+
+    The model is the one `stlc verify` runs (`NonlinearMicrogrid` of the plant at the event's
+    state with the event's step), run and monitored as `stlc.pipeline.verify` does: from the
+    instant |df| reaches the trigger threshold, on the schedule's samples. The plant is built
+    without its [trigger] (a small step would be refused by the trigger-aligned AFR start, which
+    an event does not use); the threshold is the day's. Identical schedules run once."""
     from stlc.errors import SimulationError, StlcError
     from stlc.simulate.microgrid import NonlinearMicrogrid
 
     t0 = time.perf_counter()
     try:
-        plant = plant_at(shared.plant, state, load_step=event.load_step)
+        base = shared.untriggered if shared.untriggered is not None else shared.plant
+        plant = plant_at(base, state, load_step=event.load_step)
+        spec = spec_for(shared.spec, plant)
         t1 = time.perf_counter()
         model = NonlinearMicrogrid(plant.linear)
-        names, steps, threshold = plant.input_names, plant.steps, plant.linear.trigger_threshold
+        names, steps, ts = plant.input_names, plant.steps, plant.ts
+        threshold = shared.plant.linear.trigger_threshold
+        zeros = np.zeros((len(names), steps))
         by_inputs: dict[bytes, Run] = {}
         runs: dict[str, Run] = {}
-        fired, t_trig = True, 0.0
-        zeros = np.zeros((len(names), steps))
+        fired = True
         try:
-            ver = pipeline.verify(shared.spec, plant, zeros, [model])
-            v = ver.verification.verdicts[model.name]
-            t_trig = float(v.sim.t_trigger)
-            runs[NO_SCHEDULE] = by_inputs.setdefault(zeros.tobytes(), _run_of(v.sim, _robustness(v)))
+            sim = model.run(zeros, ts=ts, trigger=threshold)
         except SimulationError:
             if threshold is None:
                 raise
             # Either the trigger never fires (the step is too small) or the model failed: tell them apart.
-            sim = model.run(zeros, ts=plant.ts, trigger=None)
+            sim = model.run(zeros, ts=ts, trigger=None)
             if float(np.max(np.abs(sim.signals["df"]))) >= threshold:
                 raise
             fired = False
-            mon = pipeline.monitor(shared.spec, sim.samples, ts=plant.ts, t0=0.0)
-            runs[NO_SCHEDULE] = _run_of(sim, {q: float(r.robustness) for q, r in mon.requirements.items()})
+        t_trig = float(sim.t_trigger)
+        runs[NO_SCHEDULE] = by_inputs.setdefault(zeros.tobytes(), _monitored(spec, sim, ts))
         for label, inputs in schedules:
             if label in runs:
                 continue
@@ -256,13 +280,11 @@ def evaluate_event(shared: Shared, index: int, event: Event, state: State,
                 continue
             b = schedule_matrix(inputs, names, steps)
             if b.tobytes() not in by_inputs:
-                v = pipeline.verify(shared.spec, plant, b, [model]).verification.verdicts[model.name]
-                by_inputs[b.tobytes()] = _run_of(v.sim, _robustness(v))
+                by_inputs[b.tobytes()] = _monitored(spec, model.run(b, ts=ts, trigger=threshold), ts)
             runs[label] = by_inputs[b.tobytes()]
         t2 = time.perf_counter()
-        net = model.mg.system
         return EventResult(index, "ok", fired, t_trig if fired else None, runs, sma_s=t1 - t0, nonlinear_s=t2 - t1,
-                           total_s=t2 - t0, worker=worker_name(), load_mw=_mw(net, "P_load", plant),
+                           total_s=t2 - t0, worker=worker_name(), load_mw=_mw(model.mg.system, "P_load", plant),
                            dg_mw=_dg_mw(plant))
     except StlcError as exc:
         return EventResult(index, "error", message=str(exc), total_s=time.perf_counter() - t0, worker=worker_name())
@@ -289,7 +311,3 @@ def _dg_mw(plant: Any) -> float | None:
     if nl.network.dg_p is not None:
         return float(nl.network.dg_p)
     return None
-
-
-def with_key(r: Rescheduled, key: str) -> Rescheduled:
-    return replace(r, key=key)
