@@ -120,18 +120,14 @@ def plot_events(path: str | Path, rep: Replay, event_rows: list[dict[str, Any]])
         if res.status != "ok":
             ax.text(0.5, 0.5, "not simulated:\n" + res.message[:120], ha="center", va="center", fontsize=6,
                     transform=ax.transAxes, wrap=True)
-        drawn: set[int] = set()
+        groups: dict[int, tuple[Any, list[str], int]] = {}  # one line per distinct run, named by all its labels
         for j, label in enumerate(labels):
             run = res.runs.get(label)
-            if run is None:
-                continue
-            mark = "✓" if holds.get((i, label)) else "✗"
-            same = id(run) in drawn  # one line per distinct run; the legend still names each label
-            style = _style(label, j)
-            if same:
-                style["alpha"] = 0.0
-            ax.plot(run.t, run.df, label=f"{label} {mark}", **style)
-            drawn.add(id(run))
+            if run is not None:
+                groups.setdefault(id(run), (run, [], j))[1].append(label)
+        for run, names, j in groups.values():
+            mark = "✓" if all(holds.get((i, n)) for n in names) else "✗"
+            ax.plot(run.t, run.df, label=f"{', '.join(names)} {mark}", **_style(names[0], j))
         lows = [min(r.df) for r in res.runs.values()]
         highs = [max(r.df) for r in res.runs.values()]
         down = bool(lows) and -min(lows) >= max(highs)  # a load step: the frequency falls
