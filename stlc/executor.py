@@ -1,6 +1,6 @@
-"""The Dask executor the long commands share: a LocalCluster of N single-threaded worker
-processes (closed after), or the existing cluster at an address. Generic: it knows nothing of
-what runs on it. Dask is imported only when a cluster is opened.
+"""The Dask executor the long commands share (`stlc sweep`, `stlc replay`): a LocalCluster of
+N single-threaded worker processes (closed after), or the existing cluster at an address.
+Generic: it knows nothing of what runs on it. Dask is imported only when a cluster is opened.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ class cluster:
         else:
             self.cluster = LocalCluster(  # type: ignore[no-untyped-call]
                 n_workers=self.workers or default_workers(), threads_per_worker=1, processes=True,
-                dashboard_address=None, silence_logs=logging.ERROR, scheduler_kwargs={"dashboard": False})
+                dashboard_address=None, silence_logs=logging.CRITICAL, scheduler_kwargs={"dashboard": False})
             self.client = Client(self.cluster)  # type: ignore[no-untyped-call]
         return self.client
 

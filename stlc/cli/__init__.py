@@ -19,5 +19,6 @@ from stlc.cli import compile as _compile  # noqa: E402,F401
 from stlc.cli import lang as _lang  # noqa: E402,F401
 from stlc.cli import monitor as _monitor  # noqa: E402,F401
 from stlc.cli import plant as _plant  # noqa: E402,F401
+from stlc.cli import replay as _replay  # noqa: E402,F401
 from stlc.cli import sweep as _sweep  # noqa: E402,F401
 from stlc.cli import verify as _verify  # noqa: E402,F401
