@@ -1,12 +1,14 @@
-"""The Dask executor the long commands share (`stlc sweep`, `stlc replay`): a LocalCluster of
-N single-threaded worker processes (closed after), or the existing cluster at an address.
-Generic: it knows nothing of what runs on it. Dask is imported only when a cluster is opened.
+"""The Dask executor of the long commands: a LocalCluster of N single-threaded worker processes
+(closed after), or the existing cluster at an address; the same cluster `stlc sweep` opens
+(`stlc.sweep.run._client`), in a module of its own so that commands can share it. Generic: it
+knows nothing of what runs on it. Dask is imported only when a cluster is opened.
 """
 
 from __future__ import annotations
 
 import logging
 import os
+import warnings
 from typing import Any
 
 
@@ -30,6 +32,9 @@ class cluster:
         if self.address is not None:
             self.client = Client(self.address, timeout="20s")  # type: ignore[no-untyped-call]
         else:
+            # With the dashboard off the scheduler still serves its HTTP routes, on 8787 or, when a
+            # cluster already holds that port, on another one, with a warning that is not the user's news.
+            warnings.filterwarnings("ignore", message=r"Port \d+ is already in use")
             self.cluster = LocalCluster(  # type: ignore[no-untyped-call]
                 n_workers=self.workers or default_workers(), threads_per_worker=1, processes=True,
                 dashboard_address=None, silence_logs=logging.CRITICAL, scheduler_kwargs={"dashboard": False})

@@ -30,7 +30,7 @@ ALLOWED: dict[str, set[str]] = {
     "robust": BASE | {"logic", "plant", "monitor", "simulate", "solve", "compiler", "margin", "verify", "schedule"},
     "report": BASE | {"logic", "monitor", "schedule", "verify"},
     # the sweep's one adapter (sweep/point.py) calls the pipeline a direct compile/verify calls
-    "sweep": BASE | {"logic", "dsl", "plant", "compiler", "robust", "verify", "schedule", "executor"},
+    "sweep": BASE | {"logic", "dsl", "plant", "compiler", "robust", "verify", "schedule"},
     "executor": set(),  # generic: a Dask cluster, knows nothing of what runs on it
     "replay": BASE | {"logic", "plant", "simulate", "schedule", "report", "pipeline", "executor"},
     "cli": None,  # the edge: may import anything
