@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from stlc.errors import StlcError
 from stlc.replay.conditions import Conditions, Event, State, check_events_in_day, parse_conditions, parse_events
 from stlc.replay.day import DayFile, load_day, overrides
 from stlc.replay.errors import ReplayError
@@ -27,6 +28,21 @@ from stlc.replay.policy import Attempt, Policy, attempts, in_force
 from stlc.replay.tasks import NO_SCHEDULE, EventResult, Rescheduled, Shared, evaluate_event, reschedule, wtg_names
 
 FRESH = "fresh"  # the label of the schedule computed at the event's own conditions
+
+
+def _pipeline() -> Any:
+    """`stlc.pipeline`, and the plant's operating points, which every replay task goes through
+    (issues 12 and 14); a build without them says so instead of failing in a worker."""
+    import importlib
+
+    try:
+        importlib.import_module("stlc.plant.operating_point")
+        return importlib.import_module("stlc.pipeline")
+    except ImportError as exc:
+        missing = StlcError(f"error: stlc replay needs the pipeline package and the plant's operating points "
+                            f"(stlc.pipeline, stlc.plant.operating_point), which this build does not have ({exc})")
+        missing.exit_code = 3  # not the user's input: the build
+        raise missing from None
 
 
 @dataclass(frozen=True)
@@ -73,8 +89,9 @@ def day_end(conditions: Conditions, given: float | None) -> float:
 
 def prepare(path: str | os.PathLike[str]) -> Inputs:
     """Read and check the day file and everything it names; nothing runs yet."""
-    from stlc import pipeline
     from stlc.errors import PlantError
+
+    pipeline = _pipeline()
 
     day = load_day(path)
     plant = pipeline.load_plant(day.plant, day.plant_keys)
