@@ -5,8 +5,8 @@ conditions, each schedule in force applied from the trigger).
 Both go through `stlc.pipeline`, the code path of `stlc compile` and `stlc verify`: a
 re-schedule is `pipeline.compile` of the day's spec on the plant rebuilt at the state by
 `stlc.plant.with_operating_point` (SMA at each WTG's wind speed), for the plant's worst-case
-contingency; an event is `pipeline.verify` on the nonlinear model of the plant rebuilt at the
-event's state with the event's own load step. So an event at a compile's state, with the worst
+contingency; an event runs the nonlinear model of the plant rebuilt at the event's state with the
+event's own load step, from the trigger, and monitors it, as `pipeline.verify` does. So an event at a compile's state, with the worst
 case as its step, gives exactly the robustness `stlc verify` gives for that schedule.
 
 Tasks never raise for a bad point: what went wrong is the result's status and message.
