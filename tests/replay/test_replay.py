@@ -83,7 +83,7 @@ def test_an_event_at_a_compile_reproduces_verify(tables, inputs, tmp_path) -> No
     path.write_text(rs[(rs.policy == "day-ahead")].iloc[0]["schedule"])
     res = CliRunner().invoke(main, ["verify", str(path), "--model", "nonlinear", "--json"])
     assert res.exit_code in (0, 1), res.output
-    cli = json.loads(res.output)["models"]["nonlinear"]["requirements"]
+    cli = json.loads(res.stdout)["models"]["nonlinear"]["requirements"]  # stdout: a warning may go to stderr
     plant = plant_at(inputs.plant, inputs.conditions.states[0])
     direct = pipeline.verify(inputs.spec, plant, read_schedule(path), "nonlinear")
     rob = {q: float(r.robustness) for q, r in direct.verification.verdicts["nonlinear"].monitor.requirements.items()}
