@@ -138,7 +138,8 @@ def _maps(fig: Any, ax_row: Any, rows: list[dict[str, Any]], x: str, y: str, req
     ax.set_ylim(-0.5, len(ys) - 0.5)
     ax.set_xlim(-0.5, len(xs) - 0.5)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    if ax.get_legend_handles_labels()[0]:  # no line when no point of this panel has a schedule
+        ax.legend(fontsize=8)
     ax.set_title(f"feasibility boundary: the largest {y}\nwith a schedule at each {x}", fontsize=9)
     # the margin the nonlinear model needed (auto-margin), or its worst robustness
     ax = ax_row[2]
