@@ -51,7 +51,7 @@ def run(sweep_file: str, results: str, workers: int | None, scheduler: str | Non
     """Compile (and verify) SWEEP.toml's every point, streaming each finished point into -o DIR.
 
     Exit 0 when every point has its row (a point that failed is a row with status error),
-    2 on a bad sweep file or results folder, 130 when interrupted (the finished points stay).
+    2 on a bad sweep file or results folder, 130 when interrupted (143 on SIGTERM; the finished points stay).
     """
     from stlc.sweep.file import load_sweep
     from stlc.sweep.run import run_sweep
@@ -64,13 +64,15 @@ def run(sweep_file: str, results: str, workers: int | None, scheduler: str | Non
     try:
         res = run_sweep(sw, results, workers=workers, scheduler=scheduler, retry_failed=retry_failed,
                         on_progress=printer.update, on_start=printer.start)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM (stlc.cli.signals): the finished points stay
         printer.stop()
         from stlc.sweep.store import done_keys
 
         err.print(f"interrupted: {printer.done} points written in this run ({len(done_keys(results))} in {results}); "
                   "run the same command again to compute the rest", markup=False)
-        sys.exit(130)
+        from stlc.cli import signals
+
+        sys.exit(signals.exit_code(exc))
     printer.stop()
     rate = f", {60 * res.computed / res.wall_s:.1f} points/min" if res.computed and res.wall_s > 0 else ""
     where = f" on {res.workers} worker{'s' if res.workers != 1 else ''}" if res.computed else ""
