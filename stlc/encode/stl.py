@@ -178,12 +178,12 @@ class StlEncoder:
                     live = [a for a in args if self.static(a, j) is not False]
                     if len(live) == 1:
                         stack.append((live[0], j))
-                case Always(lo, hi, a) | Historically(lo, hi, a):
-                    win = future_window(j, lo, hi, self.T) if isinstance(f, Always) else past_window(j, lo, hi)
+                case Always(_, _, a) | Historically(_, _, a):
+                    win = self._window(f, j)
                     end = self._endpoint(f, a, win)
                     stack.extend([(a, end)] if end is not None else [(a, i) for i in win])
-                case Eventually(lo, hi, a) | Once(lo, hi, a):
-                    win = future_window(j, lo, hi, self.T) if isinstance(f, Eventually) else past_window(j, lo, hi)
+                case Eventually(_, _, a) | Once(_, _, a):
+                    win = self._window(f, j)
                     end = self._endpoint(f, a, win)
                     live_w = [i for i in win if self.static(a, i) is not False] if end is None else [end]
                     if len(live_w) == 1:
@@ -337,8 +337,8 @@ class StlEncoder:
                     self.imply(guards, a, k)
             case Or(args):
                 self.imply_any(guards, [(a, k) for a in args], k, phi)
-            case Always(lo, hi, a) | Historically(lo, hi, a):
-                win = future_window(k, lo, hi, self.T) if isinstance(phi, Always) else past_window(k, lo, hi)
+            case Always(_, hi, a) | Historically(_, hi, a):
+                win = self._window(phi, k)
                 end = self._endpoint(phi, a, win)
                 if end is not None:
                     self.imply(guards, a, end)
@@ -347,8 +347,8 @@ class StlEncoder:
                 else:
                     for j in win:
                         self.imply(guards, a, j)
-            case Eventually(lo, hi, a) | Once(lo, hi, a):
-                win = future_window(k, lo, hi, self.T) if isinstance(phi, Eventually) else past_window(k, lo, hi)
+            case Eventually(_, hi, a) | Once(_, hi, a):
+                win = self._window(phi, k)
                 end = self._endpoint(phi, a, win)
                 if end is not None:
                     self.imply(guards, a, end)
@@ -371,6 +371,12 @@ class StlEncoder:
             self.forbid(guards, k, phi)
             return
         self.clause(guards, [z], k, phi)
+
+    def _window(self, phi: Always | Eventually | Historically | Once, k: int) -> range:
+        """The steps phi's window covers at k (clipped to 0..T)."""
+        if isinstance(phi, (Always, Eventually)):
+            return future_window(k, phi.lo, phi.hi, self.T)
+        return past_window(k, phi.lo, phi.hi)
 
     def _endpoint(self, phi: Formula, a: Formula, win: range) -> int | None:
         """The one window element that decides phi when a's truth sequence is monotone."""
@@ -434,13 +440,10 @@ class StlEncoder:
             return True
         out: LitOrConst
         match phi:
-            case Always(lo, None, a) | Eventually(lo, None, a):
-                out = self._future_chain(phi, lo, a, k)
-            case Historically(lo, None, a) | Once(lo, None, a):
-                out = self._past_chain(phi, lo, a, k)
-            case Always(lo, hi, a) | Eventually(lo, hi, a) | Historically(lo, hi, a) | Once(lo, hi, a):
-                future = isinstance(phi, (Always, Eventually))
-                win = future_window(k, lo, hi, self.T) if future else past_window(k, lo, hi)
+            case Always(lo, None, a) | Eventually(lo, None, a) | Historically(lo, None, a) | Once(lo, None, a):
+                out = self._chain(phi, lo, a, k)
+            case Always(_, _, a) | Eventually(_, _, a) | Historically(_, _, a) | Once(_, _, a):
+                win = self._window(phi, k)
                 end = self._endpoint(phi, a, win)
                 out = self.lit(a, end) if end is not None else self._fresh(phi, k)
             case Or(args) | And(args):
@@ -459,15 +462,22 @@ class StlEncoder:
         self.imply((z,), phi, k)
         return z
 
-    def _future_chain(self, phi: Formula, lo: int, a: Formula, k: int) -> LitOrConst:
-        """z(k) => a(k+lo) and z(k+1) (Always), or a(k+lo) or z(k+1) (Eventually)."""
+    def _chain(self, phi: Formula, lo: int, a: Formula, k: int) -> LitOrConst:
+        """The literals of an unbounded operator from k outward, one per step.
+
+        Going outward means k+1, k+2, ... for the future operators and k-1, k-2, ... for the
+        past ones; z(k) => a(k +- lo) and z(next) (Always, Historically), or a(k +- lo) or
+        z(next) (Eventually, Once). The chain stops at the first step that already has a
+        literal, or where the window becomes empty, and is built from there back to k.
+        """
         t = self.target
-        last = self.T - lo  # last step with a nonempty window
-        top = k
-        while top + 1 <= last and (t, phi, top + 1) not in self._lit:
-            top += 1
-        is_always = isinstance(phi, Always)
-        for kk in range(top, k - 1, -1):
+        step = 1 if isinstance(phi, (Always, Eventually)) else -1
+        end = self.T - lo if step == 1 else lo  # the outermost step with a nonempty window
+        far = k
+        while (far + step - end) * step <= 0 and (t, phi, far + step) not in self._lit:
+            far += step
+        is_min = isinstance(phi, (Always, Historically))
+        for kk in range(far, k - step, -step):
             key = (t, phi, kk)
             st = True if key in self._forced else self.static(phi, kk)
             if st is not None:
@@ -475,46 +485,16 @@ class StlEncoder:
                 continue
             z = (self._new_binary(phi, kk), True)
             self._lit[key] = z
-            nxt: LitOrConst = self._lit[(t, phi, kk + 1)] if kk + 1 <= last else is_always
-            if is_always:
-                self.imply((z,), a, kk + lo)
+            # beyond the last nonempty window the operator is its empty-window value
+            nxt: LitOrConst = self._lit[(t, phi, kk + step)] if (kk + step - end) * step <= 0 else is_min
+            if is_min:
+                self.imply((z,), a, kk + step * lo)
                 if nxt is False:
                     self.forbid((z,), kk, phi)
                 elif nxt is not True:
                     self.clause((z,), [nxt], kk, phi)
-            else:
-                if nxt is False:
-                    self.imply((z,), a, kk + lo)
-                elif nxt is not True:
-                    self.imply((z, _neg(nxt)), a, kk + lo)
-        return self._lit[(t, phi, k)]
-
-    def _past_chain(self, phi: Formula, lo: int, a: Formula, k: int) -> LitOrConst:
-        """z(k) => a(k-lo) and z(k-1) (Historically), or a(k-lo) or z(k-1) (Once)."""
-        t = self.target
-        first = lo  # first step with a nonempty window
-        bottom = k
-        while bottom - 1 >= first and (t, phi, bottom - 1) not in self._lit:
-            bottom -= 1
-        is_hist = isinstance(phi, Historically)
-        for kk in range(bottom, k + 1):
-            key = (t, phi, kk)
-            st = True if key in self._forced else self.static(phi, kk)
-            if st is not None:
-                self._lit[key] = st
-                continue
-            z = (self._new_binary(phi, kk), True)
-            self._lit[key] = z
-            prv: LitOrConst = self._lit[(t, phi, kk - 1)] if kk - 1 >= first else is_hist
-            if is_hist:
-                self.imply((z,), a, kk - lo)
-                if prv is False:
-                    self.forbid((z,), kk, phi)
-                elif prv is not True:
-                    self.clause((z,), [prv], kk, phi)
-            else:
-                if prv is False:
-                    self.imply((z,), a, kk - lo)
-                elif prv is not True:
-                    self.imply((z, _neg(prv)), a, kk - lo)
+            elif nxt is False:
+                self.imply((z,), a, kk + step * lo)
+            elif nxt is not True:
+                self.imply((z, _neg(nxt)), a, kk + step * lo)
         return self._lit[(t, phi, k)]
