@@ -4,6 +4,8 @@
   robustness at step k under *every* schedule, from the predicates' exact intervals
   (stlc.encode.affine) pushed through min/max. A subformula whose interval lies above
   (below) a threshold is decided true (false) for every schedule and is folded away.
+* `FormulaIds`: one small integer per distinct subformula, the key of every memo table (a
+  formula's own hash walks the whole formula, which made deep nestings quadratic).
 * `monotonicity`: whether a subformula's truth value is nondecreasing (UP) or nonincreasing
   (DOWN) in k for every schedule. Unbounded operators make such sequences ("settled from k
   on"); a window over a monotone sequence is decided by one of its endpoints.
@@ -34,6 +36,7 @@ from stlc.logic.formula import (
     Since,
     Trigger,
     Until,
+    children,
 )
 
 Array = npt.NDArray[np.float64]
@@ -45,6 +48,68 @@ class Mono(enum.Enum):
     UP = "up"  # false ... false true ... true
     DOWN = "down"  # true ... true false ... false
     NONE = "none"
+
+
+def _shape(phi: Formula, kids: tuple[int, ...]) -> tuple:
+    """What equality compares (spans excluded), with the children replaced by their ids."""
+    match phi:
+        case Pred(terms, const, lags):
+            return (Pred, terms, const, lags)
+        case Const(v):
+            return (Const, v)
+        case And() | Or():
+            return (type(phi), kids)
+        case _:
+            return (type(phi), phi.lo, phi.hi, kids)  # type: ignore[union-attr]
+
+
+class FormulaIds:
+    """A small integer for every distinct subformula; equal formulas (spans aside) share one.
+
+    Hashing a frozen formula walks all of it, so a memo table keyed by formulas costs the
+    formula's size per look-up: nested 300 deep, the encoder spent 16 of its 20 s in
+    `__hash__`. An object is numbered once, by identity, from its children's numbers.
+    """
+
+    def __init__(self) -> None:
+        self._by_obj: dict[int, int] = {}
+        self._by_shape: dict[tuple, int] = {}
+        self._keep: list[Formula] = []  # numbered objects stay alive, so no id() is reused
+
+    def __call__(self, phi: Formula) -> int:
+        hit = self._by_obj.get(id(phi))
+        if hit is not None:
+            return hit
+        stack: list[tuple[Formula, bool]] = [(phi, False)]
+        while stack:
+            f, ready = stack.pop()
+            if id(f) in self._by_obj:
+                continue
+            kids = children(f)
+            if not ready:
+                stack.append((f, True))
+                stack.extend((c, False) for c in kids if id(c) not in self._by_obj)
+                continue
+            shape = _shape(f, tuple(self._by_obj[id(c)] for c in kids))
+            self._by_obj[id(f)] = self._by_shape.setdefault(shape, len(self._by_shape))
+            self._keep.append(f)
+        return self._by_obj[id(phi)]
+
+
+def preds_of(phi: Formula) -> list[Pred]:
+    """The distinct predicates of phi, walked by identity (no formula hash: see FormulaIds)."""
+    seen: set[int] = set()
+    out: dict[Pred, None] = {}
+    stack = [phi]
+    while stack:
+        f = stack.pop()
+        if id(f) in seen:
+            continue
+        seen.add(id(f))
+        if isinstance(f, Pred):
+            out.setdefault(f, None)
+        stack.extend(children(f))
+    return list(out)
 
 
 def _join(monos: list[Mono]) -> Mono:
@@ -104,50 +169,58 @@ def past_window(k: int, lo: int, hi: int | None) -> range:
     return range(0 if hi is None else max(k - hi, 0), k - lo + 1)
 
 
-def _window_reduce(v: Array, lo: int, hi: int | None, T: int, *, past: bool, use_min: bool) -> Array:
-    out = np.full(T + 1, INF if use_min else -INF)
+def _sliding(v: Array, w: int, use_min: bool) -> Array:
+    """out[i] = min (max) of v[i : i + w], the part past the end of v left out (O(n log w))."""
     red = np.minimum if use_min else np.maximum
+    neutral = INF if use_min else -INF
+    acc = v.copy()  # acc[i] = reduce of v[i : i + span]
+    span = 1
+    while 2 * span <= w:
+        shifted = np.full_like(acc, neutral)
+        shifted[: len(acc) - span] = acc[span:]
+        acc = red(acc, shifted)
+        span *= 2
+    if span < w:  # two overlapping spans cover the window: [i, i + span) and [i + w - span, i + w)
+        tail = np.full_like(acc, neutral)
+        tail[: max(len(acc) - (w - span), 0)] = acc[w - span:]
+        acc = red(acc, tail)
+    return acc
+
+
+def _window_reduce(v: Array, lo: int, hi: int | None, T: int, *, past: bool, use_min: bool) -> Array:
+    """Per k = 0..T, min (max) of v over the window of k (clipped to 0..T; empty: +-inf)."""
+    neutral = INF if use_min else -INF
+    out = np.full(T + 1, neutral)
+    if lo > T:
+        return out
     if hi is None:
         acc = (np.minimum.accumulate if use_min else np.maximum.accumulate)
         if past:
-            pref = acc(v)  # over 0..j
-            for k in range(lo, T + 1):
-                out[k] = pref[k - lo]
+            out[lo:] = acc(v)[: T + 1 - lo]  # over 0..k-lo
         else:
-            suf = acc(v[::-1])[::-1]  # over j..T
-            for k in range(0, T + 1 - lo):
-                out[k] = suf[k + lo]
+            out[: T + 1 - lo] = acc(v[::-1])[::-1][lo:]  # over k+lo..T
         return out
-    for d in range(lo, hi + 1):
-        if past:
-            # k - d >= 0 always inside; k - d < 0 is clipped to 0 (when some part is inside)
-            shifted = np.full(T + 1, INF if use_min else -INF)
-            for k in range(T + 1):
-                j = k - d
-                if k - lo < 0:
-                    continue
-                shifted[k] = v[max(j, 0)]
-        else:
-            shifted = np.full(T + 1, INF if use_min else -INF)
-            if d <= T:
-                shifted[: T + 1 - d] = v[d:]
-            # windows clipped at T: k + d > T but k + lo <= T sees v[T]
-            for k in range(max(0, T + 1 - d), T + 1 - lo):
-                shifted[k] = v[T]
-        out = red(out, shifted)
+    w = hi - lo + 1
+    if past:  # over max(k-hi, 0)..k-lo: v with w-1 neutral steps before 0
+        padded = np.concatenate([np.full(w - 1, neutral), v])
+        out[lo:] = _sliding(padded, w, use_min)[: T + 1 - lo]
+    else:  # over k+lo..min(k+hi, T)
+        out[: T + 1 - lo] = _sliding(v, w, use_min)[lo:]
     return out
 
 
 class RobustnessBounds:
     """Per subformula, arrays (L, U) over k = 0..T bounding its robustness for every schedule."""
 
-    def __init__(self, affine: PlantAffine):
+    def __init__(self, affine: PlantAffine, ids: FormulaIds | None = None):
         self.affine = affine
         self.T = affine.T
-        self._cache: dict[Formula, tuple[Array, Array]] = {}
+        self.ids = FormulaIds() if ids is None else ids
+        self._cache: dict[int, tuple[Array, Array]] = {}
 
     def seq(self, phi: Formula) -> tuple[Array, Array]:
-        hit = self._cache.get(phi)
+        fid = self.ids(phi)
+        hit = self._cache.get(fid)
         if hit is not None:
             return hit
         T = self.T
@@ -176,7 +249,7 @@ class RobustnessBounds:
                 out = self._binary(phi)
             case _:
                 raise TypeError(f"not a formula: {phi!r}")
-        self._cache[phi] = out
+        self._cache[fid] = out
         return out
 
     def _binary(self, phi: Formula) -> tuple[Array, Array]:

@@ -16,11 +16,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from stlc.encode.affine import PlantAffine, state_bounds
-from stlc.encode.analysis import RobustnessBounds
+from stlc.encode.analysis import RobustnessBounds, preds_of
 from stlc.encode.stl import StlEncoder, Target
 from stlc.encode.symmetry import aggregate_groups, exact_groups
 from stlc.errors import EncodeError
-from stlc.logic.formula import CoreSpec, Pred, subformulas
+from stlc.logic.formula import CoreSpec, Pred
 from stlc.milp.ir import Model, Origin, VarKind
 from stlc.plant.model import LinearPlant
 
@@ -105,9 +105,8 @@ def build_model(
     model = Model(name=plant.name or "stlc")
     bounds = RobustnessBounds(affine)
     for r in reqs:  # resolve every signal now, so a typo fails before any solve
-        for f in subformulas(r.formula):
-            if isinstance(f, Pred):
-                affine.rows(f)
+        for f in preds_of(r.formula):
+            affine.rows(f)
     b_vars: list[int] = []  # filled below, once the counted groups are known
     enc = Encoding(model, affine, b_vars, margins=marg)
 
@@ -162,7 +161,7 @@ def _add_robustness_var(model: Model, reqs: list, bounds: RobustnessBounds,
         L, U = bounds.seq(r.formula)
         lo_q.append(L[0] - marg[r.name])
         hi_q.append(U[0] - marg[r.name])
-    finite = [abs(v) for r in reqs for f in subformulas(r.formula) if isinstance(f, Pred)
+    finite = [abs(v) for r in reqs for f in preds_of(r.formula)
               for v in (bounds.seq(f)[0].min(), bounds.seq(f)[1].max())]
     # every finite rho_q - margin_q lies within +-scale, so the clamp only replaces infinities
     scale = (max(finite) if finite else 1.0) + max((abs(m) for m in marg.values()), default=0.0) + 1.0
@@ -251,11 +250,10 @@ def _live_preds(reqs, bounds: RobustnessBounds, targets: dict[str, Target]) -> s
     live: set[Pred] = set()
     for r in reqs:
         t = targets[r.name]
-        for f in subformulas(r.formula):
-            if isinstance(f, Pred):
-                L, U = bounds.seq(f)
-                if ((L < t.hi) & (U >= t.lo)).any():
-                    live.add(f)
+        for f in preds_of(r.formula):
+            L, U = bounds.seq(f)
+            if ((L < t.hi) & (U >= t.lo)).any():
+                live.add(f)
     return live
 
 

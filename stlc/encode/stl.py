@@ -42,6 +42,11 @@ from stlc.source import Span
 
 LitOrConst = Lit | bool
 
+# A bounded window wider than this many steps is encoded through block literals
+# (`StlEncoder._window_blocks`): O(1) rows per step, however wide. Narrower windows keep one
+# row, or one clause member, per element (no extra binaries).
+WIDE_WINDOW = 8
+
 
 @dataclass(frozen=True)
 class Target:
@@ -102,10 +107,13 @@ class StlEncoder:
         self.x_vars: list[list[int]] | None = None  # x(k) variables for k = 1..T, if any
         # aggregated groups: input -> (members, N(j) variables); rows then see n(j) = sum b_i(j)
         self.agg: dict[int, tuple[tuple[int, ...], list[int]]] = {}
-        self._mono: dict[Formula, Mono] = {}
-        self._lit: dict[tuple[Target, Formula, int], LitOrConst] = {}
-        self._done: set[tuple] = set()  # (target, guards, phi, k) already implied
-        self._forced: set[tuple[Target, Formula, int]] = set()  # hold on every feasible schedule
+        # Every memo below is keyed by formula ids (analysis.FormulaIds), not by formulas
+        self.fid = bounds.ids
+        self._mono: dict[int, Mono] = {}
+        self._mono_of: dict[Formula, Mono] = {}  # monotonicity()'s own cache
+        self._lit: dict[tuple[Target, int, int], LitOrConst] = {}
+        self._done: set[tuple] = set()  # (target, guards, id, k) already implied
+        self._forced: set[tuple[Target, int, int]] = set()  # hold on every feasible schedule
         self.requirement: str | None = None
         self.req_span: Span | None = None
         self.target = Target(0.0)
@@ -114,6 +122,8 @@ class StlEncoder:
         # lower bounds every feasible schedule obeys, from unconditional predicate rows:
         # normalised terms -> per-step lower bound of sum(c * y) (see `learn_unconditional`)
         self._floor: dict[tuple, dict[int, float]] = {}
+        self._learnt: set[tuple[Target, int, int]] = set()
+        self._blocks: dict[tuple, LitOrConst] = {}  # (target, id, w, min?, suffix?, j) -> block literal  # visited by learn_unconditional
 
     # -- entry point -------------------------------------------------------------------
     def require(self, name: str, phi: Formula, target: Target, span: Span | None = None, steps: set[int] | None = None) -> None:
@@ -133,22 +143,24 @@ class StlEncoder:
         is bounded below on the feasible set, which shrinks the big-M of its guarded rows
         (the rows only have to be vacuous on feasible schedules).
         """
-        match phi:
-            case Pred(const=const):
-                key, scale = _direction(phi)
-                if key is not None:
-                    floor = (target.lo - const) / scale
-                    per_k = self._floor.setdefault(key, {})
-                    per_k[k] = max(per_k.get(k, -math.inf), floor)
-            case And(args):
-                for a in args:
-                    self.learn_unconditional(a, target, k)
-            case Always(lo, hi, a):
-                for j in future_window(k, lo, hi, self.T):
-                    self.learn_unconditional(a, target, j)
-            case Historically(lo, hi, a):
-                for j in past_window(k, lo, hi):
-                    self.learn_unconditional(a, target, j)
+        stack = [(phi, k)]
+        while stack:  # each (subformula, step) once: nested windows revisit the same steps
+            f, j = stack.pop()
+            key = (target, self.fid(f), j)
+            if key in self._learnt:
+                continue
+            self._learnt.add(key)
+            match f:
+                case Pred(const=const):
+                    direction, scale = _direction(f)
+                    if direction is not None:
+                        floor = (target.lo - const) / scale
+                        per_k = self._floor.setdefault(direction, {})
+                        per_k[j] = max(per_k.get(j, -math.inf), floor)
+                case And(args):
+                    stack.extend((a, j) for a in args)
+                case Always(_, _, a) | Historically(_, _, a):
+                    stack.extend((a, i) for i in self._window(f, j))
 
     def learn_forced(self, phi: Formula, target: Target, k: int = 0) -> None:
         """Mark the subformulas that the unconditional rows of a requirement will enforce.
@@ -162,7 +174,7 @@ class StlEncoder:
         stack = [(phi, k)]
         while stack:
             f, j = stack.pop()
-            key = (target, f, j)
+            key = (target, self.fid(f), j)
             if key in self._forced or self.static(f, j) is not None:
                 continue
             self._forced.add(key)
@@ -209,7 +221,11 @@ class StlEncoder:
         return None
 
     def mono(self, phi: Formula) -> Mono:
-        return monotonicity(phi, self._mono)
+        fid = self.fid(phi)
+        hit = self._mono.get(fid)
+        if hit is None:
+            hit = self._mono[fid] = monotonicity(phi, self._mono_of)
+        return hit
 
     def _origin(self, rule: str, k: int, phi: Formula | None = None) -> Origin:
         span = phi.span if phi is not None and phi.span is not None else self.req_span
@@ -317,10 +333,11 @@ class StlEncoder:
 
     # -- implication ---------------------------------------------------------------------
     def imply(self, guards: tuple[Lit, ...], phi: Formula, k: int) -> None:
-        key = (self.target, guards, phi, k)
+        fid = self.fid(phi)
+        key = (self.target, guards, fid, k)
         if key in self._done:
             return
-        if guards and (self.target, phi, k) in self._forced:
+        if guards and (self.target, fid, k) in self._forced:
             return  # phi(k) holds on every feasible schedule (its rows are unconditional)
         self._done.add(key)
         st = self.static(phi, k)
@@ -344,6 +361,13 @@ class StlEncoder:
                     self.imply(guards, a, end)
                 elif guards and hi is None and len(win) > 1:
                     self._guard_to(guards, phi, k)
+                elif guards and len(win) > WIDE_WINDOW:
+                    self._window_blocks(guards, phi, a, win, k)
+                elif guards and not isinstance(a, (Pred, Const)):
+                    # through a's literals, shared by every guard: implying a compound `a`
+                    # under each guard would copy its rows once per window it is in, and
+                    # nested windows would multiply those copies level by level
+                    self._require_lits(guards, [(a, j) for j in win], k, phi)
                 else:
                     for j in win:
                         self.imply(guards, a, j)
@@ -356,12 +380,109 @@ class StlEncoder:
                     # the chain literal; never unguarded, where phi may be "forced" and its
                     # literal the constant True (see learn_forced)
                     self._guard_to(guards, phi, k)
+                elif len(win) > WIDE_WINDOW and self._live_count(a, win) > 1:
+                    # (one live element: imply_any implies it directly, as learn_forced assumes)
+                    self._window_blocks(guards, phi, a, win, k)
                 else:
                     self.imply_any(guards, [(a, j) for j in win], k, phi)
             case Until() | Release() | Since() | Trigger():
                 self.imply(guards, expand_binary(phi, k, self.T), k)
             case _:
                 raise TypeError(f"cannot encode {phi!r}")
+
+    def _clause_of(self, lits: list[LitOrConst], guards: tuple[Lit, ...], k: int, phi: Formula) -> None:
+        """guards => at least one of lits (constants folded)."""
+        if any(x is True for x in lits):
+            return
+        live = [x for x in lits if x is not False]
+        if live:
+            self.clause(guards, live, k, phi)  # type: ignore[arg-type]
+        else:
+            self.forbid(guards, k, phi)
+
+    def _require_lits(self, guards: tuple[Lit, ...], items: list[tuple[Formula, int]], k: int, phi: Formula) -> None:
+        """guards => every phi_i(k_i), each through its literal."""
+        for a, j in items:
+            self._clause_of([self.lit(a, j)], guards, k, phi)
+
+    def _live_count(self, a: Formula, win: range) -> int:
+        """How many window elements of a are undecided (0 if one is decided true)."""
+        L, U = self.bounds.seq(a)
+        sl = slice(win[0], win[-1] + 1)
+        if (L[sl] >= self.target.hi).any():
+            return 0
+        return int((U[sl] >= self.target.lo).sum())
+
+    def _window_blocks(self, guards: tuple[Lit, ...], phi: Formula, a: Formula, win: range, k: int) -> None:
+        """guards => phi(k) for a wide bounded window, through block literals of a.
+
+        a's steps 0..T are cut into blocks as long as phi's full window, w = hi - lo + 1. A
+        window then is a suffix of one block ([s, block end]) and a prefix of the next
+        ([block start, e]), or one of them alone when it is a whole block or clipped at 0 or
+        T. `_block_lit` gives one literal per block suffix and prefix with O(1) rows per step,
+        shared by every window of that width over a (future or past, at any k): phi at k is
+        one or two clause rows however wide the window, instead of one row per element.
+        """
+        is_min = isinstance(phi, (Always, Historically))
+        w = phi.hi - phi.lo + 1  # type: ignore[union-attr,operator]
+        s, e = win[0], win[-1]
+        if s // w != e // w:
+            parts = [self._block_lit(a, w, is_min, s, suffix=True), self._block_lit(a, w, is_min, e, suffix=False)]
+        elif s % w == 0:
+            parts = [self._block_lit(a, w, is_min, e, suffix=False)]
+        else:  # clipped at T: [s, T] is the suffix of s's block
+            parts = [self._block_lit(a, w, is_min, s, suffix=True)]
+        if is_min:
+            for x in parts:
+                self._clause_of([x], guards, k, phi)
+        else:
+            self._clause_of(parts, guards, k, phi)
+
+    def _block_lit(self, a: Formula, w: int, is_min: bool, j: int, *, suffix: bool) -> LitOrConst:
+        """z => a on every step (is_min) or on some step of [j, end of j's block] (suffix) or
+        of [start of j's block, j] (prefix); block b is steps b*w .. b*w + w - 1, cut at T.
+
+        Built like `_chain`, from the block's end back to j: z(i) => a(i) and z(next), or
+        a(i) or z(next), where next = i + 1 (suffix) or i - 1 (prefix) inside the block.
+        """
+        t, fid = self.target, self.fid(a)
+        step = 1 if suffix else -1
+        end = min(j // w * w + w - 1, self.T) if suffix else j // w * w
+        tag = ("all" if is_min else "any") + ("_to_end" if suffix else "_from_start")
+        memo = self._blocks
+        far = j
+        while far != end and (t, fid, w, is_min, suffix, far + step) not in memo:
+            far += step
+        for i in range(far, j - step, -step):
+            key = (t, fid, w, is_min, suffix, i)
+            if key in memo:
+                continue
+            nxt = memo[(t, fid, w, is_min, suffix, i + step)] if i != end else None
+            st = self.static(a, i)
+            out: LitOrConst
+            if is_min:
+                if st is False or nxt is False:
+                    out = False
+                elif st is True:
+                    out = True if nxt is None else nxt
+                else:
+                    self._count += 1
+                    z = (self.model.add_var(f"z{self._count}.{tag}@{i}", VarKind.BINARY), True)
+                    self.imply((z,), a, i)
+                    if nxt is not None and nxt is not True:
+                        self.clause((z,), [nxt], i, a)  # type: ignore[list-item]
+                    out = z
+            elif st is True or nxt is True:
+                out = True
+            elif st is False:
+                out = False if nxt is None else nxt
+            else:
+                self._count += 1
+                z = (self.model.add_var(f"z{self._count}.{tag}@{i}", VarKind.BINARY), True)
+                self.imply((z,) if nxt is None or nxt is False else (z, _neg(nxt)), a, i)  # type: ignore[arg-type]
+                out = z
+            memo[key] = out
+        return memo[(t, fid, w, is_min, suffix, j)]
 
     def _guard_to(self, guards: tuple[Lit, ...], phi: Formula, k: int) -> None:
         z = self.lit(phi, k)
@@ -407,13 +528,14 @@ class StlEncoder:
             self.imply(guards, *live[0])
             return
         t = self.target
-        fresh = [it for it in live if (t, it[0], it[1]) not in self._lit]
-        if not fresh:
-            lits = [self.lit(a, j) for a, j in live]
-            self.clause(guards, [x for x in lits if not isinstance(x, bool)], k, phi)
-            return
+        fresh = [it for it in live if (t, self.fid(it[0]), it[1]) not in self._lit]
         cheap = [it for it in fresh if isinstance(it[0], (Pred, And))]
-        direct = (cheap or fresh)[0]
+        if not cheap:
+            # every member by its literal: implying a compound member under these guards
+            # would encode it again for each disjunction it is in (nested windows: per level)
+            self._clause_of([self.lit(a, j) for a, j in live], guards, k, phi)
+            return
+        direct = cheap[0]
         extra = []
         for it in live:
             if it is direct:
@@ -427,7 +549,7 @@ class StlEncoder:
 
     # -- literals --------------------------------------------------------------------------
     def lit(self, phi: Formula, k: int) -> LitOrConst:
-        key = (self.target, phi, k)
+        key = (self.target, self.fid(phi), k)
         hit = self._lit.get(key)
         if hit is not None:
             return hit
@@ -458,7 +580,7 @@ class StlEncoder:
 
     def _fresh(self, phi: Formula, k: int) -> Lit:
         z = (self._new_binary(phi, k), True)
-        self._lit[(self.target, phi, k)] = z
+        self._lit[(self.target, self.fid(phi), k)] = z
         self.imply((z,), phi, k)
         return z
 
@@ -470,15 +592,15 @@ class StlEncoder:
         z(next) (Eventually, Once). The chain stops at the first step that already has a
         literal, or where the window becomes empty, and is built from there back to k.
         """
-        t = self.target
+        t, fid = self.target, self.fid(phi)
         step = 1 if isinstance(phi, (Always, Eventually)) else -1
         end = self.T - lo if step == 1 else lo  # the outermost step with a nonempty window
         far = k
-        while (far + step - end) * step <= 0 and (t, phi, far + step) not in self._lit:
+        while (far + step - end) * step <= 0 and (t, fid, far + step) not in self._lit:
             far += step
         is_min = isinstance(phi, (Always, Historically))
         for kk in range(far, k - step, -step):
-            key = (t, phi, kk)
+            key = (t, fid, kk)
             st = True if key in self._forced else self.static(phi, kk)
             if st is not None:
                 self._lit[key] = st
@@ -486,7 +608,7 @@ class StlEncoder:
             z = (self._new_binary(phi, kk), True)
             self._lit[key] = z
             # beyond the last nonempty window the operator is its empty-window value
-            nxt: LitOrConst = self._lit[(t, phi, kk + step)] if (kk + step - end) * step <= 0 else is_min
+            nxt: LitOrConst = self._lit[(t, fid, kk + step)] if (kk + step - end) * step <= 0 else is_min
             if is_min:
                 self.imply((z,), a, kk + step * lo)
                 if nxt is False:
@@ -497,4 +619,4 @@ class StlEncoder:
                 self.imply((z,), a, kk + step * lo)
             elif nxt is not True:
                 self.imply((z, _neg(nxt)), a, kk + step * lo)
-        return self._lit[(t, phi, k)]
+        return self._lit[(t, fid, k)]

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import os
+from unittest.mock import patch
 
 import numpy as np
 import pytest
@@ -14,7 +15,7 @@ from stlc_fixtures import random_plant
 from stlc_oracle import all_schedules, batch_cost, batch_signals, formulas, rho
 
 from stlc.compiler import compile_schedule
-from stlc.encode import GUARD, build_model
+from stlc.encode import GUARD, build_model, stl
 from stlc.logic.formula import CoreSpec, Requirement
 from stlc.monitor import reference
 from stlc.solve import Status, backend
@@ -52,6 +53,19 @@ def _check_reference(spec, sig, rob, picks):
 @settings(max_examples=30 * SCALE)
 @given(cases())
 def test_optimum_equals_brute_force(case):
+    _check_optimum(case)
+
+
+@settings(max_examples=30 * SCALE)
+@given(cases())
+def test_block_literals_reach_the_brute_force_optimum(case):
+    """Every bounded window of two or more steps through the block literals of wide windows
+    (stl.WIDE_WINDOW = 1): the same optimum, and a schedule the definitions accept."""
+    with patch.object(stl, "WIDE_WINDOW", 1):
+        _check_optimum(case)
+
+
+def _check_optimum(case):
     plant, spec, margin = case
     b, sig, rob, cost = brute(plant, spec)
     _check_reference(spec, sig, rob, np.random.default_rng(0).integers(0, len(b), 8))
