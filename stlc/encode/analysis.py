@@ -112,6 +112,17 @@ def preds_of(phi: Formula) -> list[Pred]:
     return list(out)
 
 
+def depth(phi: Formula) -> int:
+    """The number of nodes on phi's longest root-to-leaf path (without recursion)."""
+    best = 0
+    stack = [(phi, 1)]
+    while stack:
+        f, d = stack.pop()
+        best = max(best, d)
+        stack.extend((c, d + 1) for c in children(f))
+    return best
+
+
 def _join(monos: list[Mono]) -> Mono:
     kinds = {m for m in monos if m is not Mono.CONST}
     if not kinds:
@@ -121,44 +132,51 @@ def _join(monos: list[Mono]) -> Mono:
     return Mono.NONE
 
 
-def monotonicity(phi: Formula, cache: dict[Formula, Mono] | None = None) -> Mono:
-    """Monotonicity of phi's truth sequence over k = 0..T (valid for every T)."""
+def monotonicity(phi: Formula, cache: dict[int, Mono] | None = None, ids: FormulaIds | None = None) -> Mono:
+    """Monotonicity of phi's truth sequence over k = 0..T (valid for every T); `cache` is
+    keyed by `ids` (children first, without recursion: a formula may nest hundreds deep)."""
     cache = {} if cache is None else cache
-    hit = cache.get(phi)
-    if hit is not None:
-        return hit
+    ids = FormulaIds() if ids is None else ids
+    stack: list[tuple[Formula, bool]] = [(phi, False)]
+    while stack:
+        f, ready = stack.pop()
+        if ids(f) in cache:
+            continue
+        if not ready:
+            stack.append((f, True))
+            stack.extend((c, False) for c in children(f) if ids(c) not in cache)
+            continue
+        cache[ids(f)] = _mono_node(f, [cache[ids(c)] for c in children(f)])
+    return cache[ids(phi)]
+
+
+def _mono_node(phi: Formula, inner: list[Mono]) -> Mono:
+    """phi's monotonicity from its children's."""
     match phi:
         case Const():
-            out = Mono.CONST
+            return Mono.CONST
         case Pred():
-            out = Mono.NONE
-        case And(args) | Or(args):
-            out = _join([monotonicity(a, cache) for a in args])
+            return Mono.NONE
+        case And() | Or():
+            return _join(inner)
         case Always(_, None, _) | Once(_, None, _):
-            out = Mono.UP
+            return Mono.UP
         case Eventually(_, None, _) | Historically(_, None, _):
-            out = Mono.DOWN
-        case Always(lo, _, a) | Eventually(lo, _, a) | Historically(lo, _, a) | Once(lo, _, a):
-            inner = monotonicity(a, cache)
+            return Mono.DOWN
+        case Always(lo, _, _) | Eventually(lo, _, _) | Historically(lo, _, _) | Once(lo, _, _):
+            a = inner[0]
             # the window's value is an endpoint of a monotone sequence, itself monotone in k;
             # the empty window (+inf for min-operators, -inf for max-operators) at the end of
             # the horizon (future) or at its start (past) keeps the direction only sometimes
-            if inner is Mono.CONST:
-                out = Mono.CONST if lo == 0 else Mono.NONE
-            elif inner is Mono.NONE:
-                out = Mono.NONE
-            elif isinstance(phi, Always):
-                out = Mono.UP if inner is Mono.UP else (Mono.DOWN if lo == 0 else Mono.NONE)
-            elif isinstance(phi, Eventually):
-                out = Mono.DOWN if inner is Mono.DOWN else (Mono.UP if lo == 0 else Mono.NONE)
-            elif isinstance(phi, Historically):
-                out = Mono.DOWN if inner is Mono.DOWN else (Mono.UP if lo == 0 else Mono.NONE)
-            else:  # Once
-                out = Mono.UP if inner is Mono.UP else (Mono.DOWN if lo == 0 else Mono.NONE)
-        case _:
-            out = Mono.NONE
-    cache[phi] = out
-    return out
+            if a is Mono.CONST:
+                return Mono.CONST if lo == 0 else Mono.NONE
+            if a is Mono.NONE:
+                return Mono.NONE
+            # Always and Once keep UP, Eventually and Historically keep DOWN; the other
+            # direction survives only a window starting at 0
+            keeps = Mono.UP if isinstance(phi, (Always, Once)) else Mono.DOWN
+            return a if a is keeps else (a if lo == 0 else Mono.NONE)
+    return Mono.NONE
 
 
 def future_window(k: int, lo: int, hi: int | None, T: int) -> range:
@@ -223,34 +241,45 @@ class RobustnessBounds:
         hit = self._cache.get(fid)
         if hit is not None:
             return hit
+        # children first, without recursion: a formula may nest hundreds deep
+        stack: list[tuple[Formula, bool]] = [(phi, False)]
+        while stack:
+            f, ready = stack.pop()
+            fi = self.ids(f)
+            if fi in self._cache:
+                continue
+            if not ready:
+                stack.append((f, True))
+                stack.extend((c, False) for c in children(f) if self.ids(c) not in self._cache)
+                continue
+            self._cache[fi] = self._node(f)
+        return self._cache[fid]
+
+    def _node(self, phi: Formula) -> tuple[Array, Array]:
+        """phi's bounds from its children's (already cached)."""
         T = self.T
         match phi:
             case Const(v):
                 val = np.full(T + 1, INF if v else -INF)
-                out = (val, val)
+                return val, val
             case Pred():
                 pr = self.affine.rows(phi)
-                out = (pr.lo - pr.dropped, pr.hi + pr.dropped)
+                return pr.lo - pr.dropped, pr.hi + pr.dropped
             case And(args):
                 bs = [self.seq(a) for a in args]
-                out = (np.min([b[0] for b in bs], axis=0), np.min([b[1] for b in bs], axis=0))
+                return np.min([b[0] for b in bs], axis=0), np.min([b[1] for b in bs], axis=0)
             case Or(args):
                 bs = [self.seq(a) for a in args]
-                out = (np.max([b[0] for b in bs], axis=0), np.max([b[1] for b in bs], axis=0))
+                return np.max([b[0] for b in bs], axis=0), np.max([b[1] for b in bs], axis=0)
             case Always(lo, hi, a) | Eventually(lo, hi, a) | Historically(lo, hi, a) | Once(lo, hi, a):
                 L, U = self.seq(a)
                 past = isinstance(phi, (Historically, Once))
                 use_min = isinstance(phi, (Always, Historically))
-                out = (
-                    _window_reduce(L, lo, hi, T, past=past, use_min=use_min),
-                    _window_reduce(U, lo, hi, T, past=past, use_min=use_min),
-                )
+                return (_window_reduce(L, lo, hi, T, past=past, use_min=use_min),
+                        _window_reduce(U, lo, hi, T, past=past, use_min=use_min))
             case Until() | Release() | Since() | Trigger():
-                out = self._binary(phi)
-            case _:
-                raise TypeError(f"not a formula: {phi!r}")
-        self._cache[fid] = out
-        return out
+                return self._binary(phi)
+        raise TypeError(f"not a formula: {phi!r}")
 
     def _binary(self, phi: Formula) -> tuple[Array, Array]:
         T = self.T

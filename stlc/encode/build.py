@@ -11,13 +11,16 @@ one continuous r. No state variables: x(k) is affine in the b's.
 from __future__ import annotations
 
 import math
+import sys
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from stlc.encode.affine import PlantAffine, state_bounds
-from stlc.encode.analysis import RobustnessBounds, preds_of
-from stlc.encode.stl import StlEncoder, Target
+from stlc.encode.analysis import RobustnessBounds, depth, preds_of
+from stlc.encode.stl import BuildTimeout, StlEncoder, Target
 from stlc.encode.symmetry import aggregate_groups, exact_groups
 from stlc.errors import EncodeError
 from stlc.logic.formula import CoreSpec, Pred
@@ -43,6 +46,7 @@ class Encoding:
     groups: list[tuple[str, tuple[int, ...]]] = field(default_factory=list)  # (kind, inputs)
     margins: dict[str, float] = field(default_factory=dict)
     build_time_s: float = 0.0
+    work: int = 0  # the encoder's calls and row coefficients (StlEncoder.work): cost without a clock
 
     @property
     def T(self) -> int:
@@ -90,11 +94,17 @@ def build_model(
     states: bool = False,
     aggregate: bool = True,
     forced: bool = True,
+    deadline: float | None = None,
+    on_progress: Callable[[float], None] | None = None,
+    expected_nonzeros: int | None = None,
 ) -> Encoding:
     """Encode `spec` on `plant`. `only`/`steps` restrict requirements and their top-level steps
-    (the infeasibility explainer); `feasibility` drops the objective."""
-    import time
+    (the infeasibility explainer); `feasibility` drops the objective.
 
+    `deadline` (a time.perf_counter() value) stops a build that passes it with BuildTimeout;
+    `on_progress(fraction)` is called now and then with the share of `expected_nonzeros`
+    (say, `predict_size(...).nonzeros`) built so far, and 1.0 at the end.
+    """
     t0 = time.perf_counter()
     if abs(spec.ts - plant.ts) > 1e-9 * max(1.0, plant.ts):
         raise EncodeError(f"the spec counts steps of {spec.ts} s but the plant {plant.path} samples at {plant.ts} s")
@@ -129,6 +139,10 @@ def build_model(
     b_vars += [model.add_var(f"{plant.inputs[i].name}[{j}]") if i not in counted else -1
                for i in range(m) for j in range(T)]
     encoder = StlEncoder(model, affine, bounds, b_vars)
+    encoder.deadline = deadline
+    if on_progress is not None:
+        total = max(expected_nonzeros or 1, 1)
+        encoder.on_tick = lambda: on_progress(min(model.nonzeros / total, 0.99))
     if states:
         encoder.x_vars = _add_states(model, affine, b_vars)
     for gi, g in enumerate(agg):
@@ -136,13 +150,26 @@ def build_model(
         enc.counts.append((g, nvars))
         for i in g:
             encoder.agg[i] = (g, nvars)
-    for r in reqs:
-        if steps is None or r.name not in steps:
-            encoder.learn_unconditional(r.formula, targets[r.name])
-            if forced:
-                encoder.learn_forced(r.formula, targets[r.name])
-    for r in reqs:
-        encoder.require(r.name, r.formula, targets[r.name], r.span, None if steps is None else steps.get(r.name))
+    # imply and lit recurse a few frames per level of the formula (pure Python frames,
+    # which Python 3.11 keeps off the C stack): make room for the deepest one
+    room = 8 * max((depth(r.formula) for r in reqs), default=0) + 1000
+    old_limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(old_limit, room))
+    try:
+        for r in reqs:
+            if steps is None or r.name not in steps:
+                encoder.learn_unconditional(r.formula, targets[r.name])
+                if forced:
+                    encoder.learn_forced(r.formula, targets[r.name])
+        for r in reqs:
+            encoder.require(r.name, r.formula, targets[r.name], r.span, None if steps is None else steps.get(r.name))
+    except BuildTimeout as exc:
+        enc.build_time_s, enc.work = time.perf_counter() - t0, encoder.work
+        exc.encoding = enc  # type: ignore[attr-defined]  (what was built: its size, its margins)
+        raise
+    finally:
+        sys.setrecursionlimit(old_limit)
+    enc.work = encoder.work
 
     if symmetry:
         _break_symmetry(enc, spec, encoder, marg, exact_swaps=only is None and steps is None, layered=agg if aggregate and not states else None)
@@ -150,6 +177,8 @@ def build_model(
     cost_idx, cost_coef = _add_cost(model, plant, enc, b_vars, counted, T)
     _set_objective(model, cost_idx, cost_coef, rvar, feasibility=feasibility, cost_cap=cost_cap)
     enc.build_time_s = time.perf_counter() - t0
+    if on_progress is not None:
+        on_progress(1.0)
     return enc
 
 

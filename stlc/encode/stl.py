@@ -18,6 +18,8 @@ Main moves:
 from __future__ import annotations
 
 import math
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from stlc.encode.affine import PlantAffine
@@ -46,6 +48,11 @@ LitOrConst = Lit | bool
 # (`StlEncoder._window_blocks`): O(1) rows per step, however wide. Narrower windows keep one
 # row, or one clause member, per element (no extra binaries).
 WIDE_WINDOW = 8
+TICK = 4096  # units of work (encoder calls, row coefficients) between two looks at the clock
+
+
+class BuildTimeout(Exception):
+    """The build passed its deadline (the command's --time-limit): nothing is left to solve with."""
 
 
 @dataclass(frozen=True)
@@ -110,7 +117,6 @@ class StlEncoder:
         # Every memo below is keyed by formula ids (analysis.FormulaIds), not by formulas
         self.fid = bounds.ids
         self._mono: dict[int, Mono] = {}
-        self._mono_of: dict[Formula, Mono] = {}  # monotonicity()'s own cache
         self._lit: dict[tuple[Target, int, int], LitOrConst] = {}
         self._done: set[tuple] = set()  # (target, guards, id, k) already implied
         self._forced: set[tuple[Target, int, int]] = set()  # hold on every feasible schedule
@@ -122,8 +128,27 @@ class StlEncoder:
         # lower bounds every feasible schedule obeys, from unconditional predicate rows:
         # normalised terms -> per-step lower bound of sum(c * y) (see `learn_unconditional`)
         self._floor: dict[tuple, dict[int, float]] = {}
-        self._learnt: set[tuple[Target, int, int]] = set()
-        self._blocks: dict[tuple, LitOrConst] = {}  # (target, id, w, min?, suffix?, j) -> block literal  # visited by learn_unconditional
+        self._learnt: set[tuple[Target, int, int]] = set()  # visited by learn_unconditional
+        self._blocks: dict[tuple, LitOrConst] = {}  # (target, id, w, min?, suffix?, j) -> block literal
+        self.deadline: float | None = None  # time.perf_counter() value the build must end by
+        self.on_tick: Callable[[], None] | None = None  # called every TICK units of work (progress)
+        self._ticks = 0
+        self.work = 0  # encoder calls and row coefficients so far: the build's cost, deterministic
+
+    # -- time ------------------------------------------------------------------------------
+    def tick(self, cost: int = 1) -> None:
+        """Every TICK units of work (a call, or a row's coefficients): past the deadline, stop
+        the build (BuildTimeout); report progress."""
+        self.work += cost
+        self._ticks += cost
+        if self._ticks < TICK:
+            return
+        self._ticks = 0
+        now = time.perf_counter()
+        if self.deadline is not None and now > self.deadline:
+            raise BuildTimeout(f"building the model passed the time limit ({len(self.model.rows):,} rows so far)")
+        if self.on_tick is not None:
+            self.on_tick()
 
     # -- entry point -------------------------------------------------------------------
     def require(self, name: str, phi: Formula, target: Target, span: Span | None = None, steps: set[int] | None = None) -> None:
@@ -145,6 +170,7 @@ class StlEncoder:
         """
         stack = [(phi, k)]
         while stack:  # each (subformula, step) once: nested windows revisit the same steps
+            self.tick()
             f, j = stack.pop()
             key = (target, self.fid(f), j)
             if key in self._learnt:
@@ -173,6 +199,7 @@ class StlEncoder:
         self.target = target
         stack = [(phi, k)]
         while stack:
+            self.tick()
             f, j = stack.pop()
             key = (target, self.fid(f), j)
             if key in self._forced or self.static(f, j) is not None:
@@ -221,11 +248,8 @@ class StlEncoder:
         return None
 
     def mono(self, phi: Formula) -> Mono:
-        fid = self.fid(phi)
-        hit = self._mono.get(fid)
-        if hit is None:
-            hit = self._mono[fid] = monotonicity(phi, self._mono_of)
-        return hit
+        hit = self._mono.get(self.fid(phi))
+        return hit if hit is not None else monotonicity(phi, self._mono, self.fid)
 
     def _origin(self, rule: str, k: int, phi: Formula | None = None) -> Origin:
         span = phi.span if phi is not None and phi.span is not None else self.req_span
@@ -328,11 +352,13 @@ class StlEncoder:
             coefs.append(-1.0)
             emin -= t.r_hi
         big_m = max(0.0, rhs - emin) if guards else 0.0
+        self.tick(len(index))
         self.model.add_row("pred", index, coefs, rhs, math.inf, origin=self._origin("pred", k, pred),
                            enforce=guards, big_m=big_m)
 
     # -- implication ---------------------------------------------------------------------
     def imply(self, guards: tuple[Lit, ...], phi: Formula, k: int) -> None:
+        self.tick()
         fid = self.fid(phi)
         key = (self.target, guards, fid, k)
         if key in self._done:

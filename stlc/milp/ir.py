@@ -84,6 +84,7 @@ class Model:
     obj_coef: list[float] = field(default_factory=list)
     obj_const: float = 0.0
     maximize: bool = False
+    nonzeros: int = field(default=0, compare=False)  # running count, as stats() would sum it
 
     def add_var(self, name: str, kind: VarKind = VarKind.BINARY, lo: float = 0.0, hi: float = 1.0, *,
                 implied_int: bool = False) -> int:
@@ -103,6 +104,7 @@ class Model:
         if enforce and not big_m >= 0.0:
             raise ValueError(f"row {name}: big-M must be >= 0, got {big_m}")
         self.rows.append(Row(name, index, coef, float(lo), float(hi), origin, tuple(enforce), float(big_m)))
+        self.nonzeros += len(index) + len(enforce)
         return len(self.rows) - 1
 
     def add_objective(self, index: int, coef: float) -> None:

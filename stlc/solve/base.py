@@ -61,6 +61,12 @@ class SolveResult:
         return relative_gap(self.objective, self.bound)
 
 
+def out_of_time(solver: str, elapsed_s: float) -> SolveResult:
+    """The result of a solve whose time limit ran out before the solver could start."""
+    return SolveResult(Status.TIMEOUT, solver, None, None, None, elapsed_s,
+                       "the time limit ran out before the solver started")
+
+
 class Backend(Protocol):
     name: str
 

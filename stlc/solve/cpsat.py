@@ -18,7 +18,7 @@ from ortools.sat.python import cp_model
 
 from stlc.errors import SolverError
 from stlc.milp.ir import Model, VarKind
-from stlc.solve.base import Progress, ProgressFn, SolveResult, Status, register
+from stlc.solve.base import Progress, ProgressFn, SolveResult, Status, out_of_time, register
 from stlc.solve.scaling import scale_row
 
 R_QUANTUM = 2.0**-20  # resolution of the robustness variable (about 1e-6)
@@ -90,10 +90,13 @@ class CpSatBackend:
             cp, units, worst = build_cp(model)
         except OverflowError as exc:
             raise SolverError(f"cpsat: {exc}") from None
+        left = None if time_limit_s is None else time_limit_s - (time.perf_counter() - t0)  # translating counts
+        if left is not None and left <= 0:
+            return out_of_time(self.name, time.perf_counter() - t0)
         solver = cp_model.CpSolver()
         solver.parameters.num_workers = max(1, threads)
-        if time_limit_s is not None:
-            solver.parameters.max_time_in_seconds = float(time_limit_s)
+        if left is not None:
+            solver.parameters.max_time_in_seconds = float(left)
         solver.parameters.relative_gap_limit = 0.0
         code = solver.Solve(cp, _Watcher(progress))
         elapsed = time.perf_counter() - t0
@@ -109,7 +112,7 @@ class CpSatBackend:
         elif code == cp_model.INFEASIBLE:
             status = Status.INFEASIBLE
         elif code in (cp_model.FEASIBLE, cp_model.UNKNOWN):
-            hit_limit = time_limit_s is not None and solver.WallTime() >= 0.95 * time_limit_s
+            hit_limit = left is not None and solver.WallTime() >= 0.95 * left
             status = Status.TIMEOUT if hit_limit or code == cp_model.UNKNOWN else Status.FEASIBLE
         else:
             raise SolverError(f"cpsat: {solver.StatusName(code)} {cp.Validate()}")

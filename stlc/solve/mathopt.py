@@ -20,7 +20,7 @@ from ortools.math_opt.python import init_arguments
 
 from stlc.errors import SolverError
 from stlc.milp.ir import Model, VarKind
-from stlc.solve.base import Progress, ProgressFn, SolveResult, Status, register
+from stlc.solve.base import Progress, ProgressFn, SolveResult, Status, out_of_time, register
 
 FEAS_TOL = 1e-9  # see stlc.encode.build.GUARD
 
@@ -114,8 +114,14 @@ class MathOptBackend:
 
     def solve(self, model: Model, *, time_limit_s: float | None = None, threads: int = 2,
               progress: ProgressFn | None = None) -> SolveResult:
+        t0 = time.perf_counter()
         proto = to_proto(model)
-        res = self._solve(proto, len(model.vars), time_limit_s, threads, progress, presolve=True)
+        handed = time.perf_counter() - t0  # part of the time limit: seconds for a large model
+        if time_limit_s is not None and time_limit_s - handed <= 0:
+            return out_of_time(self.name, handed)
+        res = self._solve(proto, len(model.vars), None if time_limit_s is None else time_limit_s - handed,
+                          threads, progress, presolve=True)
+        res = replace(res, time_s=res.time_s + handed)
         if self.name != "highs" or res.status is not Status.INFEASIBLE:
             return res
         # The HiGHS bundled with OR-Tools 9.15 has a presolve bug: on some thin models (a

@@ -1,0 +1,194 @@
+"""The model's size before it is built: from T, the inputs and the formula, and a budget.
+
+A predicate's row at step k reads every input at every step before k (the dynamics are
+substituted, docs/compiler.md), so a model's nonzeros grow as T^2 x inputs per predicate,
+and that is what makes a fine sample time or a long horizon take minutes and gigabytes. The
+estimate walks each requirement once, the way the encoder will (`StlEncoder.imply`):
+
+* a predicate in a conjunctive context (under `and`, `always`, `historically` from the top)
+  gets at most one row per step, shared by every occurrence;
+* one under a guard (below an `or`, an `eventually`, an unbounded operator, a binary one)
+  gets up to two per step (the block or chain literals of both sides), or one per window
+  element below a narrow `always`/`historically` window;
+* a step whose predicate the interval bounds decide (true or false under every schedule)
+  gets no row; the rest have as many coefficients as the impulse response has nonzeros
+  over the steps before k (shared by a counted group of identical inputs);
+* every other subformula gets at most two literals per step, each with a few rows of a few
+  coefficients.
+
+So it is an upper estimate: forced facts, endpoint lookups and the feasible-set floor fold
+more away (case 2: 38,691 nonzeros estimated as about twice that). It costs the affine
+responses and the predicates' bounds, O(T x states x inputs) each, no variable or row.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from stlc.encode.affine import PlantAffine
+from stlc.encode.analysis import RobustnessBounds, preds_of
+from stlc.encode.symmetry import aggregate_groups
+from stlc.errors import EncodeError
+from stlc.logic.formula import (
+    Always,
+    And,
+    Const,
+    CoreSpec,
+    Formula,
+    Historically,
+    Pred,
+    children,
+)
+from stlc.plant.model import LinearPlant
+
+# A model above any of these is refused before it is built (`stlc compile --force` builds it
+# anyway). Measured on the shared 2-core machine (docs/compiler.md, "Model size"): a nonzero
+# costs about 1 us to build and 1 us to hand to HiGHS, and about 100 bytes until the solve
+# ends, so 5 million is some 10 s and 0.5 GB before the solver starts.
+BUDGET_NONZEROS = 5_000_000
+BUDGET_ROWS = 1_000_000
+BUDGET_VARIABLES = 1_000_000
+
+_NARROW = 8  # stl.WIDE_WINDOW: a window at most this wide is encoded element by element
+
+
+@dataclass(frozen=True)
+class SizeEstimate:
+    """The predicted size of the MILP, and what it was predicted from."""
+
+    steps: int  # T
+    inputs: int
+    variables: int
+    rows: int
+    nonzeros: int
+
+    def over_budget(self) -> list[str]:
+        """What exceeds the budget, as 'nonzeros 12,000,000 > 5,000,000' (empty: it fits)."""
+        out = []
+        for what, n, cap in (("nonzeros", self.nonzeros, BUDGET_NONZEROS), ("rows", self.rows, BUDGET_ROWS),
+                             ("variables", self.variables, BUDGET_VARIABLES)):
+            if n > cap:
+                out.append(f"{what} {n:,} > {cap:,}")
+        return out
+
+    def as_dict(self) -> dict[str, int]:
+        return {"steps": self.steps, "inputs": self.inputs, "variables": self.variables, "rows": self.rows,
+                "nonzeros": self.nonzeros}
+
+
+class ModelTooLarge(EncodeError):
+    """A model over the budget, refused before it is built (exit 2: the input asks too much)."""
+
+    def __init__(self, message: str, estimate: SizeEstimate):
+        super().__init__(message)
+        self.estimate = estimate
+
+
+def predict_size(spec: CoreSpec, plant: LinearPlant, *, margins: dict[str, float] | float = 0.0,
+                 aggregate: bool = True, affine: PlantAffine | None = None) -> SizeEstimate:
+    """The predicted size of `build_model(spec, plant, margins=margins, aggregate=aggregate)`."""
+    affine = PlantAffine(plant) if affine is None else affine
+    names = [r.name for r in spec.requirements]
+    marg = {n: float(margins) for n in names} if isinstance(margins, (int, float)) else dict(margins)
+    counted = 0
+    if aggregate:
+        preds = {p for r in spec.requirements for p in preds_of(r.formula)}
+        counted = sum(len(g) - 1 for g in aggregate_groups(affine, preds))
+    return estimate_size(spec, affine, marg, counted=counted)
+
+
+def check_size(est: SizeEstimate, plant: LinearPlant) -> None:
+    """ModelTooLarge, with the numbers and what to change, when `est` is over the budget."""
+    if est.over_budget():
+        raise ModelTooLarge(refusal(est, ts=plant.ts, horizon=plant.horizon), est)
+
+
+def refusal(est: SizeEstimate, *, ts: float, horizon: float) -> str:
+    """Why a model over budget is not built, with its numbers and what would make it fit."""
+    over = est.over_budget()
+    # nonzeros grow as T^2 (rows and variables as T): the factor T must shrink by to fit
+    shrink = max(math.sqrt(est.nonzeros / BUDGET_NONZEROS), est.rows / BUDGET_ROWS,
+                 est.variables / BUDGET_VARIABLES, 1.0)
+    return (f"the model would be too large to build: about {est.variables:,} variables, {est.rows:,} rows and "
+            f"{est.nonzeros:,} nonzeros for T = {est.steps:,} steps x {est.inputs} inputs "
+            f"({'; '.join(over)}, the budget in docs/compiler.md). "
+            f"A predicate's row at step k reads every input before k, so the size grows as T^2: "
+            f"make T about {shrink:.3g} times smaller (--set schedule.ts={ts * shrink:.3g} or larger, "
+            f"or --set schedule.horizon={horizon / shrink:.3g} or shorter), or split the spec's windows; "
+            f"--force builds it anyway")
+
+
+def estimate_size(spec: CoreSpec, affine: PlantAffine, margins: dict[str, float], *, counted: int = 0,
+                  bounds: RobustnessBounds | None = None) -> SizeEstimate:
+    """The predicted size of `build_model(spec, plant, margins=margins)` (see the module doc).
+
+    `counted` is how many inputs share a count with another (their coefficients merge).
+    """
+    T, m = affine.T, affine.m
+    bounds = RobustnessBounds(affine) if bounds is None else bounds
+    m_eff = max(m - counted, 1)
+    # each predicate: its greatest multiplicity in a conjunctive context (0 or 1) and its
+    # multiplicities under guards, per margin
+    plain: dict[tuple[Pred, float], int] = {}
+    guarded: dict[tuple[Pred, float], int] = {}
+    literals = 0
+    seen: set[tuple[int, bool, int]] = set()
+    for r in spec.requirements:
+        margin = margins.get(r.name, 0.0)
+        stack: list[tuple[Formula, bool, int]] = [(r.formula, False, 1)]
+        while stack:
+            f, under_guard, mult = stack.pop()
+            key = (id(f), under_guard, mult)
+            if key in seen:
+                continue
+            seen.add(key)
+            if isinstance(f, Pred):
+                table = guarded if under_guard else plain
+                table[(f, margin)] = (table.get((f, margin), 0) + mult) if under_guard else 1
+                continue
+            if isinstance(f, Const):
+                continue
+            conj = isinstance(f, (And, Always, Historically)) and not under_guard
+            if not conj:
+                literals += 2 * (T + 1)
+            for c in children(f):
+                if conj:
+                    stack.append((c, False, 1))
+                elif isinstance(f, (Always, Historically)) and f.hi is not None and f.hi - f.lo + 1 <= _NARROW:
+                    stack.append((c, True, f.hi - f.lo + 1))
+                else:
+                    stack.append((c, True, 2))
+    rows = 0
+    nonzeros = 0
+    for table, guard_terms in ((plain, 0), (guarded, 2)):
+        for (p, margin), mult in table.items():
+            live, nnz = _pred_rows(affine, bounds, p, margin, m_eff)
+            rows += mult * live
+            nonzeros += mult * (nnz + guard_terms * live)
+    rows += 2 * literals
+    nonzeros += 6 * literals
+    variables = m_eff * T + literals
+    startup = m_eff * max(T - 1, 0)  # s(j) >= x(j) - x(j-1)
+    return SizeEstimate(T, m, variables + startup, rows + startup, nonzeros + 3 * startup)
+
+
+def _pred_rows(affine: PlantAffine, bounds: RobustnessBounds, p: Pred, margin: float, m_eff: int) -> tuple[int, int]:
+    """(rows, nonzeros) of predicate p at every step its bounds leave open, one row a step."""
+    T = affine.T
+    L, U = bounds.seq(p)
+    lo = hi = margin  # the encoder's target (GUARD aside)
+    open_k = ~((L >= hi) | (U < lo))
+    pr = affine.rows(p)
+    per_lag = (pr.h != 0.0).sum(axis=1).astype(np.int64)  # nonzeros per lag t = k - j
+    per_lag = np.minimum(per_lag, m_eff)
+    if p.lags:  # a shifted row reads clip(k + d): bound it by every input at every step
+        nnz_k = np.full(T + 1, m_eff * T, dtype=np.int64)
+    else:
+        cum = np.concatenate([[0], np.cumsum(per_lag)])  # cum[t + 1] = sum of per_lag[0..t]
+        k = np.arange(T + 1)
+        # the row at k has lags t = k - j for j = 0..min(k, T - 1): t from max(k - T + 1, 0) to k
+        nnz_k = cum[k + 1] - cum[np.maximum(k - T + 1, 0)]
+    return int(open_k.sum()), int(nnz_k[open_k].sum())
