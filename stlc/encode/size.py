@@ -93,11 +93,18 @@ def predict_size(spec: CoreSpec, plant: LinearPlant, *, margins: dict[str, float
     affine = PlantAffine(plant) if affine is None else affine
     names = [r.name for r in spec.requirements]
     marg = {n: float(margins) for n in names} if isinstance(margins, (int, float)) else dict(margins)
+    bounds = RobustnessBounds(affine)
     counted = 0
-    if aggregate:
-        preds = {p for r in spec.requirements for p in preds_of(r.formula)}
-        counted = sum(len(g) - 1 for g in aggregate_groups(affine, preds))
-    return estimate_size(spec, affine, marg, counted=counted)
+    if aggregate:  # the groups build_model counts: over the predicates that can give a row
+        live = set()
+        for r in spec.requirements:
+            t = marg.get(r.name, 0.0)
+            for p in preds_of(r.formula):
+                L, U = bounds.seq(p)
+                if ((L < t) & (U >= t)).any():  # undecided at some step (build._live_preds)
+                    live.add(p)
+        counted = sum(len(g) - 1 for g in aggregate_groups(affine, live) if any(affine.rows(p).h[:, g].any() for p in live))
+    return estimate_size(spec, affine, marg, counted=counted, bounds=bounds)
 
 
 def check_size(est: SizeEstimate, plant: LinearPlant) -> None:

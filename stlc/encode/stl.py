@@ -22,6 +22,8 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
+
 from stlc.encode.affine import PlantAffine
 from stlc.encode.analysis import Mono, RobustnessBounds, future_window, monotonicity, past_window
 from stlc.logic.formula import (
@@ -114,6 +116,7 @@ class StlEncoder:
         self.x_vars: list[list[int]] | None = None  # x(k) variables for k = 1..T, if any
         # aggregated groups: input -> (members, N(j) variables); rows then see n(j) = sum b_i(j)
         self.agg: dict[int, tuple[tuple[int, ...], list[int]]] = {}
+        self._n_var: np.ndarray | None = None  # _count_vars, once agg is complete
         # Every memo below is keyed by formula ids (analysis.FormulaIds), not by formulas
         self.fid = bounds.ids
         self._mono: dict[int, Mono] = {}
@@ -129,6 +132,9 @@ class StlEncoder:
         # normalised terms -> per-step lower bound of sum(c * y) (see `learn_unconditional`)
         self._floor: dict[tuple, dict[int, float]] = {}
         self._learnt: set[tuple[Target, int, int]] = set()  # visited by learn_unconditional
+        # per unbounded Always/Historically, the step whose window was walked furthest (_uncovered)
+        self._learnt_span: dict[tuple[Target, int], int] = {}
+        self._forced_span: dict[tuple[Target, int], int] = {}
         self._blocks: dict[tuple, LitOrConst] = {}  # (target, id, w, min?, suffix?, j) -> block literal
         self.deadline: float | None = None  # time.perf_counter() value the build must end by
         self.on_tick: Callable[[], None] | None = None  # called every TICK units of work (progress)
@@ -168,6 +174,7 @@ class StlEncoder:
         is bounded below on the feasible set, which shrinks the big-M of its guarded rows
         (the rows only have to be vacuous on feasible schedules).
         """
+        self.target = target
         stack = [(phi, k)]
         while stack:  # each (subformula, step) once: nested windows revisit the same steps
             self.tick()
@@ -186,7 +193,7 @@ class StlEncoder:
                 case And(args):
                     stack.extend((a, j) for a in args)
                 case Always(_, _, a) | Historically(_, _, a):
-                    stack.extend((a, i) for i in self._window(f, j))
+                    stack.extend((a, i) for i in self._uncovered(f, j, self._window(f, j), self._learnt_span))
 
     def learn_forced(self, phi: Formula, target: Target, k: int = 0) -> None:
         """Mark the subformulas that the unconditional rows of a requirement will enforce.
@@ -220,7 +227,8 @@ class StlEncoder:
                 case Always(_, _, a) | Historically(_, _, a):
                     win = self._window(f, j)
                     end = self._endpoint(f, a, win)
-                    stack.extend([(a, end)] if end is not None else [(a, i) for i in win])
+                    stack.extend([(a, end)] if end is not None else
+                                 [(a, i) for i in self._uncovered(f, j, win, self._forced_span)])
                 case Eventually(_, _, a) | Once(_, _, a):
                     win = self._window(f, j)
                     end = self._endpoint(f, a, win)
@@ -229,6 +237,21 @@ class StlEncoder:
                         stack.append((a, live_w[0]))
                 case Until() | Release() | Since() | Trigger():
                     stack.append((expand_binary(f, j, self.T), j))
+
+    def _uncovered(self, f: Formula, j: int, win: range, spans: dict[tuple[Target, int], int]) -> range:
+        """The part of f's window at j that no earlier step of f has covered, for an
+        unbounded f (a window to T, or from 0, holds the later, or earlier, steps' ones):
+        walking f at every step would push O(T) elements T times."""
+        if f.hi is not None:  # type: ignore[union-attr]
+            return win
+        key = (self.target, self.fid(f))
+        seen = spans.get(key)
+        lo = f.lo  # type: ignore[union-attr]
+        if isinstance(f, (Always, Eventually)):  # [j + lo, T]: covered from min(seen) + lo on
+            spans[key] = j if seen is None else min(seen, j)
+            return win if seen is None else range(win.start, min(win.stop, seen + lo))
+        spans[key] = j if seen is None else max(seen, j)  # [0, j - lo]: covered to max(seen) - lo
+        return win if seen is None else range(max(win.start, seen - lo + 1), win.stop)
 
     def _feasible_floor(self, pred: Pred, k: int) -> float:
         """A lower bound of pred's value at k on the feasible set (-inf if none known)."""
@@ -303,26 +326,39 @@ class StlEncoder:
     def _aggregate(self, idx, coef) -> tuple[list[int], list[float], float]:
         """Replace the b_i(j) of an aggregated group by n(j) with the members' mean coefficient;
         the members' coefficients agree to 1e-12 (checked), their spread is returned so the
-        row can be tightened by it."""
-        T = self.T
-        index: list[int] = []
-        coefs: list[float] = []
-        pooled: dict[int, list[float]] = {}
-        for flat, c in zip(idx, coef):
-            i, j = divmod(int(flat), T)
-            hit = self.agg.get(i)
-            if hit is None:
-                index.append(self.b_vars[flat])
-                coefs.append(float(c))
-            else:
-                pooled.setdefault(hit[1][j], []).append(float(c))
-        dev = 0.0
-        for var, cs in pooled.items():
-            mean = sum(cs) / len(cs)
-            dev += sum(abs(c - mean) for c in cs)
-            index.append(var)
-            coefs.append(mean)
-        return index, coefs, dev
+        row can be tightened by it.
+
+        Vectorised (a row at step k has m*k coefficients), with the loop's order and sums:
+        the plain b's first as given, then each n(j) where its first member appears."""
+        flat = np.asarray(idx, dtype=np.int64)
+        c = np.asarray(coef, dtype=float)
+        n_var = self._count_vars()  # flat b index -> its n(j) variable, or -1
+        var = n_var[flat]
+        plain = var < 0
+        index = [self.b_vars[f] for f in flat[plain].tolist()]
+        coefs = c[plain].tolist()
+        if plain.all():
+            return index, coefs, 0.0
+        pv, pc = var[~plain], c[~plain]
+        keys, first, inv = np.unique(pv, return_index=True, return_inverse=True)
+        order = np.argsort(first, kind="stable")  # n(j) in order of first appearance
+        sums = np.bincount(inv, weights=pc, minlength=len(keys))  # sequential, in appearance order
+        counts = np.bincount(inv, minlength=len(keys))
+        means = sums / counts
+        devs = np.bincount(inv, weights=np.abs(pc - means[inv]), minlength=len(keys))
+        index += keys[order].tolist()
+        coefs += means[order].tolist()
+        return index, coefs, float(sum(devs[order].tolist()))
+
+    def _count_vars(self) -> np.ndarray:
+        """Per flat b index i*T + j: the n(j) variable of i's counted group, or -1."""
+        if self._n_var is None or len(self._n_var) != len(self.b_vars):
+            T = self.T
+            out = np.full(len(self.b_vars), -1, dtype=np.int64)
+            for i, (_, nvars) in self.agg.items():
+                out[i * T:(i + 1) * T] = nvars
+            self._n_var = out
+        return self._n_var
 
     def pred_row(self, guards: tuple[Lit, ...], pred: Pred, k: int) -> None:
         t = self.target

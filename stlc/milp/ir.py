@@ -97,8 +97,8 @@ class Model:
 
     def add_row(self, name: str, index, coef, lo: float = -math.inf, hi: float = math.inf, *,
                 origin: Origin, enforce: tuple[Lit, ...] = (), big_m: float = 0.0) -> int:
-        index = tuple(int(i) for i in index)
-        coef = tuple(float(c) for c in coef)
+        index = tuple(map(int, index))  # map, not a generator: rows of 10^4-10^5 coefficients
+        coef = tuple(map(float, coef))
         if enforce and hi != math.inf:
             raise ValueError("enforced rows are lower-bounded only")
         if enforce and not big_m >= 0.0:
