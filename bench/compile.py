@@ -3,6 +3,7 @@
     python bench/compile.py                                   # tables on stdout
     python bench/compile.py --write docs/performance.md       # also (re)write the "## Compiler" section
     python bench/compile.py --limit 30 --repeat 1 --skip-scaling   # quicker
+    python bench/compile.py --limits                          # issue 13 item 4: wall time vs --time-limit
 
 Paper cases on plants/microgrid.toml: case 1 specs/paper_no_tls.stl, case 2 specs/paper.stl,
 case 3 specs/paper.stl --set eps=-0.015. For each backend (highs, scip, cpsat): the median over
@@ -104,6 +105,47 @@ HEADER = ("| run | variables / binaries / rows | build [s] | solve [s] | runs | 
           "|---|---|---|---|---|---|---|---|")
 
 
+def _nested(depth: int) -> str:
+    return "requirement a: " + "always[0, 0.02] " * depth + "df >= -0.49\n"
+
+
+ALTERNATING = "requirement a: always[0,1] eventually[0,1] always[0,1] eventually[0,1] df >= -0.49\n"
+# issue 13, item 4: (label, spec text or shipped spec, extra arguments, --time-limit)
+LIMIT_CASES = [
+    ("paper.stl, schedule.ts=0.001", "paper.stl", ["--set", "schedule.ts=0.001"], 10.0),
+    ("paper.stl, schedule.ts=0.001, --force", "paper.stl", ["--set", "schedule.ts=0.001", "--force"], 10.0),
+    ("paper.stl, schedule.horizon=400", "paper.stl", ["--set", "schedule.horizon=400"], 10.0),
+    ("paper.stl, schedule.horizon=400, --force", "paper.stl", ["--set", "schedule.horizon=400", "--force"], 10.0),
+    ("always[0, 0.02] x 18", _nested(18), [], 10.0),
+    ("always[0, 0.02] x 20", _nested(20), [], 10.0),
+    ("always[0, 0.02] x 300", _nested(300), [], 10.0),
+    ("always eventually always eventually", ALTERNATING, [], 2.0),
+]
+
+
+def limits() -> list[str]:
+    """Wall time of the whole `stlc compile` command (start-up, build, solve) against --time-limit."""
+    import subprocess
+
+    out = ["### The whole command against --time-limit (issue 13, item 4)", "",
+           "| case | --time-limit [s] | wall [s] | within limit + 2 s | exit | last line on stderr |", "|---|---|---|---|---|---|"]
+    with tempfile.TemporaryDirectory() as tmp:
+        for label, spec, extra, limit in LIMIT_CASES:
+            path = ROOT / "specs" / spec if spec.endswith(".stl") else Path(tmp) / "case.stl"
+            if not spec.endswith(".stl"):
+                path.write_text(spec)
+            cmd = [sys.executable, "-m", "stlc", "compile", str(path), "--plant", str(PLANT),
+                   "--time-limit", f"{limit:g}", *extra]
+            print(f"{label} ...", file=sys.stderr, flush=True)
+            t0 = time.perf_counter()
+            done = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env={**os.environ, "COLUMNS": "200"})
+            wall = time.perf_counter() - t0
+            last = next((ln.strip() for ln in reversed(done.stderr.splitlines()) if ln.strip()), "")
+            out.append(f"| {label} | {limit:g} | {wall:.1f} | {'yes' if wall <= limit + 2 else 'NO'} | {done.returncode} | "
+                       f"{last[:140].replace('|', '/')} |")
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeat", type=int, default=3)
@@ -111,7 +153,12 @@ def main() -> None:
     ap.add_argument("--solvers", default="highs,scip,cpsat")
     ap.add_argument("--skip-scaling", action="store_true")
     ap.add_argument("--write", type=Path, help=f"replace the '{HEADING}' section of this file")
+    ap.add_argument("--limits", action="store_true", help="only the wall time of issue 13's item-4 cases (a table)")
     args = ap.parse_args()
+    if args.limits:
+        print(f"load average {os.getloadavg()[0]:.1f}, {datetime.datetime.now(datetime.UTC):%Y-%m-%d %H:%M} UTC\n")
+        print("\n".join(limits()))
+        return
     plant = load_plant(PLANT)
     out = [HEADING, ""]
     started = datetime.datetime.now(datetime.UTC)

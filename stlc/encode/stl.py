@@ -423,7 +423,7 @@ class StlEncoder:
                     self.imply(guards, a, end)
                 elif guards and hi is None and len(win) > 1:
                     self._guard_to(guards, phi, k)
-                elif guards and len(win) > WIDE_WINDOW:
+                elif guards and hi is not None and len(win) > WIDE_WINDOW:
                     self._window_blocks(guards, phi, a, win, k)
                 elif guards and not isinstance(a, (Pred, Const)):
                     # through a's literals, shared by every guard: implying a compound `a`
@@ -442,7 +442,7 @@ class StlEncoder:
                     # the chain literal; never unguarded, where phi may be "forced" and its
                     # literal the constant True (see learn_forced)
                     self._guard_to(guards, phi, k)
-                elif len(win) > WIDE_WINDOW and self._live_count(a, win) > 1:
+                elif hi is not None and len(win) > WIDE_WINDOW and self._live_count(a, win) > 1:
                     # (one live element: imply_any implies it directly, as learn_forced assumes)
                     self._window_blocks(guards, phi, a, win, k)
                 else:
