@@ -82,6 +82,8 @@ def test_alternating_windows_stay_small():
     (ROOT / "specs" / "paper.stl").read_text(), (ROOT / "specs" / "paper_no_tls.stl").read_text(),
     "requirement a: always (df >= 0.1 -> eventually[0, 0.5] historically[0, 0.3] df <= 0.2)\n",
     "requirement a: always[0.5, 2] (once[0, 0.4] df <= -0.2 or df >= -0.44)\n",
+    # an unguarded unbounded eventually over a wide window (it reached the block literals)
+    "requirement a: not always (|df| >= 0 -> eventually[0, 0] always |df| <= 0)\n",
 ])
 def test_the_estimate_bounds_the_built_model(text):
     p = plant()
