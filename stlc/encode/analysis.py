@@ -112,6 +112,47 @@ def preds_of(phi: Formula) -> list[Pred]:
     return list(out)
 
 
+_SAME_KIND = (Always, Eventually, Historically, Once)
+
+
+def merge_windows(phi: Formula) -> Formula:
+    """phi with directly nested windows of one kind merged: `always[a, b] always[c, d] f` is
+    `always[a + c, b + d] f` (and so for eventually, historically, once; an unbounded one
+    stays unbounded). Exact in the finite-trace semantics: the inner windows of the outer
+    window's steps are contiguous and their union, clipped at T (or 0), is the merged window,
+    empty exactly when it is; min of mins is the min over the union. A chain of n windows
+    is then one operator instead of n levels x T steps of literals and implications."""
+    memo: dict[int, Formula] = {}
+    stack: list[tuple[Formula, bool]] = [(phi, False)]
+    while stack:
+        f, ready = stack.pop()
+        if id(f) in memo:
+            continue
+        kids = children(f)
+        if not ready:
+            stack.append((f, True))
+            stack.extend((c, False) for c in kids if id(c) not in memo)
+            continue
+        new = tuple(memo[id(c)] for c in kids)
+        out = f
+        match f:
+            case Always(lo, hi, _) | Eventually(lo, hi, _) | Historically(lo, hi, _) | Once(lo, hi, _):
+                a = new[0]
+                if type(a) is type(f):
+                    hi2 = None if hi is None or a.hi is None else hi + a.hi  # type: ignore[union-attr]
+                    out = type(f)(lo + a.lo, hi2, a.arg, span=f.span)  # type: ignore[union-attr]
+                elif a is not f.arg:
+                    out = type(f)(lo, hi, a, span=f.span)
+            case And() | Or():
+                if any(x is not y for x, y in zip(new, kids)):
+                    out = type(f)(new, span=f.span)
+            case Until() | Release() | Since() | Trigger():
+                if new[0] is not f.left or new[1] is not f.right:
+                    out = type(f)(f.lo, f.hi, new[0], new[1], span=f.span)
+        memo[id(f)] = out
+    return memo[id(phi)]
+
+
 def depth(phi: Formula) -> int:
     """The number of nodes on phi's longest root-to-leaf path (without recursion)."""
     best = 0

@@ -19,11 +19,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from stlc.encode.affine import PlantAffine, state_bounds
-from stlc.encode.analysis import RobustnessBounds, depth, preds_of
+from stlc.encode.analysis import RobustnessBounds, depth, merge_windows, preds_of
 from stlc.encode.stl import BuildTimeout, StlEncoder, Target
 from stlc.encode.symmetry import aggregate_groups, exact_groups
 from stlc.errors import EncodeError
-from stlc.logic.formula import CoreSpec, Pred
+from stlc.logic.formula import Always, CoreSpec, Formula, Pred
 from stlc.milp.ir import Model, Origin, VarKind
 from stlc.plant.model import LinearPlant
 
@@ -152,17 +152,20 @@ def build_model(
             encoder.agg[i] = (g, nvars)
     # imply and lit recurse a few frames per level of the formula (pure Python frames,
     # which Python 3.11 keeps off the C stack): make room for the deepest one
-    room = 8 * max((depth(r.formula) for r in reqs), default=0) + 1000
+    # windows of one kind nested in each other are one window (exact, analysis.merge_windows);
+    # the top of a requirement whose top-level steps are restricted (explain) stays as it is
+    formula = {r.name: _merged(r.formula, keep_top=steps is not None and r.name in steps) for r in reqs}
+    room = 8 * max((depth(f) for f in formula.values()), default=0) + 1000
     old_limit = sys.getrecursionlimit()
     sys.setrecursionlimit(max(old_limit, room))
     try:
         for r in reqs:
             if steps is None or r.name not in steps:
-                encoder.learn_unconditional(r.formula, targets[r.name])
+                encoder.learn_unconditional(formula[r.name], targets[r.name])
                 if forced:
-                    encoder.learn_forced(r.formula, targets[r.name])
+                    encoder.learn_forced(formula[r.name], targets[r.name])
         for r in reqs:
-            encoder.require(r.name, r.formula, targets[r.name], r.span, None if steps is None else steps.get(r.name))
+            encoder.require(r.name, formula[r.name], targets[r.name], r.span, None if steps is None else steps.get(r.name))
     except BuildTimeout as exc:
         enc.build_time_s, enc.work = time.perf_counter() - t0, encoder.work
         exc.encoding = enc  # type: ignore[attr-defined]  (what was built: its size, its margins)
@@ -180,6 +183,12 @@ def build_model(
     if on_progress is not None:
         on_progress(1.0)
     return enc
+
+
+def _merged(phi: Formula, *, keep_top: bool) -> Formula:
+    if keep_top and isinstance(phi, Always):
+        return Always(phi.lo, phi.hi, merge_windows(phi.arg), span=phi.span)
+    return merge_windows(phi)
 
 
 def _add_robustness_var(model: Model, reqs: list, bounds: RobustnessBounds,

@@ -14,9 +14,15 @@ import time
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from stlc_oracle import preds
 
 from stlc.dsl import lower_text
 from stlc.encode import BuildTimeout, ModelTooLarge, build_model, check_size, predict_size
+from stlc.encode.analysis import merge_windows
+from stlc.logic.formula import Always, Eventually, Historically, Once
+from stlc.monitor import reference
 from stlc.plant.load import load_plant
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -36,6 +42,14 @@ def nested(depth: int, guarded: bool = False) -> str:
     return f"requirement a: always (df > -0.3 or {inner})\n" if guarded else f"requirement a: {inner}\n"
 
 
+def zigzag(depth: int, guarded: bool = False) -> str:
+    """`always[0, 0.02] eventually[0, 0.02] ...`: narrow windows that cannot merge, so every
+    level is encoded (a chain of one kind is one window, analysis.merge_windows)."""
+    inner = "".join("always[0, 0.02] " if i % 2 == 0 else "eventually[0, 0.02] " for i in range(depth))
+    inner += "df >= -0.49"
+    return f"requirement a: always (df > -0.3 or {inner})\n" if guarded else f"requirement a: {inner}\n"
+
+
 ALTERNATING = "requirement a: always[0,1] eventually[0,1] always[0,1] eventually[0,1] df >= -0.49\n"
 
 
@@ -46,24 +60,56 @@ def pred_rows_per_step(model) -> int:
 
 
 def test_nesting_depth_costs_linear_work():
-    """18 -> 20 levels was 2^2 = 4 times the work; now it is the two levels' share."""
+    """18 -> 20 levels was 2^2 = 4 times the work; a chain of one kind is now one window, and
+    levels that cannot merge cost their share."""
     p = plant()
-    work = {d: build_model(spec(nested(d), p), p).work for d in (18, 20)}
-    assert work[20] < 1.3 * work[18], work
+    for family in (nested, zigzag):
+        work = {d: build_model(spec(family(d), p), p).work for d in (18, 20)}
+        assert work[20] < 1.3 * work[18], (family.__name__, work)
+
+
+@pytest.mark.parametrize("depth", [18, 20, 300])
+def test_nested_always_is_one_window(depth):
+    """`always[0, 0.02]` nested 18, 20, 300 deep (6.5 s, 14.6 s, > 60 s in the issue): the
+    model of one `always[0, 0.02 * depth]`, the predicate's rows and nothing else."""
+    p = plant()
+    text = f"requirement a: always[0, {0.02 * depth:.2f}] df >= -0.49\n"
+    got, want = (build_model(spec(t, p), p).model.stats() for t in (nested(depth), text))
+    assert got == want
+    assert got.binaries == 0 and got.constraints <= 2 * (p.steps + 1)
 
 
 @pytest.mark.parametrize("depth", [18, 20, 300])
 def test_guarded_nesting_is_linear_in_depth_times_T(depth):
-    """Under a guard (the `or`), each level gets one literal per step and each predicate at
-    most two rows per step; before, every level's window copied the rows below it."""
+    """Under a guard (the `or`), each level gets at most one literal per step and each
+    predicate at most two rows per step; before, every level's window copied the rows below
+    it (2,262 rows and 306,280 nonzeros at 18 levels of one kind)."""
     p = plant(**({"schedule.horizon": "1"} if depth > 100 else {}))
     T = p.steps
-    enc = build_model(spec(nested(depth, guarded=True), p), p)
+    enc = build_model(spec(zigzag(depth, guarded=True), p), p)
     st = enc.model.stats()
     assert pred_rows_per_step(enc.model) <= 2
     assert st.binaries <= (depth + 1) * (T + 1)
     assert st.constraints <= 3 * (depth + 2) * (T + 1)
     assert enc.work <= 40 * (depth + 2) * (T + 1) + 4 * st.nonzeros
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.data())
+def test_merged_windows_have_the_same_robustness(data):
+    """merge_windows against the loop reference, at every step of random traces: chains of
+    one kind with random (also unbounded and empty-at-the-end) windows, mixed with others."""
+    kind = data.draw(st.sampled_from([Always, Eventually, Historically, Once]))
+    phi = data.draw(preds())
+    for _ in range(data.draw(st.integers(1, 4))):
+        lo = data.draw(st.integers(0, 3))
+        hi = data.draw(st.one_of(st.none(), st.integers(lo, lo + 4)))
+        cls = kind if data.draw(st.integers(0, 3)) else data.draw(st.sampled_from([Always, Eventually, Historically, Once]))
+        phi = cls(lo, hi, phi)
+    n = data.draw(st.integers(1, 12))
+    sig = {y: data.draw(st.lists(st.floats(-2, 2), min_size=n, max_size=n)) for y in ("y0", "y1")}
+    merged = merge_windows(phi)
+    assert reference.robustness_trace(merged, sig) == reference.robustness_trace(phi, sig)
 
 
 def test_alternating_windows_stay_small():
@@ -78,7 +124,7 @@ def test_alternating_windows_stay_small():
 
 
 @pytest.mark.parametrize("text", [
-    ALTERNATING, nested(18), nested(18, guarded=True),
+    ALTERNATING, nested(18), nested(18, guarded=True), zigzag(20, guarded=True),
     (ROOT / "specs" / "paper.stl").read_text(), (ROOT / "specs" / "paper_no_tls.stl").read_text(),
     "requirement a: always (df >= 0.1 -> eventually[0, 0.5] historically[0, 0.3] df <= 0.2)\n",
     "requirement a: always[0.5, 2] (once[0, 0.4] df <= -0.2 or df >= -0.44)\n",
