@@ -9,20 +9,31 @@ from __future__ import annotations
 
 import hashlib
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from stlc.encode import GUARD, Encoding, build_model, schedule_cost
+from stlc.encode import (
+    GUARD,
+    BuildTimeout,
+    Encoding,
+    SizeEstimate,
+    build_model,
+    check_size,
+    predict_size,
+    schedule_cost,
+)
+from stlc.encode.affine import PlantAffine
 from stlc.errors import SolverError
 from stlc.logic.formula import CoreSpec
 from stlc.monitor import evaluate
 from stlc.plant.model import LinearPlant, simulate
 from stlc.schedule import Schedule
 from stlc.solve import SolveResult, Status, backend
-from stlc.solve.base import ProgressFn
+from stlc.solve.base import ProgressFn, out_of_time
 
 DEFAULT_SOLVER = "highs"
 CHECK_TOL = 1e-9  # float noise allowed between the MILP's rows and the monitor's arithmetic
@@ -71,26 +82,58 @@ def compile_schedule(
     spec_params: dict[str, Any] | None = None,
     plant_overrides: dict[str, Any] | None = None,
     tie_break: bool = True,
+    started_at: float | None = None,
+    force: bool = False,
+    on_build: Callable[[SizeEstimate], None] | None = None,
+    build_progress: Callable[[float], None] | None = None,
+    on_solve: Callable[[], None] | None = None,
 ) -> CompileResult:
     """The cheapest schedule whose predicted response meets `spec` (robustness >= margins).
 
     With `maximize_robustness`, the schedule maximising the smallest (robustness - margin)
     over the requirements instead, optionally with cost <= `cost_cap`; with `tie_break`, the
     cheapest of those (a second solve at the robustness the first one reached).
+
+    `time_limit_s` bounds everything from `started_at` (a time.perf_counter() value, default
+    now: a command passes its own start) to the answer: the size estimate, the build (it stops
+    at the deadline: status TIMEOUT, no schedule), handing the model over, the solve and the
+    tie-break. A model whose predicted size is over the budget (stlc.encode.size) is refused
+    with ModelTooLarge before it is built, unless `force`. `on_build(estimate)` is called
+    before the build, `build_progress(fraction)` during it, `on_solve()` when the solver starts.
     """
     t0 = time.perf_counter()
+    deadline = None if time_limit_s is None else (t0 if started_at is None else started_at) + time_limit_s
     # counts of identical WTGs shorten HiGHS's and SCIP's models; CP-SAT propagates better on the b's
-    enc = build_model(spec, plant, margins=margins, maximize_robustness=maximize_robustness,
-                      cost_cap=cost_cap, symmetry=symmetry, aggregate=solver != "cpsat")
+    aggregate = solver != "cpsat"
+    affine = PlantAffine(plant)
+    estimate = predict_size(spec, plant, margins=margins, aggregate=aggregate, affine=affine)
+    if not force:
+        check_size(estimate, plant)
+    if on_build is not None:
+        on_build(estimate)
+    try:
+        enc = build_model(spec, plant, margins=margins, maximize_robustness=maximize_robustness,
+                          cost_cap=cost_cap, symmetry=symmetry, aggregate=aggregate, affine=affine,
+                          deadline=deadline, on_progress=build_progress, expected_nonzeros=estimate.nonzeros)
+    except BuildTimeout as exc:
+        build_s = time.perf_counter() - t0
+        res = replace(out_of_time(solver, 0.0), detail=f"the time limit ended the build: {exc}")
+        return CompileResult(Status.TIMEOUT, None, exc.encoding, res, build_s)  # type: ignore[attr-defined]
     build_s = time.perf_counter() - t0
-    res = backend(solver).solve(enc.model, time_limit_s=time_limit_s, threads=threads, progress=progress)
+    if on_solve is not None:
+        on_solve()
+    left = None if deadline is None else deadline - time.perf_counter()
+    if left is not None and left <= 0:
+        res = out_of_time(solver, 0.0)
+    else:
+        res = backend(solver).solve(enc.model, time_limit_s=left, threads=threads, progress=progress)
     if res.values is None:
         status = Status.INFEASIBLE if res.status is Status.INFEASIBLE else Status.TIMEOUT
         return CompileResult(status, None, enc, res, build_s)
     b = enc.schedule_from(res.values)
     r_star = float(res.objective or 0.0)
     if maximize_robustness and tie_break:
-        r_star, b, res = _cheapest_at(spec, plant, enc, res, b, solver=solver, time_limit_s=time_limit_s,
+        r_star, b, res = _cheapest_at(spec, plant, enc, res, b, solver=solver, deadline=deadline,
                                       threads=threads, progress=progress, cost_cap=cost_cap, symmetry=symmetry)
     signals, rob = check_schedule(spec, plant, b)
     if maximize_robustness:  # every requirement must exceed its margin by the r the MILP found
@@ -152,7 +195,7 @@ TIE_LIMIT_S = 20.0
 
 
 def _cheapest_at(spec: CoreSpec, plant: LinearPlant, enc: Encoding, res: SolveResult, b: np.ndarray, *,
-                 solver: str, time_limit_s: float | None, threads: int, progress: ProgressFn | None,
+                 solver: str, deadline: float | None, threads: int, progress: ProgressFn | None,
                  cost_cap: float | None, symmetry: bool) -> tuple[float, np.ndarray, SolveResult]:
     """Lexicographic second stage of --maximize-robustness: the cheapest schedule whose every
     requirement keeps the robustness r* of the first solve (a max-min optimum is rarely unique,
@@ -163,12 +206,20 @@ def _cheapest_at(spec: CoreSpec, plant: LinearPlant, enc: Encoding, res: SolveRe
     finds nothing cheaper in its time, the first schedule stands.
     """
     r_first = float(res.objective or 0.0)
-    left = TIE_LIMIT_S if time_limit_s is None else time_limit_s - res.time_s
-    if left <= 0.05:
+    start = time.perf_counter()
+    end = start + TIE_LIMIT_S if deadline is None else deadline  # the second build and solve share it
+    if end - start <= 0.05:
         return r_first, b, res
     r_star = r_first - TIE_SLACK
     margins = {q: m + r_star for q, m in enc.margins.items()}
-    enc2 = build_model(spec, plant, margins=margins, cost_cap=cost_cap, symmetry=symmetry, aggregate=solver != "cpsat")
+    try:
+        enc2 = build_model(spec, plant, margins=margins, cost_cap=cost_cap, symmetry=symmetry,
+                           aggregate=solver != "cpsat", affine=enc.affine, deadline=end)
+    except BuildTimeout:
+        return r_first, b, res
+    left = end - time.perf_counter()
+    if left <= 0.05:
+        return r_first, b, res
     res2 = backend(solver).solve(enc2.model, time_limit_s=left, threads=threads, progress=progress)
     info = {"r": r_star, "status": res2.status.value, "cost": res2.objective, "bound": res2.bound,
             "time_s": res2.time_s}

@@ -19,9 +19,10 @@ from __future__ import annotations
 
 import dataclasses
 import re
+import time
 from dataclasses import dataclass, field
 
-from stlc.encode import build_model
+from stlc.encode import BuildTimeout, build_model
 from stlc.encode.affine import PlantAffine
 from stlc.encode.analysis import future_window
 from stlc.encode.build import resolve_margins
@@ -234,9 +235,11 @@ def read_source(spec: CoreSpec) -> Source | None:
 
 
 def explain_infeasible(spec: CoreSpec, plant: LinearPlant, *, margins: dict[str, float] | float = 0.0,
-                       solver: str = "highs", time_limit_s: float = 10.0) -> Explanation:
+                       solver: str = "highs", time_limit_s: float = 10.0,
+                       deadline: float | None = None) -> Explanation:
     """A minimal clashing set of parts of an infeasible `spec` on `plant` (module docstring);
-    each feasibility check may take `time_limit_s`."""
+    each feasibility check may take `time_limit_s`, and none runs past `deadline` (a
+    time.perf_counter() value: a check it cuts short is undecided)."""
     affine = PlantAffine(plant)
     be = backend(solver)
     checks = 0
@@ -248,10 +251,16 @@ def explain_infeasible(spec: CoreSpec, plant: LinearPlant, *, margins: dict[str,
 
     def infeasible(only: set[str], steps: dict[str, set[int]] | None = None, marg=part_margins) -> bool | None:
         nonlocal checks
+        left = time_limit_s if deadline is None else min(time_limit_s, deadline - time.perf_counter())
+        if left <= 0:
+            return None
         checks += 1
-        enc = build_model(derived, plant, margins=marg, only=only, steps=steps, feasibility=True, symmetry=False,
-                          affine=affine)
-        res = be.solve(enc.model, time_limit_s=time_limit_s, threads=2, progress=None)
+        try:
+            enc = build_model(derived, plant, margins=marg, only=only, steps=steps, feasibility=True, symmetry=False,
+                              affine=affine, deadline=time.perf_counter() + left)
+        except BuildTimeout:
+            return None
+        res = be.solve(enc.model, time_limit_s=left - enc.build_time_s, threads=2, progress=None)
         if res.status is Status.INFEASIBLE:
             return True
         if res.values is not None:

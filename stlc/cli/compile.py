@@ -19,6 +19,7 @@ from stlc.errors import PlantError
 
 PROGRESS_EVERY_S = 0.5
 AUTO_MARGIN_TIME_LIMIT_S = 60.0
+EXPLAIN_MIN_S = 0.5  # with less of --time-limit left, an infeasible spec is not explained
 HINT_AFTER_S = 30.0  # a solve without --time-limit that runs this long is told how to stop it
 
 
@@ -107,17 +108,21 @@ def _show_spec_warnings(spec: str, plant: Any, params: dict[str, str]) -> None:
               help="With --verify: tighten the margins until the verifying model meets the spec (docs/verify.md).")
 @click.option("--margin-tol", type=FiniteFloat(min=0, min_open=True), default=1e-3, show_default=True,
               metavar="R", help="With --auto-margin: how closely to bracket the smallest margin.")
+@click.option("--force", is_flag=True,
+              help="Build a model over the size budget (docs/compiler.md) after a warning, instead of refusing it.")
 @guarded
 def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time_limit: float | None,
             margin: tuple[str, ...], maximize_robustness: bool, cost_cap: float | None, output: str | None,
             as_json: bool, plot: str | None, emit: str | None, verify_model: str | None, auto_margin: bool,
-            margin_tol: float) -> None:
+            margin_tol: float, force: bool) -> None:
     """Compile SPEC into the cheapest Boolean support schedule for PLANT.
 
     Exit 0 with a schedule (optimal, or timeout with the best found), 1 when the spec cannot
     be met (explained) or no schedule was found in time, 2 on bad input, 130 when interrupted
-    (Ctrl-C: nothing is written).
+    (Ctrl-C: nothing is written). --time-limit bounds the whole command but a --verify replay
+    (docs/compiler.md); a model over the size budget is refused (exit 2) unless --force.
     """
+    started = time.perf_counter()  # --time-limit counts from here: loading, building and solving
     _check_options(cost_cap=cost_cap, maximize_robustness=maximize_robustness, auto_margin=auto_margin,
                    verify_model=verify_model, emit=emit, as_json=as_json, margin=margin, plot=plot, output=output,
                    inputs=(spec, plant_path))
@@ -127,14 +132,15 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     base, per = _parse_margins(margin, [r.name for r in core.requirements])
     margins: dict[str, float] | float = {r.name: base for r in core.requirements} | per if per else base
     if emit == "milp":
-        _emit(core, plant, margins, maximize_robustness, cost_cap, output)
+        _emit(core, plant, margins, maximize_robustness, cost_cap, output, force)
         return
     printer = _ProgressPrinter(hint=time_limit is None and not auto_margin)
     try:
         res, time_limit = _solve(core, plant, spec_params=dict(params), plant_overrides=dict(keys), solver=solver,
                                  time_limit=time_limit, margins=margins, maximize_robustness=maximize_robustness,
                                  cost_cap=cost_cap, auto_margin=auto_margin, verify_model=verify_model,
-                                 margin_tol=margin_tol, as_json=as_json, progress=printer)
+                                 margin_tol=margin_tol, as_json=as_json, progress=printer, started_at=started,
+                                 force=force)
     except KeyboardInterrupt:
         printer.interrupted()
         sys.exit(130)
@@ -143,7 +149,7 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     err.print(f"model: {model_size(res.model)}", markup=False)
     if res.schedule is None:
         _no_schedule(res, core, plant, margins=margins, solver=solver, time_limit=time_limit, as_json=as_json,
-                     plot=plot, output=None if auto_margin else output,
+                     plot=plot, started_at=started, output=None if auto_margin else output,
                      record=lambda: _without_schedule(res, core, plant, spec, plant_path, solver, params, keys))
         sys.exit(1)
     # Paths are recorded as typed; the absolute ones let `stlc verify` run from any folder.
@@ -233,10 +239,14 @@ def _load_spec(spec: str, plant: Any, params: dict[str, str]) -> Any:
 
 
 def _emit(core: Any, plant: Any, margins: Any, maximize_robustness: bool, cost_cap: float | None,
-          output: str | None) -> None:
-    """`--emit milp`: the model's text dump, on stdout or to -o."""
-    from stlc.encode import build_model
+          output: str | None, force: bool) -> None:
+    """`--emit milp`: the model's text dump, on stdout or to -o (refused like its compile when
+    the model is over the size budget)."""
+    from stlc.encode import build_model, check_size, predict_size
     from stlc.milp import dump
+
+    if not force:
+        check_size(predict_size(core, plant, margins=margins), plant)
 
     enc = build_model(core, plant, margins=margins, maximize_robustness=maximize_robustness, cost_cap=cost_cap)
     text = dump(enc.model)
@@ -248,6 +258,40 @@ def _emit(core: Any, plant: Any, margins: Any, maximize_robustness: bool, cost_c
         err.print(f"wrote the MILP to {output}", markup=False)
     else:
         click.echo(text, nl=False)
+
+
+BAR_AFTER_S = 1.0  # a build that takes longer than this gets a progress bar
+
+
+class _BuildProgress:
+    """"building" on stderr, and a bar for a build that takes more than BAR_AFTER_S (a short one
+    prints its one line only); closed when the solver starts, or on any way out."""
+
+    def __init__(self) -> None:
+        self.started = time.perf_counter()
+        self.bar: Any = None
+        self.task: Any = None
+
+    def restart(self) -> None:
+        self.close()
+        self.started = time.perf_counter()
+
+    def __call__(self, fraction: float) -> None:
+        if self.bar is None:
+            if fraction >= 1.0 or time.perf_counter() - self.started < BAR_AFTER_S:
+                return
+            from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn
+
+            self.bar = Progress(TextColumn("  building"), BarColumn(), TaskProgressColumn(), TimeElapsedColumn(),
+                                console=err, transient=True)
+            self.task = self.bar.add_task("building", total=1.0)
+            self.bar.start()
+        self.bar.update(self.task, completed=fraction)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+            self.bar = None
 
 
 class _ProgressPrinter:
@@ -286,22 +330,29 @@ class _ProgressPrinter:
 
 
 def _no_schedule(res: Any, core: Any, plant: Any, *, margins: Any, solver: str, time_limit: float | None,
-                 as_json: bool, plot: str | None, output: str | None, record: Any) -> None:
+                 as_json: bool, plot: str | None, output: str | None, record: Any, started_at: float) -> None:
     """What a solve without a schedule says: why the spec is infeasible, or that time ran out;
     `-o` (when given) records the outcome, from `record()`."""
     from stlc.schedule import write_schedule
 
-    if res.status.value == "infeasible":
+    deadline = None if time_limit is None else started_at + time_limit
+    if res.status.value == "infeasible" and deadline is not None and deadline - time.perf_counter() < EXPLAIN_MIN_S:
+        err.print("infeasible (no time left within --time-limit to look for the requirements that clash)",
+                  markup=False)
+    elif res.status.value == "infeasible":
         from stlc.explain import explain_infeasible
 
         err.print("infeasible: looking for the requirements that clash ...", markup=False)
         ex = explain_infeasible(core, plant, margins=margins, solver=solver,
-                                time_limit_s=max(5.0, (time_limit or 30.0) / 4))
+                                time_limit_s=max(5.0, (time_limit or 30.0) / 4), deadline=deadline)
         click.echo(ex.render(core, plant.ts), err=True)
         if as_json:
             import json
 
             click.echo(json.dumps({"status": "infeasible", **ex.as_dict(core, plant.ts)}, indent=1))
+    elif "ended the build" in res.solve.detail:
+        err.print(f"the time limit of {time_limit:g} s ended the build, before any solve: no schedule; give a larger "
+                  "--time-limit, or make the model smaller (a coarser schedule.ts, a shorter horizon)", markup=False)
     elif time_limit is None:
         err.print(f"the solver stopped without a schedule (status {res.status.value})", markup=False)
     else:
@@ -340,7 +391,7 @@ def _save(output: str | None, schedule: Any, as_json: bool) -> None:
 
 def _solve(core, plant, *, spec_params: dict, plant_overrides: dict, solver: str, time_limit: float | None,
            margins, maximize_robustness: bool, cost_cap: float | None, auto_margin: bool, verify_model,
-           margin_tol: float, as_json: bool, progress):
+           margin_tol: float, as_json: bool, progress, started_at: float, force: bool):
     """The compile itself (or the auto-margin search of compiles), with what it says on stderr;
     returns the result and the time limit each compile had."""
     from stlc.compiler import compile_schedule
@@ -361,13 +412,30 @@ def _solve(core, plant, *, spec_params: dict, plant_overrides: dict, solver: str
             sys.exit(1)
         res = search.best
     else:
-        err.print(f"{solver}: solving ...", markup=False)
-        if maximize_robustness:
-            from stlc.compiler import TIE_LIMIT_S
+        building = _BuildProgress()
 
-            err.print("maximising the smallest robustness, then the cheapest schedule that keeps it "
-                      f"(that second solve: up to {time_limit or TIE_LIMIT_S:g} s)", markup=False)
-        res = compile_schedule(core, plant, solver=solver, time_limit_s=time_limit, margins=margins,
-                               maximize_robustness=maximize_robustness, cost_cap=cost_cap, progress=progress,
-                               spec_params=spec_params, plant_overrides=plant_overrides)
+        def on_build(est: Any) -> None:
+            if est.over_budget():  # only with --force: a refused one raised ModelTooLarge
+                err.print(f"warning: the model is over the size budget ({'; '.join(est.over_budget())}); "
+                          "building it anyway (--force)", markup=False)
+            building.restart()
+            err.print(f"building the model: about {est.variables:,} variables, {est.rows:,} rows, "
+                      f"{est.nonzeros:,} nonzeros (T = {est.steps:,} steps x {est.inputs} inputs) ...", markup=False)
+
+        def on_solve() -> None:
+            building.close()
+            err.print(f"{solver}: solving ...", markup=False)
+            if maximize_robustness:
+                from stlc.compiler import TIE_LIMIT_S
+
+                err.print("maximising the smallest robustness, then the cheapest schedule that keeps it "
+                          f"(that second solve: up to {time_limit or TIE_LIMIT_S:g} s)", markup=False)
+
+        try:
+            res = compile_schedule(core, plant, solver=solver, time_limit_s=time_limit, margins=margins,
+                                   maximize_robustness=maximize_robustness, cost_cap=cost_cap, progress=progress,
+                                   spec_params=spec_params, plant_overrides=plant_overrides, started_at=started_at,
+                                   force=force, on_build=on_build, build_progress=building, on_solve=on_solve)
+        finally:
+            building.close()
     return res, time_limit
