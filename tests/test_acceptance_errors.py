@@ -543,3 +543,13 @@ def test_fmt_write_on_a_read_only_spec_is_refused(tmp_path: Path) -> None:
     assert_clean_failure(r)
     assert f"{spec}: error: cannot write: the file is read-only" in r.stderr
     assert spec.read_text() == "always   |df| <= 0.5\n"
+
+
+def test_missing_output_folders_are_created_and_said(schedule: Path, tmp_path: Path) -> None:
+    """`--plot /missing/x.png` and `-o newdir/sub/x.json` created the folders without a word."""
+    csv = tmp_path / "new" / "sub" / "trace.csv"
+    r = run("verify", schedule, "--model", "afr", "--csv", csv)
+    assert r.exit_code == 0, r.output
+    assert csv.is_file()
+    assert f"created folder {tmp_path / 'new'} (for {csv})" in r.stderr
+    assert f"created folder {tmp_path / 'new' / 'sub'} (for {csv})" in r.stderr

@@ -56,13 +56,20 @@ def check_plot_suffix(path: str | None) -> None:
 
 @contextlib.contextmanager
 def writing(path: str) -> Iterator[None]:
-    """Turn an OS error while writing `path` into `path: error: cannot write: ...` (exit 2)."""
+    """Turn an OS error while writing `path` into `path: error: cannot write: ...` (exit 2), and
+    say which missing folders the write created (docs/cli.md: created, never silently)."""
+    created = fileio.missing_folders(path)
     try:
         yield
+    except fileio.OutputError as exc:
+        raise StlcError(f"{path}: error: {exc.strerror}") from None
     except (IsADirectoryError, PermissionError, FileNotFoundError, NotADirectoryError, FileExistsError) as exc:
         raise StlcError(f"{path}: error: cannot write: {exc.strerror}") from None
     except OSError as exc:
         raise StlcError(f"{path}: error: cannot write: {exc.strerror or exc}") from None
+    for folder in created:
+        if folder.is_dir():
+            err.print(f"created folder {folder} (for {path})", soft_wrap=True, markup=False)
 
 
 def _resolve(recorded: str | None, given: str | None, what: str, schedule: str, abspath: str | None = None) -> str:
