@@ -170,7 +170,7 @@ def test_empty_and_header_only_files(spec, tmp_path):
 
 def test_unknown_extension_missing_file_and_broken_npz(spec, tmp_path):
     (tmp_path / "trace.txt").write_text("t,df\n0,0\n")
-    bad(run(spec, tmp_path / "trace.txt"), "unknown trace format '.txt'", "expected .csv or .npz")
+    bad(run(spec, tmp_path / "trace.txt"), "unknown trace format '.txt'", "expected .csv, .npz, .parquet")
     bad(run(spec, tmp_path / "nope.csv"), "nope.csv: error: No such file")
     (tmp_path / "broken.npz").write_bytes(b"not a zip")
     bad(run(spec, tmp_path / "broken.npz"), "broken.npz: error: not a readable .npz file")

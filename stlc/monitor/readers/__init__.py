@@ -1,0 +1,28 @@
+"""Trace file readers, one module per format, each imported only when a file of its kind is read
+(pyarrow, behind CSV, Parquet and ASCII COMTRADE, takes 0.1-0.3 s to import)."""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+
+from stlc.errors import TraceError
+from stlc.monitor.readers.columns import Columns
+
+# suffix -> module
+FORMATS = {
+    ".csv": "csvfile",
+    ".npz": "npzfile",
+    ".parquet": "arrowfile", ".pq": "arrowfile",
+    ".arrow": "arrowfile", ".feather": "arrowfile", ".ipc": "arrowfile", ".arrows": "arrowfile",
+    ".cfg": "comtrade", ".dat": "comtrade", ".cff": "comtrade",
+}
+EXPECTED = "expected .csv, .npz, .parquet, .arrow (.feather, .ipc) or COMTRADE .cfg + .dat (or .cff)"
+
+
+def read_columns(path: Path, time_column: str) -> Columns:
+    module = FORMATS.get(path.suffix.lower())
+    if module is None:
+        raise TraceError(f"{path}: error: unknown trace format {path.suffix or '(no extension)'!r}; {EXPECTED}")
+    reader = importlib.import_module(f"stlc.monitor.readers.{module}")
+    return reader.read(path, time_column)  # type: ignore[no-any-return]

@@ -1,0 +1,104 @@
+"""Parquet and Arrow (Feather, IPC file or stream) traces: one column per channel, read by pyarrow.
+
+Historians store the time as a timestamp column: it becomes seconds since the first sample.
+A column that cannot be a signal (text, a null or NaN sample) is kept out of the signals with
+the reason, which the error gives when a requirement or a --signal mapping needs it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from stlc.errors import TraceError
+from stlc.monitor.readers.columns import Columns, did_you_mean
+
+PARQUET = (".parquet", ".pq")
+ARROW = (".arrow", ".feather", ".ipc", ".arrows")
+_UNIT_S = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
+
+
+def read(path: Path, time_column: str) -> Columns:
+    import pyarrow as pa
+
+    table = _table(path)
+    names = list(table.column_names)
+    dup = next((n for i, n in enumerate(names) if n in names[:i]), None)
+    if dup is not None:
+        raise TraceError(f"{path}: error: column {dup!r} appears twice; expected one column per channel")
+    if table.num_rows == 0:
+        raise TraceError(f"{path}: error: the trace has no samples")
+    if time_column not in names:
+        hint = (" (pandas stored an unnamed index as '__index_level_0__': use --time-column __index_level_0__)"
+                if "__index_level_0__" in names else " (use --time-column to name another)")
+        raise TraceError(f"{path}: error: no time column {time_column!r}{did_you_mean(time_column, names)}; "
+                         f"the file has {', '.join(names)}{hint}")
+    t = _times(path, time_column, table.column(time_column), pa)
+    columns: dict[str, np.ndarray] = {}
+    unusable: dict[str, str] = {}
+    for name in names:
+        if name == time_column:
+            continue
+        col, why = _numbers(table.column(name), pa)
+        if col is None:
+            unusable[name] = why
+        else:
+            columns[name] = col
+    return Columns(str(path), columns, t, unusable=unusable)
+
+
+def _table(path: Path) -> Any:
+    import pyarrow as pa
+
+    try:
+        if path.suffix.lower() in PARQUET:
+            import pyarrow.parquet as pq
+
+            return pq.read_table(path)
+        import pyarrow.feather as feather
+        import pyarrow.ipc as ipc
+
+        try:
+            return feather.read_table(path)
+        except pa.ArrowInvalid:
+            with pa.OSFile(str(path), "rb") as fh:  # the IPC stream format has no footer
+                return ipc.open_stream(fh).read_all()
+    except (pa.ArrowInvalid, pa.ArrowNotImplementedError, pa.ArrowTypeError) as exc:
+        kind = "Parquet" if path.suffix.lower() in PARQUET else "Arrow (Feather or IPC)"
+        raise TraceError(f"{path}: error: not a readable {kind} file ({exc})") from None
+
+
+def _times(path: Path, name: str, col: Any, pa: Any) -> np.ndarray:
+    kind = col.type
+    if col.null_count:
+        first = int(np.flatnonzero(col.is_null().to_numpy(zero_copy_only=False))[0])
+        raise TraceError(f"{path}: sample {first}: error: the time column {name!r} is null; expected a time there")
+    if pa.types.is_timestamp(kind) or pa.types.is_duration(kind):
+        ticks: np.ndarray = col.cast(pa.int64()).to_numpy()
+        scale = _UNIT_S[kind.unit]
+        # seconds since the first sample: a timestamp in seconds since 1970 keeps only ~0.2 us
+        return (ticks - ticks[0]) * scale if pa.types.is_timestamp(kind) else ticks * scale
+    if pa.types.is_date(kind):
+        days: np.ndarray = col.cast(pa.int32()).to_numpy() if pa.types.is_date32(kind) else col.cast(pa.int64()).to_numpy() / 86_400_000
+        return np.asarray((days - days[0]) * 86_400.0, dtype=np.float64)
+    t, why = _numbers(col, pa)
+    if t is None:
+        raise TraceError(f"{path}: error: the time column {name!r} {why}; expected seconds or timestamps")
+    return t
+
+
+def _numbers(col: Any, pa: Any) -> tuple[np.ndarray | None, str]:
+    kind = col.type
+    if not (pa.types.is_integer(kind) or pa.types.is_floating(kind) or pa.types.is_boolean(kind)
+            or pa.types.is_decimal(kind)):
+        return None, f"has type {kind}, not numbers"
+    if col.null_count:
+        first = int(np.flatnonzero(col.is_null().to_numpy(zero_copy_only=False))[0])
+        return None, f"is null at sample {first}"
+    values = np.ascontiguousarray(col.cast(pa.float64()).to_numpy(), dtype=np.float64)
+    if not np.isfinite(values).all():
+        first = int(np.flatnonzero(~np.isfinite(values))[0])
+        return None, f"is {values[first]} at sample {first}"
+    return values, ""

@@ -1,0 +1,382 @@
+"""COMTRADE traces (IEEE C37.111-1991/1999/2013): a .cfg that describes the channels and a .dat
+that holds the samples, as ASCII text or binary (BINARY, BINARY32, FLOAT32); or one .cff.
+
+Written from the standard's layout rather than through a COMTRADE package: the maintained
+Python reader decodes sample by sample in Python, about 1e5 samples/s, where a .dat is one
+numpy record array (binary) or one pyarrow CSV parse (ASCII); and errors here name the .cfg
+line, the .dat line or sample, and the channel. Channel values are a * x + b (the .cfg's
+factors), in the units the .cfg gives (primary or secondary, as recorded: PS is not applied).
+Sample k is at the .cfg's sampling rates (k / samp for one rate) or, when the rate is 0, at
+the .dat's time stamps times timemult (microseconds, or nanoseconds when the .cfg's start time
+has nine decimals); t = 0 is the first sample.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from stlc.errors import TraceError
+from stlc.monitor.readers.columns import Columns, where
+
+FORMATS = ("ASCII", "BINARY", "BINARY32", "FLOAT32")
+_ANALOG = {"BINARY": "<i2", "BINARY32": "<i4", "FLOAT32": "<f4"}
+# markers of a missing sample (C37.111-1999 and -2013)
+_MISSING = {"ASCII": 99999.0, "BINARY": -32768.0, "BINARY32": -2147483648.0,
+            "FLOAT32": float(np.float32(-3.4028234663852886e38))}
+_NO_TIMESTAMP = 0xFFFFFFFF
+_CFF_SECTION = re.compile(rb"^-{3}\s*file type:\s*([a-z]+)(?:\s+([a-z0-9]+))?\s*(?::\s*(\d+))?\s*-{3}\s*$",
+                          re.IGNORECASE | re.MULTILINE)
+
+
+@dataclass(frozen=True)
+class Analog:
+    name: str
+    unit: str
+    a: float
+    b: float
+
+
+@dataclass(frozen=True)
+class Config:
+    """What stlc reads of a .cfg."""
+
+    analog: tuple[Analog, ...]
+    status: tuple[str, ...]
+    line_frequency: float | None
+    rates: tuple[tuple[float, int], ...]  # (samples per second, last sample number)
+    file_type: str
+    timemult: float
+    time_unit: float  # of the .dat's time stamps, in seconds
+
+
+# ---- files -------------------------------------------------------------------------------
+
+
+def read(path: Path, time_column: str = "t") -> Columns:
+    """A .cfg (its .dat beside it), a .dat (its .cfg beside it), or a .cff. ``time_column`` is
+    not used: the times come from the .cfg."""
+    del time_column
+    suffix = path.suffix.lower()
+    if suffix == ".cff":
+        cfg_text, cfg_name, dat, dat_name = _split_cff(path)
+    else:
+        cfg_path = path if suffix == ".cfg" else _sibling(path, ".cfg")
+        dat_path = path if suffix == ".dat" else _sibling(path, ".dat")
+        cfg_text, cfg_name = _decode(cfg_path.read_bytes()), str(cfg_path)
+        dat, dat_name = dat_path.read_bytes(), str(dat_path)
+    cfg = parse_cfg(cfg_text, cfg_name)
+    return dataclasses.replace(decode_dat(cfg, dat, dat_name), path=str(path), sample_file=dat_name)
+
+
+def _sibling(path: Path, suffix: str) -> Path:
+    """The file of the same name with the other extension, in either case (CFG/DAT from DOS)."""
+    for ext in (suffix, suffix.upper()):
+        other = path.with_suffix(ext)
+        if other.exists():
+            return other
+    raise TraceError(f"{path}: error: no {suffix} file beside it ({path.with_suffix(suffix).name}); "
+                     "a COMTRADE record is a .cfg and a .dat of the same name")
+
+
+def _decode(data: bytes) -> str:
+    try:
+        return data.decode("utf-8-sig")  # the 2013 revision's encoding
+    except UnicodeDecodeError:
+        return data.decode("latin-1")  # older files: a code page; names may come out odd, numbers do not
+
+
+def _split_cff(path: Path) -> tuple[str, str, bytes, str]:
+    """The CFG and DAT sections of a combined (.cff) file."""
+    data = path.read_bytes()
+    marks = list(_CFF_SECTION.finditer(data))
+    cfg = dat = None
+    for i, m in enumerate(marks):
+        kind = m.group(1).decode().upper()
+        start = m.end() + (2 if data[m.end():m.end() + 2] == b"\r\n" else 1)
+        end = marks[i + 1].start() if i + 1 < len(marks) else len(data)
+        if kind == "CFG":
+            cfg = data[start:end]
+        elif kind == "DAT":
+            size = m.group(3)
+            dat = data[start:start + int(size)] if size is not None else data[start:end]
+    if cfg is None or dat is None:
+        raise TraceError(f"{path}: error: no '--- file type: {'CFG' if cfg is None else 'DAT'} ---' section; "
+                         "expected a COMTRADE .cff with CFG and DAT sections")
+    line = data.count(b"\n", 0, marks[0].start()) + 1 if marks else 1
+    return _decode(cfg), f"{path} (CFG section from line {line + 1})", dat, f"{path} (DAT section)"
+
+
+# ---- .cfg --------------------------------------------------------------------------------
+
+
+def parse_cfg(text: str, name: str) -> Config:
+    lines = text.splitlines()
+    at = 0
+
+    def line(what: str) -> tuple[int, list[str]]:
+        nonlocal at
+        if at >= len(lines):
+            raise TraceError(f"{name}:{at + 1}: error: the file ends before the {what} line")
+        at += 1
+        return at, [f.strip() for f in lines[at - 1].split(",")]
+
+    def number(no: int, fields: list[str], i: int, what: str, *, integer: bool = False) -> float:
+        text = fields[i] if i < len(fields) else ""
+        try:
+            value = float(int(text)) if integer else float(text)
+        except ValueError:
+            col = sum(len(f) + 1 for f in lines[no - 1].split(",")[:i]) + 1
+            raise TraceError(f"{name}:{no}:{col}: error: {what} is {text!r}; expected "
+                             f"{'a whole number' if integer else 'a number'}") from None
+        if not math.isfinite(value):
+            raise TraceError(f"{name}:{no}: error: {what} is {text!r}; expected a finite number")
+        return value
+
+    line("station_name,rec_dev_id,rev_year")
+    no, counts = line("TT,##A,##D")
+    found = re.fullmatch(r"\s*(\d+)\s*,\s*(\d+)\s*A\s*,\s*(\d+)\s*D\s*", lines[no - 1], re.IGNORECASE)
+    if found is None:
+        raise TraceError(f"{name}:{no}: error: {lines[no - 1].strip()!r} is not a channel count; "
+                         "expected TT,##A,##D (such as '3,2A,1D')")
+    total, n_analog, n_status = map(int, found.groups())
+    if total != n_analog + n_status:
+        raise TraceError(f"{name}:{no}: error: {total} channels in all, but {n_analog} analog + {n_status} status")
+    analog = []
+    names: dict[str, int] = {}
+    for k in range(n_analog):
+        no, f = line(f"analog channel {k + 1}")
+        if len(f) < 10:
+            raise TraceError(f"{name}:{no}: error: {len(f)} fields for analog channel {k + 1}; expected "
+                             "An,ch_id,ph,ccbm,uu,a,b,skew,min,max[,primary,secondary,PS]")
+        a = number(no, f, 5, f"the multiplier a of channel {f[1]!r}")
+        b = number(no, f, 6, f"the offset b of channel {f[1]!r}")
+        analog.append(Analog(_unique(f[1] or f"A{k + 1}", names), f[4], a, b))
+    status = []
+    for k in range(n_status):
+        no, f = line(f"status channel {k + 1}")
+        status.append(_unique((f[1] if len(f) > 1 else "") or f"D{k + 1}", names))
+    no, f = line("line frequency")
+    lf = number(no, f, 0, "the line frequency") if f[0] else None
+    no, f = line("nrates")
+    nrates = int(number(no, f, 0, "nrates (the number of sampling rates)", integer=True))
+    rates = []
+    for k in range(max(nrates, 1)):
+        no, f = line(f"sampling rate {k + 1} (samp,endsamp)")
+        samp = number(no, f, 0, "samp (samples per second)")
+        end = int(number(no, f, 1, "endsamp (the last sample number)", integer=True))
+        if samp < 0:
+            raise TraceError(f"{name}:{no}: error: samp is {samp:g}; expected a rate >= 0 (0: use the time stamps)")
+        rates.append((samp, end))
+    _, start = line("start time (dd/mm/yyyy,hh:mm:ss.ssssss)")
+    line("trigger time")
+    no, f = line("data file type")
+    file_type = f[0].upper()
+    if file_type not in FORMATS:
+        raise TraceError(f"{name}:{no}: error: data file type {f[0]!r}; expected one of {', '.join(FORMATS)}")
+    timemult = 1.0
+    if at < len(lines) and lines[at].strip():
+        no, f = line("timemult")
+        timemult = number(no, f, 0, "timemult (the time stamp multiplier)")
+        if not timemult > 0:
+            raise TraceError(f"{name}:{no}: error: timemult is {timemult:g}; expected a positive multiplier")
+    fraction = start[1].rpartition(".")[2] if len(start) > 1 and "." in start[1] else ""
+    time_unit = 1e-9 if len(fraction) > 6 else 1e-6  # 2013: nanosecond stamps when the start has 9 decimals
+    return Config(tuple(analog), tuple(status), lf, tuple(rates) if nrates else ((0.0, rates[0][1]),), file_type,
+                  timemult, time_unit)
+
+
+def _unique(name: str, seen: dict[str, int]) -> str:
+    """ch_id, or ch_id#2, #3 ... for a channel name used before (recorders repeat them)."""
+    seen[name] = seen.get(name, 0) + 1
+    return name if seen[name] == 1 else f"{name}#{seen[name]}"
+
+
+# ---- .dat --------------------------------------------------------------------------------
+
+
+def decode_dat(cfg: Config, data: bytes, name: str) -> Columns:
+    if cfg.file_type == "ASCII":
+        stamps, raw, status, lines = _ascii(cfg, data, name)
+    else:
+        stamps, raw, status = _binary(cfg, data, name)
+        lines = None
+    n = stamps.shape[0]
+    if n == 0:
+        raise TraceError(f"{name}: error: the .dat holds no samples")
+    t = _times(cfg, stamps, n, name, lines)
+    missing = _MISSING[cfg.file_type]
+    columns: dict[str, np.ndarray] = {}
+    unusable: dict[str, str] = {}
+    units: dict[str, str] = {}
+    for i, ch in enumerate(cfg.analog):
+        x = raw[:, i]
+        gone = np.flatnonzero((x == missing) | ~np.isfinite(x))
+        if gone.size:
+            unusable[ch.name] = f"missing at sample {gone[0]}" + (f" (line {lines[gone[0]]})" if lines is not None else "")
+            continue
+        columns[ch.name] = ch.a * x + ch.b
+        units[ch.name] = ch.unit
+    for j, ch_name in enumerate(cfg.status):
+        columns[ch_name] = status[:, j].astype(np.float64)
+    return Columns(name, columns, t, lines=lines, units=units, unusable=unusable)
+
+
+def _times(cfg: Config, stamps: np.ndarray, n: int, name: str, lines: np.ndarray | None) -> np.ndarray:
+    declared = cfg.rates[-1][1]
+    if all(samp > 0 for samp, _ in cfg.rates):
+        if declared != n:
+            raise TraceError(f"{name}: error: {n} samples, but the .cfg's last endsamp is {declared}; "
+                             "expected a .dat with the samples the .cfg declares")
+        pieces, start, t_start = [], 0, 0.0
+        for samp, end in cfg.rates:
+            count = end - start
+            if count < 0:
+                raise TraceError(f"{name}: error: endsamp {end} comes before the previous rate's last sample {start}")
+            pieces.append(t_start + np.arange(count) / samp)
+            t_start += count / samp
+            start = end
+        return np.concatenate(pieces)
+    gone = np.flatnonzero(~np.isfinite(stamps))
+    if gone.size:
+        raise TraceError(f"{where(name, lines, int(gone[0]))}: error: no time stamp, and the .cfg's sampling rate is 0; "
+                         "expected a time stamp on every sample (or a rate in the .cfg)")
+    return stamps * (cfg.timemult * cfg.time_unit)
+
+
+def _binary(cfg: Config, data: bytes, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    words = -(-len(cfg.status) // 16)
+    record = np.dtype([("n", "<u4"), ("stamp", "<u4"), ("a", _ANALOG[cfg.file_type], (len(cfg.analog),)),
+                       ("d", "<u2", (words,))])
+    if len(data) % record.itemsize:
+        raise TraceError(f"{name}: error: {len(data)} bytes is not a whole number of {record.itemsize}-byte samples "
+                         f"({len(cfg.analog)} analog, {len(cfg.status)} status channels as {cfg.file_type}); "
+                         "the file is truncated, or the .cfg's channels or file type are not the .dat's")
+    rec = np.frombuffer(data, dtype=record)
+    stamps = rec["stamp"].astype(np.float64)
+    stamps[rec["stamp"] == _NO_TIMESTAMP] = np.nan
+    raw = rec["a"].astype(np.float64).reshape(-1, len(cfg.analog))
+    bits = np.arange(len(cfg.status))
+    status = (rec["d"][:, bits // 16] >> (bits % 16).astype(np.uint16)) & 1 if len(cfg.status) else np.zeros((len(rec), 0))
+    return stamps, raw, status
+
+
+def _ascii(cfg: Config, data: bytes, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+
+    width = 2 + len(cfg.analog) + len(cfg.status)
+    names = [f"c{i}" for i in range(width)]
+    try:
+        table = pcsv.read_csv(
+            pa.BufferReader(pa.py_buffer(data)),
+            read_options=pcsv.ReadOptions(column_names=names),
+            parse_options=pcsv.ParseOptions(ignore_empty_lines=False),
+            convert_options=pcsv.ConvertOptions(column_types=dict.fromkeys(names, pa.float64()), null_values=[""],
+                                                strings_can_be_null=False, quoted_strings_can_be_null=False),
+        )
+    except (pa.ArrowInvalid, pa.ArrowTypeError):
+        _locate(data, name, width, cfg)
+        raise  # _locate raises; a failure it cannot place is pyarrow's own
+    cols = [table.column(i).to_numpy(zero_copy_only=False) for i in range(width)]  # nulls become NaN
+    n = table.num_rows
+    stamps = np.asarray(cols[1], dtype=np.float64)
+    raw = np.stack(cols[2:2 + len(cfg.analog)], axis=1) if cfg.analog else np.zeros((n, 0))
+    status = np.stack(cols[2 + len(cfg.analog):], axis=1) if cfg.status else np.zeros((n, 0))
+    bad = np.argwhere(~np.isin(status, (0.0, 1.0)))
+    if bad.size:
+        row, j = bad[0]
+        raise TraceError(f"{name}:{row + 1}: error: status channel {cfg.status[j]!r} is {status[row, j]:g}; "
+                         "expected 0 or 1")
+    return stamps, raw, status, np.arange(1, n + 1)
+
+
+def _locate(data: bytes, name: str, width: int, cfg: Config) -> None:
+    """The first line of an ASCII .dat that is not n,timestamp,analog...,status..."""
+    channels = ["the sample number", "the time stamp", *(f"channel {a.name!r}" for a in cfg.analog),
+                *(f"status channel {s!r}" for s in cfg.status)]
+    for no, text in enumerate(data.decode("latin-1").splitlines(), 1):
+        if not text.strip():
+            raise TraceError(f"{name}:{no}: error: a blank line; expected one sample per line")
+        fields = text.split(",")
+        if len(fields) != width:
+            raise TraceError(f"{name}:{no}: error: {len(fields)} fields, expected {width} "
+                             f"(sample number, time stamp, {len(cfg.analog)} analog, {len(cfg.status)} status)")
+        col = 1
+        for i, field in enumerate(fields):
+            if field.strip() or i != 1:
+                try:
+                    float(field)
+                except ValueError:
+                    raise TraceError(f"{name}:{no}:{col}: error: {field.strip()!r} in {channels[i]} is not a number"
+                                     ) from None
+            col += len(field) + 1
+
+
+# ---- writing -----------------------------------------------------------------------------
+
+
+def write(cfg_path: str | Path, t: np.ndarray, analog: Sequence[tuple[str, str, np.ndarray]],
+          status: Sequence[tuple[str, np.ndarray]] = (), *, file_type: str = "ASCII", station: str = "stlc",
+          device: str = "stlc", line_frequency: float = 60.0,
+          start: str = "01/01/2026,00:00:00.000000", trigger: str | None = None) -> None:
+    """A .cfg and its .dat from uniformly sampled channels (name, unit, values) and status
+    channels (name, 0/1 values): integer samples with a and b chosen per channel, so the
+    values come back to within a / 2 (FLOAT32: float32 rounding)."""
+    from stlc.fileio import atomic_open
+
+    file_type = file_type.upper()
+    if file_type not in FORMATS:
+        raise ValueError(f"file_type {file_type!r}; expected one of {', '.join(FORMATS)}")
+    t = np.asarray(t, dtype=np.float64)
+    n = t.shape[0]
+    ts = (t[-1] - t[0]) / (n - 1)
+    full = {"ASCII": 99998, "BINARY": 32767, "BINARY32": 2147483647}
+    scales, raws = [], []
+    for _, _, values in analog:
+        v = np.asarray(values, dtype=np.float64)
+        if file_type == "FLOAT32":
+            a, b = 1.0, 0.0
+            raws.append(v.astype("<f4"))
+        else:
+            lo, hi = float(v.min()), float(v.max())
+            b = (lo + hi) / 2
+            a = (hi - lo) / (2 * (full[file_type] - 1)) or 1.0
+            raws.append(np.round((v - b) / a).astype(np.int64))
+        scales.append((a, b))
+    cfg = [f"{station},{device},{'2013' if file_type in ('BINARY32', 'FLOAT32') else '1999'}",
+           f"{len(analog) + len(status)},{len(analog)}A,{len(status)}D"]
+    for i, ((ch, unit, _), (a, b)) in enumerate(zip(analog, scales, strict=True), 1):
+        cfg.append(f"{i},{ch},,,{unit},{a!r},{b!r},0,-{full.get(file_type, 99999)},{full.get(file_type, 99999)},1,1,P")
+    for j, (ch, _) in enumerate(status, 1):
+        cfg.append(f"{j},{ch},,,0")
+    cfg += [f"{line_frequency:g}", "1", f"{1 / ts:.10g},{n}", start, trigger or start, file_type, "1"]
+    stamps = np.round((t - t[0]) * 1e6).astype(np.int64)
+    bits = np.stack([np.asarray(v) != 0 for _, v in status], axis=1) if status else np.zeros((n, 0), dtype=bool)
+    dat_path = Path(cfg_path).with_suffix(".dat")
+    if file_type == "ASCII":
+        cols = [np.arange(1, n + 1), stamps, *raws, *(bits[:, j].astype(int) for j in range(bits.shape[1]))]
+        body = "".join(",".join(map(str, row)) + "\r\n" for row in zip(*cols, strict=True))
+        with atomic_open(dat_path, "w") as fh:
+            fh.write(body)
+    else:
+        words = -(-len(status) // 16)
+        record = np.dtype([("n", "<u4"), ("stamp", "<u4"), ("a", _ANALOG[file_type], (len(analog),)),
+                           ("d", "<u2", (words,))])
+        rec = np.zeros(n, dtype=record)
+        rec["n"] = np.arange(1, n + 1)
+        rec["stamp"] = stamps
+        if analog:
+            rec["a"] = np.stack(raws, axis=1)
+        for j in range(bits.shape[1]):
+            rec["d"][:, j // 16] |= (bits[:, j].astype(np.uint16) << (j % 16)).astype(np.uint16)
+        with atomic_open(dat_path, "wb") as fh:
+            fh.write(rec.tobytes())
+    with atomic_open(cfg_path, "w") as fh:
+        fh.write("\r\n".join(cfg) + "\r\n")

@@ -1,0 +1,183 @@
+"""CSV traces: a header row naming the columns, one row per sample, ',' between fields.
+
+The body is parsed by pyarrow's CSV reader: a columnar, multi-threaded C++ parser that
+converts straight to float64 arrays (1e6 rows in about 0.05 s, against about 1 s for
+numpy.loadtxt, which builds Python floats row by row), and that is installed already, for
+Parquet. polars would be as fast but is one more large dependency for the same job. When
+pyarrow refuses the body (a blank line, a field that is not a number, a ragged row), numpy and
+then the row-by-row reader take over, so errors name the exact line and column as before.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+
+import numpy as np
+
+from stlc.errors import TraceError
+from stlc.monitor.readers.columns import Columns, did_you_mean
+
+
+def read(path: Path, time_column: str) -> Columns:
+    data = path.read_bytes()
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
+    if not data.strip():
+        raise TraceError(f"{path}: error: the file is empty; expected a header row such as 't,df'")
+    # the header ends at the first line feed; a file without one has classic Mac line ends
+    end = data.find(b"\n")
+    if end < 0:
+        end = data.find(b"\r")
+    if end < 0:
+        end = len(data)
+    header_line = _decode(path, data, data[:end])
+    if header_line.endswith("\r"):
+        header_line = header_line[:-1]
+    if not header_line.strip():
+        raise TraceError(f"{path}:1: error: the first line is blank; expected the header row (such as 't,df') there")
+    names = [c.strip() for c in _fields(path, 1, header_line)]
+    _check_header(path, names, time_column)
+    parsed = _arrow_rows(data, end + 1, names)
+    if parsed is None:
+        text = _decode(path, data, data)
+        if "\n" not in text:
+            text = text.replace("\r", "\n")
+        body = text.partition("\n")[2]
+        parsed = _fast_rows(body, names)
+        if parsed is None:
+            parsed = _slow_rows(path, body, names)
+    columns, lines = parsed
+    n = lines.shape[0]
+    if n == 0:
+        raise TraceError(f"{path}:1: error: the trace has a header but no samples")
+    for name, col in columns.items():
+        bad = np.flatnonzero(~np.isfinite(col))
+        if bad.size:
+            raise TraceError(f"{path}:{lines[bad[0]]}: error: column {name!r} is {col[bad[0]]}; expected a finite number")
+    t = columns.pop(time_column)
+    return Columns(str(path), columns, t, lines=lines)
+
+
+def _decode(path: Path, data: bytes, part: bytes) -> str:
+    try:
+        return part.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        utf16 = " (it looks like UTF-16: save it as UTF-8)" if data[:2] in (b"\xff\xfe", b"\xfe\xff") else ""
+        raise TraceError(f"{path}:{line}: error: byte 0x{part[exc.start]:02x} is not UTF-8 text; "
+                         f"expected a text CSV file in UTF-8{utf16}") from None
+
+
+def _fields(path: Path, lineno: int, line: str) -> list[str]:
+    try:
+        return next(csv.reader([line]))
+    except csv.Error as exc:
+        what = "a carriage return (\\r) inside the line" if "new-line" in str(exc) else str(exc)
+        raise TraceError(f"{path}:{lineno}: error: not a CSV row: {what}; expected one row per line") from None
+
+
+def _check_header(path: Path, names: list[str], time_column: str) -> None:
+    for i, name in enumerate(names):
+        if not name:
+            raise TraceError(f"{path}:1:{_col_of(names, i)}: error: column {i + 1} of the header has no name")
+        if name in names[:i]:
+            raise TraceError(f"{path}:1:{_col_of(names, i)}: error: column {name!r} appears twice in the header")
+        try:
+            float(name)
+        except ValueError:
+            continue
+        raise TraceError(f"{path}:1: error: the first row {','.join(names)!r} looks like data; expected a header row of column names")
+    if time_column not in names:
+        # A one-column header holding ';' or tabs is a CSV with another separator.
+        sep = next((s for s in (";", "\t") if len(names) == 1 and s in names[0]), None)
+        hint = f" (fields must be separated by ',', this header uses {sep!r})" if sep else " (use --time-column to name another)"
+        if names[0].startswith("#"):
+            hint = " (the first line must be the header: remove the comment lines above it)"
+        raise TraceError(f"{path}:1: error: no time column {time_column!r}{did_you_mean(time_column, names)}; "
+                         f"the header has {', '.join(names)}{hint}")
+
+
+def _separator_hint(text: str) -> str:
+    """A row of a CSV written with ';' or tabs (a spreadsheet's export in many locales) reads as one field."""
+    sep = next((s for s in (";", "\t") if s in text), None)
+    return f" (fields must be separated by ',', this line uses {sep!r})" if sep else ""
+
+
+def _col_of(names: list[str], i: int) -> int:
+    return sum(len(n) + 1 for n in names[:i]) + 1
+
+
+Parsed = tuple[dict[str, np.ndarray], np.ndarray]
+
+
+def _arrow_rows(data: bytes, start: int, names: list[str]) -> Parsed | None:
+    """pyarrow's reader when every line is a row of numbers (then row i is line i + 2)."""
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+
+    body = pa.py_buffer(data)[start:]
+    if body.size == 0:
+        return {name: np.empty(0) for name in names}, np.empty(0, dtype=np.int64)
+    try:
+        table = pcsv.read_csv(
+            pa.BufferReader(body),
+            read_options=pcsv.ReadOptions(column_names=names),
+            # a blank line or a missing field fails here, so line numbers stay row + 2
+            parse_options=pcsv.ParseOptions(ignore_empty_lines=False),
+            convert_options=pcsv.ConvertOptions(column_types=dict.fromkeys(names, pa.float64()), null_values=[],
+                                                strings_can_be_null=False, quoted_strings_can_be_null=False),
+        )
+    except (pa.ArrowInvalid, pa.ArrowTypeError):
+        return None
+    columns: dict[str, np.ndarray] = {}
+    for i, name in enumerate(names):
+        col = table.column(i)
+        if col.null_count:
+            return None
+        columns[name] = np.ascontiguousarray(col.to_numpy())
+    del table
+    return columns, np.arange(2, next(iter(columns.values())).shape[0] + 2)
+
+
+def _fast_rows(body: str, names: list[str]) -> Parsed | None:
+    """np.loadtxt when every line is a well-formed row that pyarrow refused (e.g. '1_0')."""
+    width = len(names)
+    if not body.strip():
+        return {name: np.empty(0) for name in names}, np.empty(0, dtype=np.int64)
+    expected = body.count("\n") + (0 if body.endswith("\n") or not body else 1)
+    try:
+        data = np.loadtxt(io.StringIO(body), delimiter=",", comments=None, ndmin=2, dtype=np.float64)
+    except ValueError:
+        return None
+    if data.shape[0] != expected or (data.size and data.shape[1] != width):
+        return None
+    data = data.reshape(-1, width)
+    return {name: np.ascontiguousarray(data[:, i]) for i, name in enumerate(names)}, np.arange(2, data.shape[0] + 2)
+
+
+def _slow_rows(path: Path, body: str, names: list[str]) -> Parsed:
+    """Row by row, for the first malformed line's exact position (blank lines are skipped)."""
+    rows: list[list[float]] = []
+    lines: list[int] = []
+    for lineno, line in enumerate(body.splitlines(), 2):
+        if not line.strip():
+            continue
+        fields = _fields(path, lineno, line)
+        if len(fields) != len(names):
+            raise TraceError(f"{path}:{lineno}: error: {len(fields)} fields, expected {len(names)} ({', '.join(names)})"
+                             + _separator_hint(line))
+        row: list[float] = []
+        col = 1
+        for name, field in zip(names, fields, strict=True):
+            try:
+                row.append(float(field))
+            except ValueError:
+                raise TraceError(f"{path}:{lineno}:{col}: error: {field.strip()!r} in column {name!r} is not a number"
+                                 + _separator_hint(field)) from None
+            col += len(field) + 1
+        rows.append(row)
+        lines.append(lineno)
+    data = np.array(rows, dtype=np.float64).reshape(-1, len(names))
+    return {name: np.ascontiguousarray(data[:, i]) for i, name in enumerate(names)}, np.array(lines, dtype=np.int64)
