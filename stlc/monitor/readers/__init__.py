@@ -24,5 +24,7 @@ def read_columns(path: Path, time_column: str) -> Columns:
     module = FORMATS.get(path.suffix.lower())
     if module is None:
         raise TraceError(f"{path}: error: unknown trace format {path.suffix or '(no extension)'!r}; {EXPECTED}")
+    if not path.is_file():
+        path.open("rb").close()  # the OS's own error, with the path: missing, a folder, unreadable
     reader = importlib.import_module(f"stlc.monitor.readers.{module}")
     return reader.read(path, time_column)  # type: ignore[no-any-return]

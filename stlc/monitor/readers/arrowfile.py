@@ -51,37 +51,64 @@ def read(path: Path, time_column: str) -> Columns:
 
 def _table(path: Path) -> Any:
     import pyarrow as pa
+    import pyarrow.ipc as ipc
 
+    # ParquetFile.read and the IPC readers: pq.read_table and feather.read_table import pandas (0.5-1 s)
     try:
         if path.suffix.lower() in PARQUET:
             import pyarrow.parquet as pq
 
-            return pq.read_table(path)
+            return pq.ParquetFile(path).read(use_pandas_metadata=False)
+        with pa.memory_map(str(path)) as src:
+            try:
+                return ipc.open_file(src).read_all()  # Feather v2 is the IPC file format
+            except pa.ArrowInvalid:
+                src.seek(0)
+                try:
+                    return ipc.open_stream(src).read_all()  # the IPC stream format has no footer
+                except pa.ArrowInvalid:
+                    pass
         import pyarrow.feather as feather
-        import pyarrow.ipc as ipc
 
-        try:
-            return feather.read_table(path)
-        except pa.ArrowInvalid:
-            with pa.OSFile(str(path), "rb") as fh:  # the IPC stream format has no footer
-                return ipc.open_stream(fh).read_all()
-    except (pa.ArrowInvalid, pa.ArrowNotImplementedError, pa.ArrowTypeError) as exc:
+        return feather.read_table(path)  # Feather v1
+    except pa.ArrowException as exc:
         kind = "Parquet" if path.suffix.lower() in PARQUET else "Arrow (Feather or IPC)"
         raise TraceError(f"{path}: error: not a readable {kind} file ({exc})") from None
+
+
+def to_numpy(col: Any, dtype: str = "float64") -> np.ndarray:
+    """A column without nulls as a new numpy array of `dtype` (float64 or int64), from its buffers:
+    pyarrow's own to_numpy imports pandas (0.5-1 s) on first use."""
+    import pyarrow as pa
+
+    col = col.cast(pa.float64() if dtype == "float64" else pa.int64())
+    parts = [np.frombuffer(ch.buffers()[1], dtype=dtype, count=len(ch), offset=ch.offset * 8) for ch in col.chunks]
+    return np.concatenate(parts) if parts else np.empty(0, dtype=dtype)
+
+
+def first_null(col: Any) -> int:
+    """The first null's position in a column that has one."""
+    at = 0
+    for ch in col.chunks:
+        if ch.null_count:
+            bits = np.unpackbits(np.frombuffer(ch.buffers()[0], dtype=np.uint8), bitorder="little")
+            return at + int(np.flatnonzero(bits[ch.offset:ch.offset + len(ch)] == 0)[0])
+        at += len(ch)
+    raise ValueError("no null")
 
 
 def _times(path: Path, name: str, col: Any, pa: Any) -> np.ndarray:
     kind = col.type
     if col.null_count:
-        first = int(np.flatnonzero(col.is_null().to_numpy(zero_copy_only=False))[0])
+        first = first_null(col)
         raise TraceError(f"{path}: sample {first}: error: the time column {name!r} is null; expected a time there")
     if pa.types.is_timestamp(kind) or pa.types.is_duration(kind):
-        ticks: np.ndarray = col.cast(pa.int64()).to_numpy()
+        ticks = to_numpy(col, "int64")
         scale = _UNIT_S[kind.unit]
         # seconds since the first sample: a timestamp in seconds since 1970 keeps only ~0.2 us
         return (ticks - ticks[0]) * scale if pa.types.is_timestamp(kind) else ticks * scale
     if pa.types.is_date(kind):
-        days: np.ndarray = col.cast(pa.int32()).to_numpy() if pa.types.is_date32(kind) else col.cast(pa.int64()).to_numpy() / 86_400_000
+        days = to_numpy(col, "int64") / (1 if pa.types.is_date32(kind) else 86_400_000)
         return np.asarray((days - days[0]) * 86_400.0, dtype=np.float64)
     t, why = _numbers(col, pa)
     if t is None:
@@ -95,9 +122,9 @@ def _numbers(col: Any, pa: Any) -> tuple[np.ndarray | None, str]:
             or pa.types.is_decimal(kind)):
         return None, f"has type {kind}, not numbers"
     if col.null_count:
-        first = int(np.flatnonzero(col.is_null().to_numpy(zero_copy_only=False))[0])
+        first = first_null(col)
         return None, f"is null at sample {first}"
-    values = np.ascontiguousarray(col.cast(pa.float64()).to_numpy(), dtype=np.float64)
+    values = to_numpy(col)
     if not np.isfinite(values).all():
         first = int(np.flatnonzero(~np.isfinite(values))[0])
         return None, f"is {values[first]} at sample {first}"

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from stlc.errors import TraceError
+from stlc.monitor.readers.arrowfile import to_numpy
 from stlc.monitor.readers.columns import Columns, where
 
 FORMATS = ("ASCII", "BINARY", "BINARY32", "FLOAT32")
@@ -284,7 +285,8 @@ def _ascii(cfg: Config, data: bytes, name: str) -> tuple[np.ndarray, np.ndarray,
     except (pa.ArrowInvalid, pa.ArrowTypeError):
         _locate(data, name, width, cfg)
         raise  # _locate raises; a failure it cannot place is pyarrow's own
-    cols = [table.column(i).to_numpy(zero_copy_only=False) for i in range(width)]  # nulls become NaN
+    # an empty field is null: a missing time stamp, or a missing sample (NaN, like the 99999 marker)
+    cols = [to_numpy(table.column(i).fill_null(np.nan)) for i in range(width)]
     n = table.num_rows
     stamps = np.asarray(cols[1], dtype=np.float64)
     raw = np.stack(cols[2:2 + len(cfg.analog)], axis=1) if cfg.analog else np.zeros((n, 0))

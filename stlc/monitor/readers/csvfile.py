@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from stlc.errors import TraceError
+from stlc.monitor.readers.arrowfile import to_numpy
 from stlc.monitor.readers.columns import Columns, did_you_mean
 
 
@@ -131,12 +132,9 @@ def _arrow_rows(data: bytes, start: int, names: list[str]) -> Parsed | None:
         )
     except (pa.ArrowInvalid, pa.ArrowTypeError):
         return None
-    columns: dict[str, np.ndarray] = {}
-    for i, name in enumerate(names):
-        col = table.column(i)
-        if col.null_count:
-            return None
-        columns[name] = np.ascontiguousarray(col.to_numpy())
+    if any(table.column(i).null_count for i in range(len(names))):
+        return None
+    columns = {name: to_numpy(table.column(i)) for i, name in enumerate(names)}
     del table
     return columns, np.arange(2, next(iter(columns.values())).shape[0] + 2)
 

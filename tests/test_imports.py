@@ -1,0 +1,66 @@
+"""Each command imports only what it uses (issue 19): scipy, OR-Tools (and CP-SAT's pandas)
+and matplotlib cost 0.3-1 s each to import, more than the work of `stlc --help`, `stlc lint`
+or a `stlc monitor` run. Run in a fresh interpreter, since this one has imported everything."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+HEAVY = ("scipy", "ortools", "matplotlib", "pandas", "pyarrow")
+PROBE = """
+import json, sys
+heavy = set(json.loads(sys.argv[2]))
+sys.argv = ["stlc", *json.loads(sys.argv[1])]
+code = 0
+from stlc.cli import main
+try:
+    main()
+except SystemExit as exc:
+    code = exc.code
+print(json.dumps({"code": code, "loaded": sorted({m.split(".")[0] for m in sys.modules} & heavy)}))
+"""
+
+
+def loaded(*args: str | Path) -> set[str]:
+    """The heavy top-level packages `stlc ARGS` imported (it must exit 0 or 1)."""
+    res = subprocess.run([sys.executable, "-c", PROBE, json.dumps([str(a) for a in args]), json.dumps(HEAVY)],
+                         capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert res.returncode == 0, res.stderr
+    report = json.loads(res.stdout.strip().splitlines()[-1])
+    assert report["code"] in (0, 1, None), res.stderr
+    return set(report["loaded"])
+
+
+def test_help_and_lint_import_none_of_them():
+    assert loaded("--help") == set()
+    assert loaded("lint", ROOT / "specs" / "paper.stl") == set()
+    assert loaded("fmt", ROOT / "specs" / "paper.stl") == set()
+
+
+@pytest.mark.parametrize("suffix", [".npz", ".csv"])
+def test_monitor_loads_no_solver_scipy_pandas_or_matplotlib(tmp_path, suffix):
+    t = np.arange(1000) * 0.02
+    df = 0.3 * np.exp(-t) * np.sin(3 * t)
+    path = tmp_path / f"trace{suffix}"
+    if suffix == ".npz":
+        np.savez(path, t=t, df=df)
+    else:
+        path.write_text("t,df\n" + "".join(f"{a!r},{b!r}\n" for a, b in zip(t.tolist(), df.tolist(), strict=True)))
+    spec = tmp_path / "s.stl"
+    spec.write_text("requirement nadir: always |df| <= 0.5 Hz\n")
+    # pyarrow reads the CSV; nothing else heavy
+    assert loaded("monitor", spec, path) == ({"pyarrow"} if suffix == ".csv" else set())
+
+
+def test_compile_with_highs_and_no_plot_loads_neither_pandas_nor_matplotlib(tmp_path):
+    got = loaded("compile", ROOT / "specs" / "paper_no_tls.stl", "--plant", ROOT / "plants" / "microgrid.toml",
+                 "-o", tmp_path / "s.json")
+    assert "ortools" in got  # the solve did happen
+    assert not got & {"pandas", "matplotlib", "pyarrow"}
