@@ -32,7 +32,6 @@ from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
-from scipy.optimize import minimize_scalar
 
 from stlc.errors import PlantError
 
@@ -186,6 +185,8 @@ def cp_curve(cp: tuple[float, ...], lam: Any, beta: float) -> Any:
 
 def optimal_tsr(cp: tuple[float, ...], beta: float) -> tuple[float, float]:
     """(λ_opt, c_p,max): the maximum of c_p over λ at pitch β."""
+    from scipy.optimize import minimize_scalar  # here: importing the model must not cost scipy.optimize
+
     res = minimize_scalar(lambda lam: -cp_curve(cp, lam, beta), bounds=(1.0, 20.0), method="bounded",
                           options={"xatol": 1e-12})
     return float(res.x), float(-res.fun)

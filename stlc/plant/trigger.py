@@ -15,7 +15,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-import scipy.optimize
 
 from stlc.plant.discretize import affine_grid, affine_state
 
@@ -64,6 +63,8 @@ def first_crossing(
 
     def gap(t: float) -> float:
         return float(abs(c @ affine_state(A, w, x0, t) + offset) - threshold)
+
+    import scipy.optimize  # here: compile and lint need it only when a plant's trigger fires
 
     t = scipy.optimize.brentq(gap, (k - 1) * h, k * h, xtol=xtol, rtol=4 * np.finfo(float).eps)
     return Crossing(float(t), affine_state(A, w, x0, t))

@@ -1,0 +1,84 @@
+"""What bench/startup.py and bench/traces.py share: the same command, timed on this checkout and on
+a baseline commit (a detached `git worktree` of it), interleaved so both see the same load.
+
+A run is a fresh `python -m stlc ...` process: wall time from spawn to exit and its peak RSS
+(ru_maxrss of that child alone, from os.wait4). Medians over the repeats.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+# The last commit of main before issue 19's start-up and trace-file work.
+BASELINE = "299a4b2"
+
+
+@dataclass(frozen=True)
+class Run:
+    wall: float
+    rss_mb: float
+    code: int
+    stdout: str
+    stderr: str
+
+
+def baseline_tree(rev: str) -> Path:
+    """A detached worktree of `rev` (reused when it exists); remove it with `git worktree remove`."""
+    sha = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", rev], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    tree = Path(tempfile.gettempdir()) / f"stlc-baseline-{sha}"
+    if not (tree / "stlc").is_dir():
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), sha], check=True,
+                       capture_output=True)
+    return tree
+
+
+def remove_tree(tree: Path) -> None:
+    subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)], capture_output=True)
+
+
+def run(tree: Path, args: list[str], cwd: Path | None = None) -> Run:
+    """`python -m stlc ARGS` with `tree` first on the path."""
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        start = time.perf_counter()
+        proc = subprocess.Popen([sys.executable, "-m", "stlc", *args], stdout=out, stderr=err, env=env,
+                                cwd=cwd or tree)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - start
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        err.seek(0)
+        return Run(wall, usage.ru_maxrss / 1024, proc.returncode, out.read().decode(), err.read().decode())
+
+
+def interleaved(trees: dict[str, Path], args: list[str], repeats: int, ok: tuple[int, ...] = (0, 1)
+                ) -> dict[str, list[Run]]:
+    """Each tree's runs of the same command, alternating (A B A B ...) so that both meet the same load."""
+    runs: dict[str, list[Run]] = {name: [] for name in trees}
+    for _ in range(repeats):
+        for name, tree in trees.items():
+            r = run(tree, args)
+            if r.code not in ok:
+                raise SystemExit(f"{name}: stlc {' '.join(args)} exited {r.code}:\n{r.stderr[-2000:]}")
+            runs[name].append(r)
+    return runs
+
+
+def median(values: list[float]) -> float:
+    return statistics.median(values)
+
+
+def machine() -> str:
+    import platform
+
+    return (f"{platform.machine()}, {os.cpu_count()} cores (shared), Python {platform.python_version()}, "
+            f"{platform.system()} {platform.release()}, load average {os.getloadavg()[0]:.1f}")

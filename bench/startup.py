@@ -1,0 +1,86 @@
+"""Benchmark: start-up of the commands, side by side with a baseline commit (issue 19, item 1).
+
+    python bench/startup.py                    # against the commit before issue 19 (bench/sidebyside.py)
+    python bench/startup.py --baseline main --repeats 9
+
+Each command runs as a fresh `python -m stlc` process, alternating between this checkout and a
+detached worktree of the baseline, medians of --repeats. Targets: `stlc --help` < 0.25 s,
+`stlc monitor` on a 1e3-sample trace < 0.35 s whole process, `stlc compile` of case 1 < 0.5 s
+beyond its solve (wall time minus the solver time schedule.json reports). Not a timed test: the
+figures move with the machine's load; compare the columns of one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from sidebyside import BASELINE, ROOT, baseline_tree, interleaved, machine, median, remove_tree  # noqa: E402
+
+SPEC = "requirement nadir: always |df| <= 0.5 Hz\nrequirement recovery: always (|df| >= 0.45 Hz -> eventually[0, 1 s] always |df| <= 0.45 Hz)\n"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--baseline", default=BASELINE, help="the commit to compare with (default: %(default)s)")
+    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--keep", action="store_true", help="keep the baseline worktree")
+    args = ap.parse_args()
+    trees = {"baseline": baseline_tree(args.baseline), "this": ROOT}
+    tmp = Path(tempfile.mkdtemp(prefix="stlc-startup-"))
+    spec = tmp / "s.stl"
+    spec.write_text(SPEC)
+    t = np.arange(1000) * 0.02
+    np.savez(tmp / "t1e3.npz", t=t, df=0.4 * np.exp(-t / 2) * np.sin(3 * t))
+    (tmp / "t1e3.csv").write_text("t,df\n" + "".join(f"{a!r},{b!r}\n" for a, b in
+                                                       zip(t.tolist(), (0.4 * np.exp(-t / 2) * np.sin(3 * t)).tolist())))
+    print(f"# stlc start-up, {datetime.datetime.now(datetime.UTC):%Y-%m-%d %H:%M} UTC; {machine()}")
+    print(f"# baseline {args.baseline} ({trees['baseline']}), this checkout {ROOT}; medians of {args.repeats}, "
+          "whole process (python -m stlc ...)")
+    print("| command | target | baseline (s) | this (s) | ratio | target met |")
+    print("|---|---|---|---|---|---|")
+
+    def row(label: str, cmd: list[str], target: float | None, over_solve: bool = False) -> None:
+        runs = interleaved(trees, cmd, args.repeats)
+        cells = []
+        for name in trees:
+            walls = [r.wall for r in runs[name]]
+            if over_solve:  # wall minus the solver's own time, from schedule.json
+                walls = [r.wall - _solve_time(r.stderr, r.stdout) for r in runs[name]]
+            cells.append(median(walls))
+        met = "-" if target is None else ("yes" if cells[1] < target else "**no**")
+        print(f"| {label} | {'-' if target is None else f'< {target:g}'} | {cells[0]:.3f} | {cells[1]:.3f} | "
+              f"{cells[0] / cells[1]:.2f}x | {met} |", flush=True)
+
+    row("`stlc --help`", ["--help"], 0.25)
+    row("`stlc lint specs/paper.stl`", ["lint", str(ROOT / "specs" / "paper.stl")], None)
+    row("`stlc monitor` 1e3-sample .npz", ["monitor", str(spec), str(tmp / "t1e3.npz"), "--json"], 0.35)
+    row("`stlc monitor` 1e3-row .csv", ["monitor", str(spec), str(tmp / "t1e3.csv"), "--json"], 0.35)
+    compile_cmd = ["compile", str(ROOT / "specs" / "paper_no_tls.stl"), "--plant", str(ROOT / "plants" / "microgrid.toml"),
+                   "-o", str(tmp / "case1.json")]
+    row("`stlc compile` case 1, beyond its solve", compile_cmd, 0.5, over_solve=True)
+    row("`stlc compile` case 1, whole", compile_cmd, None)
+    print(f"# load average at the end {os.getloadavg()[0]:.1f}")
+    if not args.keep:
+        remove_tree(trees["baseline"])
+
+
+def _solve_time(stderr: str, stdout: str) -> float:
+    """The solve time the compile report prints ("solve 0.31 s")."""
+    import re
+
+    found = re.search(r"solve (\d+(?:\.\d+)?) s", stderr + stdout)
+    if found is None:
+        raise SystemExit(f"no solve time in the compile output:\n{stderr[-1000:]}{stdout[-1000:]}")
+    return float(found.group(1))
+
+
+if __name__ == "__main__":
+    main()
