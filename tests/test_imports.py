@@ -63,4 +63,5 @@ def test_compile_with_highs_and_no_plot_loads_neither_pandas_nor_matplotlib(tmp_
     got = loaded("compile", ROOT / "specs" / "paper_no_tls.stl", "--plant", ROOT / "plants" / "microgrid.toml",
                  "-o", tmp_path / "s.json")
     assert "ortools" in got  # the solve did happen
-    assert not got & {"pandas", "matplotlib", "pyarrow"}
+    # nor scipy: the plant's exponential is stlc.plant.discretize.expm
+    assert not got & {"pandas", "matplotlib", "pyarrow", "scipy"}

@@ -8,8 +8,8 @@ __all__ = ["Input", "LinearPlant", "Signal", "build_plant", "load_plant", "loads
 
 
 def __getattr__(name: str) -> Any:
-    # The loader pulls in scipy (0.4 s); importing it on first use keeps `stlc --help`,
-    # `stlc lint` and `stlc monitor` quick.
+    # The loader pulls in the TOML schema and every plant kind; importing it on first use keeps
+    # `stlc --help`, `stlc lint` and `stlc monitor` quick.
     if name in ("build_plant", "load_plant", "loads_plant"):
         from stlc.plant import load
 

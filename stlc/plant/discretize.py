@@ -13,9 +13,56 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
-import scipy.linalg
 
 Array = npt.NDArray[np.float64]
+
+# Padé approximants of degree m: coefficients b_0 .. b_m (Higham 2005, table 2.3 and eq. 2.2)
+_PADE = {
+    3: (120.0, 60.0, 12.0, 1.0),
+    5: (30240.0, 15120.0, 3360.0, 420.0, 30.0, 1.0),
+    7: (17297280.0, 8648640.0, 1995840.0, 277200.0, 25200.0, 1512.0, 56.0, 1.0),
+    9: (17643225600.0, 8821612800.0, 2075673600.0, 302702400.0, 30270240.0, 2162160.0, 110880.0, 3960.0, 90.0, 1.0),
+    13: (64764752532480000.0, 32382376266240000.0, 7771770303897600.0, 1187353796428800.0, 129060195264000.0,
+         10559470521600.0, 670442572800.0, 33522128640.0, 1323241920.0, 40840800.0, 960960.0, 16380.0, 182.0, 1.0),
+}
+# the largest 1-norm for which degree m is accurate to double precision (Higham 2005, table 2.3)
+_THETA = {3: 1.495585217958292e-2, 5: 2.539398330063230e-1, 7: 9.504178996162932e-1, 9: 2.097847961257068,
+          13: 5.371920351148152}
+
+
+def expm(A: Array) -> Array:
+    """e^A by scaling and squaring with a Padé approximant (Higham, SIAM J. Matrix Anal. Appl. 26(4),
+    2005: the algorithm of MATLAB's expm and of scipy.linalg.expm before 1.9): accurate to a few
+    units of roundoff, and numpy alone (scipy.linalg takes 0.3-1.9 s to import, more than a
+    case-1 compile spends on everything but its solve)."""
+    A = np.asarray(A, dtype=np.float64)
+    n = A.shape[0]
+    eye = np.eye(n)
+    norm = float(np.linalg.norm(A, 1)) if n else 0.0
+    if not np.isfinite(norm):
+        raise ValueError("expm of a matrix with a non-finite entry")
+    for m in (3, 5, 7, 9):
+        if norm <= _THETA[m]:
+            b = _PADE[m]
+            powers = [eye, A @ A]
+            for _ in range(2, m // 2 + 1):
+                powers.append(powers[-1] @ powers[1])
+            U = A @ sum(b[2 * j + 1] * powers[j] for j in range(m // 2 + 1))
+            V = sum(b[2 * j] * powers[j] for j in range(m // 2 + 1))
+            return np.linalg.solve(V - U, V + U)
+    s = max(0, int(np.ceil(np.log2(norm / _THETA[13]))))
+    A = A / 2.0**s
+    b = _PADE[13]
+    A2 = A @ A
+    A4 = A2 @ A2
+    A6 = A4 @ A2
+    U = A @ (A6 @ (b[13] * A6 + b[11] * A4 + b[9] * A2) + b[7] * A6 + b[5] * A4 + b[3] * A2 + b[1] * eye)
+    V = A6 @ (b[12] * A6 + b[10] * A4 + b[8] * A2) + b[6] * A6 + b[4] * A4 + b[2] * A2 + b[0] * eye
+    R = np.linalg.solve(V - U, V + U)
+    for _ in range(s):
+        R = R @ R
+    return R
+
 
 
 def zoh(A: Array, B: Array, E: Array, ts: float) -> tuple[Array, Array, Array]:
@@ -29,7 +76,7 @@ def zoh(A: Array, B: Array, E: Array, ts: float) -> tuple[Array, Array, Array]:
     M[:n, :n] = A
     M[:n, n : n + m] = B
     M[:n, n + m :] = E
-    Phi = scipy.linalg.expm(M * ts)
+    Phi = expm(M * ts)
     return Phi[:n, :n], Phi[:n, n : n + m], Phi[:n, n + m :]
 
 
@@ -40,7 +87,7 @@ def affine_flow(A: Array, w: Array, t: float) -> tuple[Array, Array]:
     M = np.zeros((n + 1, n + 1))
     M[:n, :n] = A
     M[:n, n] = np.asarray(w, dtype=float).reshape(n)
-    Phi = scipy.linalg.expm(M * t)
+    Phi = expm(M * t)
     return Phi[:n, :n], Phi[:n, n]
 
 
