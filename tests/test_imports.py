@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-HEAVY = ("scipy", "ortools", "matplotlib", "pandas", "pyarrow")
+HEAVY = ("scipy", "ortools", "matplotlib", "pandas", "pyarrow", "numpy", "lark", "rich")
 PROBE = """
 import json, sys
 heavy = set(json.loads(sys.argv[2]))
@@ -39,9 +39,28 @@ def loaded(*args: str | Path) -> set[str]:
 
 
 def test_help_and_lint_import_none_of_them():
+    # listing the commands imports none of them: not even numpy, the DSL's lark or rich
     assert loaded("--help") == set()
-    assert loaded("lint", ROOT / "specs" / "paper.stl") == set()
-    assert loaded("fmt", ROOT / "specs" / "paper.stl") == set()
+    assert loaded("lint", ROOT / "specs" / "paper.stl") <= {"numpy", "lark", "rich"}
+    assert loaded("fmt", ROOT / "specs" / "paper.stl") <= {"numpy", "lark", "rich"}
+
+
+def test_the_listed_summaries_are_the_commands_own():
+    """`stlc --help` lists COMMANDS' summaries without importing the commands: they must be the
+    first lines of the commands' docstrings, and every registered command must be listed."""
+    import importlib
+
+    import click
+
+    from stlc.cli import COMMANDS, main
+
+    for module, _ in COMMANDS.values():
+        importlib.import_module(module)
+    assert set(main.commands) == set(COMMANDS)
+    for name, (module, summary) in COMMANDS.items():
+        cmd = main.commands[name]
+        assert cmd.callback is not None and cmd.callback.__module__ == module, name
+        assert click.utils.make_default_short_help(summary, 200) == cmd.get_short_help_str(200), name
 
 
 @pytest.mark.parametrize("suffix", [".npz", ".csv"])
@@ -56,7 +75,7 @@ def test_monitor_loads_no_solver_scipy_pandas_or_matplotlib(tmp_path, suffix):
     spec = tmp_path / "s.stl"
     spec.write_text("requirement nadir: always |df| <= 0.5 Hz\n")
     # pyarrow reads the CSV; nothing else heavy
-    assert loaded("monitor", spec, path) == ({"pyarrow"} if suffix == ".csv" else set())
+    assert loaded("monitor", spec, path) - {"numpy", "lark", "rich"} == ({"pyarrow"} if suffix == ".csv" else set())
 
 
 def test_compile_with_highs_and_no_plot_loads_neither_pandas_nor_matplotlib(tmp_path):
@@ -64,4 +83,4 @@ def test_compile_with_highs_and_no_plot_loads_neither_pandas_nor_matplotlib(tmp_
                  "-o", tmp_path / "s.json")
     assert "ortools" in got  # the solve did happen
     # nor scipy: the plant's exponential is stlc.plant.discretize.expm
-    assert not got & {"pandas", "matplotlib", "pyarrow", "scipy"}
+    assert not got & {"pandas", "matplotlib", "pyarrow", "scipy"}, got
