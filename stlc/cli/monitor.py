@@ -16,9 +16,10 @@ from rich.table import Table
 
 from stlc.cli import main
 from stlc.cli.common import FiniteFloat, err, guarded, out, split_sets
-from stlc.errors import SpecError, TraceError
+from stlc.errors import SpecError
 from stlc.logic.formula import CoreSpec, signals_of
 from stlc.monitor import MonitorResult, evaluate
+from stlc.monitor.channels import ChannelMap, parse_nominal, parse_pairs
 from stlc.monitor.trace import Trace, read_trace, require_signals
 
 # From this many samples on, a progress bar (stderr) shows the subformulas being computed;
@@ -40,14 +41,21 @@ PROGRESS_BYTES = 20_000_000
 @click.option("--prefix", default="", metavar="PREFIX",
               help="Read signal s from column PREFIXs, e.g. 'nonlinear/' for the nonlinear model's columns of a "
                    "`stlc verify --csv` trace.")
+@click.option("--signal", "signal_map", multiple=True, metavar="SIGNAL=CHANNEL",
+              help="Read the spec's signal SIGNAL from the file's channel (column) CHANNEL, e.g. df=FREQ-1. Repeatable.")
+@click.option("--nominal", "nominals", multiple=True, metavar="SIGNAL=VALUE",
+              help="Subtract VALUE from SIGNAL, in the channel's units: --nominal df=60 makes a frequency in Hz "
+                   "its deviation. Repeatable.")
 @click.option("--plot", type=click.Path(dir_okay=False),
               help="Write a figure (.png, .svg or .pdf): each signal the spec reads, its thresholds, where requirements fail.")
 @click.option("--report", type=click.Path(dir_okay=False), metavar="FILE.html",
               help="Write a self-contained HTML report (docs/report.md).")
 @guarded
 def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_column: str, resample: bool,
-            step: float | None, prefix: str, plot: str | None, report: str | None) -> None:
-    """Check every requirement of SPEC on TRACE (.csv with a header, or .npz).
+            step: float | None, prefix: str, signal_map: tuple[str, ...], nominals: tuple[str, ...],
+            plot: str | None, report: str | None) -> None:
+    """Check every requirement of SPEC on TRACE: .csv with a header, .npz, .parquet, .arrow/.feather,
+    or a COMTRADE record (.cfg beside its .dat, or .cff). docs/traces.md has the formats.
 
     Exit 0 when all requirements hold, 1 when one fails, 2 on bad input.
     """
@@ -57,15 +65,18 @@ def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_co
     params, keys = split_sets(sets)
     if keys:
         raise click.BadParameter(f"{', '.join(keys)}: monitor takes spec params only (no plant keys)", param_hint="--set")
+    try:
+        channels = ChannelMap(parse_pairs(signal_map, "--signal"), parse_nominal(nominals), prefix)
+    except ValueError as exc:
+        option, _, message = str(exc).partition(": ")
+        raise click.BadParameter(message, param_hint=option) from None
     check_plot_suffix(plot)
     check_output(plot, "--plot", (spec, trace))
     from stlc.cli.report import check_report_path, monitor_report
 
     check_report_path(report, (spec, trace), (plot,))
     with _reading(trace):
-        data = read_trace(trace, time_column=time_column, resample=resample, step=step)
-    if prefix:
-        data = _unprefixed(data, prefix)
+        data = read_trace(trace, time_column=time_column, resample=resample, step=step, channels=channels)
     if data.resampled:
         err.print(f"{trace}: resampled linearly onto a step of {data.ts:g} s ({data.samples} samples)", soft_wrap=True, markup=False)
     try:
@@ -101,15 +112,6 @@ def monitor(spec: str, trace: str, sets: tuple[str, ...], as_json: bool, time_co
         monitor_report(report, spec_path=spec, trace_path=trace, core=core, data=data, result=result, params=params)
         err.print(f"report written to {report}", soft_wrap=True, markup=False)
     sys.exit(0 if result.satisfied else 1)
-
-
-def _unprefixed(data: Trace, prefix: str) -> Trace:
-    """The columns named PREFIX<signal>, as <signal>; the others are dropped."""
-    signals = {name[len(prefix):]: col for name, col in data.signals.items() if name.startswith(prefix) and name != prefix}
-    if not signals:
-        raise TraceError(f"{data.path}: error: no column starts with {prefix!r} (--prefix); "
-                         f"the trace has {', '.join(sorted(data.signals))}")
-    return dataclasses.replace(data, signals=signals)
 
 
 def _step_noted(exc: SpecError, data: Trace) -> SpecError:

@@ -29,23 +29,23 @@ class ChannelMap:
         return bool(self.signals or self.nominal or self.prefix)
 
 
-def parse_pairs(values: Iterable[str], option: str) -> dict[str, str]:
-    """`NAME=VALUE` options as a dict; ValueError names the option and the bad item."""
+def parse_pairs(values: Iterable[str], option: str, value: str = "CHANNEL") -> dict[str, str]:
+    """`SIGNAL=VALUE` options as a dict; ValueError names the option and the bad item."""
     out: dict[str, str] = {}
     for item in values:
-        name, eq, value = item.partition("=")
-        name, value = name.strip(), value.strip()
-        if not eq or not name or not value:
-            raise ValueError(f"{option}: expected SIGNAL=VALUE, got {item!r}")
+        name, eq, text = item.partition("=")
+        name, text = name.strip(), text.strip()
+        if not eq or not name or not text:
+            raise ValueError(f"{option}: expected SIGNAL={value}, got {item!r}")
         if name in out:
-            raise ValueError(f"{option}: {name} given twice ({out[name]!r} and {value!r}); give it once")
-        out[name] = value
+            raise ValueError(f"{option}: {name} given twice ({out[name]!r} and {text!r}); give it once")
+        out[name] = text
     return out
 
 
 def parse_nominal(values: Iterable[str]) -> dict[str, float]:
     out: dict[str, float] = {}
-    for name, text in parse_pairs(values, "--nominal").items():
+    for name, text in parse_pairs(values, "--nominal", "VALUE").items():
         try:
             x = float(text)
         except ValueError:

@@ -307,7 +307,7 @@ def test_the_shipped_example_is_the_paper_event():
 
 def test_option_parsing():
     assert parse_pairs(["df=FREQ-1", " wtg1.dwr = W1 = x "], "--signal") == {"df": "FREQ-1", "wtg1.dwr": "W1 = x"}
-    with pytest.raises(ValueError, match="expected SIGNAL=VALUE"):
+    with pytest.raises(ValueError, match="expected SIGNAL=CHANNEL"):
         parse_pairs(["df"], "--signal")
     with pytest.raises(ValueError, match="given twice"):
         parse_pairs(["df=a", "df=b"], "--signal")
