@@ -46,11 +46,12 @@ def remove_tree(tree: Path) -> None:
 
 
 def run(tree: Path, args: list[str], cwd: Path | None = None) -> Run:
-    """`python -m stlc ARGS` with `tree` first on the path."""
+    """`python -m stlc ARGS` with `tree` first on the path (`python ARGS` when ARGS starts with '-c')."""
     env = dict(os.environ, PYTHONPATH=str(tree))
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         start = time.perf_counter()
-        proc = subprocess.Popen([sys.executable, "-m", "stlc", *args], stdout=out, stderr=err, env=env,
+        cmd = [sys.executable, *args] if args[:1] == ["-c"] else [sys.executable, "-m", "stlc", *args]
+        proc = subprocess.Popen(cmd, stdout=out, stderr=err, env=env,
                                 cwd=cwd or tree)
         _, status, usage = os.wait4(proc.pid, 0)
         wall = time.perf_counter() - start

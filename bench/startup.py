@@ -59,6 +59,9 @@ def main() -> None:
         print(f"| {label} | {'-' if target is None else f'< {target:g}'} | {cells[0]:.3f} | {cells[1]:.3f} | "
               f"{cells[0] / cells[1]:.2f}x | {met} |", flush=True)
 
+    # what no stlc change can lower: the interpreter, site (and its .pth files) and numpy
+    row("`python -c pass` (interpreter floor)", ["-c", "pass"], None)
+    row("`python -c 'import numpy'`", ["-c", "import numpy"], None)
     row("`stlc --help`", ["--help"], 0.25)
     row("`stlc lint specs/paper.stl`", ["lint", str(ROOT / "specs" / "paper.stl")], None)
     row("`stlc monitor` 1e3-sample .npz", ["monitor", str(spec), str(tmp / "t1e3.npz"), "--json"], 0.35)
