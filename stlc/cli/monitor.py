@@ -9,10 +9,9 @@ import math
 import os
 import sys
 from contextlib import AbstractContextManager as ContextManager
+from typing import TYPE_CHECKING
 
 import click
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
 
 from stlc.cli import main
 from stlc.cli.common import FiniteFloat, err, guarded, out, split_sets
@@ -21,6 +20,9 @@ from stlc.logic.formula import CoreSpec, signals_of
 from stlc.monitor import MonitorResult, evaluate
 from stlc.monitor.channels import ChannelMap, parse_nominal, parse_pairs
 from stlc.monitor.trace import Trace, read_trace, require_signals
+
+if TYPE_CHECKING:
+    from rich.table import Table
 
 # From this many samples on, a progress bar (stderr) shows the subformulas being computed;
 # from this file size on, a spinner shows the file being read.
@@ -146,6 +148,8 @@ def _users(core: CoreSpec) -> dict[str, str]:
 def _evaluate(core: CoreSpec, data: Trace) -> MonitorResult:
     if data.samples < PROGRESS_SAMPLES or not core.requirements:
         return evaluate(core, data.signals, ts=data.ts, t0=data.t0)
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn  # for long traces only
+
     columns = (TextColumn("monitoring"), BarColumn(), TextColumn("{task.completed}/{task.total} subformulas"), TimeElapsedColumn())
     with Progress(*columns, console=err, transient=True) as bar:
         task = bar.add_task("monitor", total=None)
@@ -159,6 +163,8 @@ def _seconds(x: float | None) -> str:
 
 
 def _table(result: MonitorResult) -> Table:
+    from rich.table import Table  # not for --json
+
     table = Table()
     for col, justify in (("requirement", "left"), ("robustness", "right"), ("verdict", "center"),
                          ("worst t (s)", "right"), ("fails from (s)", "right"), ("to (s)", "right")):
