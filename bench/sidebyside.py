@@ -1,8 +1,11 @@
 """What bench/startup.py and bench/traces.py share: the same command, timed on this checkout and on
 a baseline commit (a detached `git worktree` of it), interleaved so both see the same load.
 
-A run is a fresh `python -m stlc ...` process: wall time from spawn to exit and its peak RSS
-(ru_maxrss of that child alone, from os.wait4). Medians over the repeats.
+A run is a fresh `python -m stlc ...` process: wall time from spawn to exit, its CPU time (user +
+system, of that child alone, from os.wait4) and its peak RSS (ru_maxrss). Medians over the
+repeats. On a shared machine the wall time grows with the load (each process gets a share of
+the cores); the CPU time much less, so it is what a run would take on an idle core, within the
+cost of contended caches (for a single-threaded run; pyarrow's CSV reader uses two threads).
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ BASELINE = "299a4b2"
 @dataclass(frozen=True)
 class Run:
     wall: float
+    cpu: float
     rss_mb: float
     code: int
     stdout: str
@@ -58,7 +62,7 @@ def run(tree: Path, args: list[str], cwd: Path | None = None) -> Run:
         proc.returncode = os.waitstatus_to_exitcode(status)
         out.seek(0)
         err.seek(0)
-        return Run(wall, usage.ru_maxrss / 1024, proc.returncode, out.read().decode(), err.read().decode())
+        return Run(wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024, proc.returncode, out.read().decode(), err.read().decode())
 
 
 def interleaved(trees: dict[str, Path], args: list[str], repeats: int, ok: tuple[int, ...] = (0, 1)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import json
 import os
 import sys
 import tempfile
@@ -32,6 +33,7 @@ def main() -> None:
     ap.add_argument("--baseline", default=BASELINE, help="the commit to compare with (default: %(default)s)")
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--keep", action="store_true", help="keep the baseline worktree")
+    ap.add_argument("--only", default="", help="run the rows whose label holds this text")
     args = ap.parse_args()
     trees = {"baseline": baseline_tree(args.baseline), "this": ROOT}
     tmp = Path(tempfile.mkdtemp(prefix="stlc-startup-"))
@@ -44,20 +46,23 @@ def main() -> None:
     print(f"# stlc start-up, {datetime.datetime.now(datetime.UTC):%Y-%m-%d %H:%M} UTC; {machine()}")
     print(f"# baseline {args.baseline} ({trees['baseline']}), this checkout {ROOT}; medians of {args.repeats}, "
           "whole process (python -m stlc ...)")
-    print("| command | target | baseline (s) | this (s) | ratio | target met |")
-    print("|---|---|---|---|---|---|")
+    print("| command | target | baseline wall (s) | this wall (s) | baseline CPU (s) | this CPU (s) | ratio (CPU) | target met (wall / CPU) |")
+    print("|---|---|---|---|---|---|---|---|")
 
     def row(label: str, cmd: list[str], target: float | None, over_solve: bool = False) -> None:
+        if args.only not in label:
+            return
         runs = interleaved(trees, cmd, args.repeats)
-        cells = []
+        wall, cpu = [], []
         for name in trees:
-            walls = [r.wall for r in runs[name]]
-            if over_solve:  # wall minus the solver's own time, from schedule.json
-                walls = [r.wall - _solve_time(r.stderr, r.stdout) for r in runs[name]]
-            cells.append(median(walls))
-        met = "-" if target is None else ("yes" if cells[1] < target else "**no**")
-        print(f"| {label} | {'-' if target is None else f'< {target:g}'} | {cells[0]:.3f} | {cells[1]:.3f} | "
-              f"{cells[0] / cells[1]:.2f}x | {met} |", flush=True)
+            # beyond its solve: minus the solver's own time, which the compile report prints
+            solve = [_solve_time(r.stderr, r.stdout) if over_solve else 0.0 for r in runs[name]]
+            solve_cpu = [_solve_time(r.stderr, r.stdout, cpu=True) if over_solve else 0.0 for r in runs[name]]
+            wall.append(median([r.wall - s for r, s in zip(runs[name], solve, strict=True)]))
+            cpu.append(median([r.cpu - s for r, s in zip(runs[name], solve_cpu, strict=True)]))
+        met = "-" if target is None else f"{'yes' if wall[1] < target else 'no'} / {'yes' if cpu[1] < target else 'no'}"
+        print(f"| {label} | {'-' if target is None else f'< {target:g}'} | {wall[0]:.3f} | {wall[1]:.3f} | "
+              f"{cpu[0]:.3f} | {cpu[1]:.3f} | {cpu[0] / cpu[1]:.2f}x | {met} |", flush=True)
 
     # what no stlc change can lower: the interpreter, site (and its .pth files) and numpy
     row("`python -c pass` (interpreter floor)", ["-c", "pass"], None)
@@ -68,21 +73,43 @@ def main() -> None:
     row("`stlc monitor` 1e3-row .csv", ["monitor", str(spec), str(tmp / "t1e3.csv"), "--json"], 0.35)
     compile_cmd = ["compile", str(ROOT / "specs" / "paper_no_tls.stl"), "--plant", str(ROOT / "plants" / "microgrid.toml"),
                    "-o", str(tmp / "case1.json")]
-    row("`stlc compile` case 1, beyond its solve", compile_cmd, 0.5, over_solve=True)
+    row("`stlc compile` case 1, beyond its solve", ["-c", TIMED, json.dumps(compile_cmd)], 0.5, over_solve=True)
     row("`stlc compile` case 1, whole", compile_cmd, None)
     print(f"# load average at the end {os.getloadavg()[0]:.1f}")
     if not args.keep:
         remove_tree(trees["baseline"])
 
 
-def _solve_time(stderr: str, stdout: str) -> float:
-    """The solve time the compile report prints ("solve 0.31 s")."""
+# `stlc ARGS` with the backend's solve timed in the process (wall and CPU, all threads), so
+# that "beyond its solve" is the process's time minus the solve's in both measures.
+TIMED = """
+import sys, time, json
+import stlc.compiler as compiler
+real = compiler.backend
+class Timed:
+    def __init__(self, inner):
+        self.inner, self.name = inner, inner.name
+    def solve(self, *args, **kwargs):
+        w, c = time.perf_counter(), time.process_time()
+        try:
+            return self.inner.solve(*args, **kwargs)
+        finally:
+            print(f"@@solve {time.perf_counter() - w} {time.process_time() - c}", file=sys.stderr)
+compiler.backend = lambda name: Timed(real(name))
+sys.argv = ["stlc", *json.loads(sys.argv[1])]
+from stlc.cli import main
+main()
+"""
+
+
+def _solve_time(stderr: str, stdout: str, cpu: bool = False) -> float:
+    """The solve's wall (or CPU) time, as TIMED reports it."""
     import re
 
-    found = re.search(r"solve (\d+(?:\.\d+)?) s", stderr + stdout)
-    if found is None:
+    found = re.findall(r"@@solve (\S+) (\S+)", stderr)
+    if not found:
         raise SystemExit(f"no solve time in the compile output:\n{stderr[-1000:]}{stdout[-1000:]}")
-    return float(found.group(1))
+    return sum(float(c if cpu else w) for w, c in found)
 
 
 if __name__ == "__main__":

@@ -92,24 +92,28 @@ def main() -> None:
     spec.write_text(SPEC)
     print(f"# stlc monitor on trace files, {datetime.datetime.now(datetime.UTC):%Y-%m-%d %H:%M} UTC; {machine()}")
     print(f"# baseline {args.baseline}; whole process, medians; 'this only' formats the baseline cannot read")
-    print("| file | samples | baseline (s) | this (s) | baseline RSS (MB) | this RSS (MB) |")
-    print("|---|---|---|---|---|---|")
+    print("| file | samples | baseline wall (s) | this wall (s) | baseline CPU (s) | this CPU (s) | baseline RSS (MB) | this RSS (MB) |")
+    print("|---|---|---|---|---|---|---|---|")
     walls: dict[tuple[str, int, str], float] = {}
     rss: dict[tuple[str, int, str], float] = {}
+    cpus: dict[tuple[str, int, str], float] = {}
     for n in sizes:
         made = files(tmp, n, with_new=True)
         repeats = args.repeats if n < 10**7 else args.large_repeats
         for label, (path, extra) in made.items():
             which = trees if not extra else {"this": ROOT}
             runs = interleaved(which, ["monitor", str(spec), str(path), "--json", *extra], repeats)
-            cells = {name: (median([r.wall for r in rs]), max(r.rss_mb for r in rs)) for name, rs in runs.items()}
-            for name, (w, m) in cells.items():
+            cells = {name: (median([r.wall for r in rs]), median([r.cpu for r in rs]), max(r.rss_mb for r in rs))
+                     for name, rs in runs.items()}
+            for name, (w, c, m) in cells.items():
                 walls[(label, n, name)] = w
+                cpus[(label, n, name)] = c
                 rss[(label, n, name)] = m
             base = cells.get("baseline")
             this = cells["this"]
             print(f"| {label} | {n:.0e} | {f'{base[0]:.3f}' if base else 'cannot read'} | {this[0]:.3f} | "
-                  f"{f'{base[1]:.0f}' if base else '-'} | {this[1]:.0f} |", flush=True)
+                  f"{f'{base[1]:.3f}' if base else '-'} | {this[1]:.3f} | "
+                  f"{f'{base[2]:.0f}' if base else '-'} | {this[2]:.0f} |", flush=True)
         for _, (path, _) in made.items():
             path.unlink()
             for sibling in (path.with_suffix(".dat"),):
@@ -121,13 +125,16 @@ def main() -> None:
         for name in trees:
             if (label, 10**6, name) in walls and (label, 10**3, name) in walls:
                 beyond = walls[(label, 10**6, name)] - walls[(label, 10**3, name)]
-                goal = f" (target < {target:g} s: {'met' if beyond < target else 'NOT met'})" if target and name == "this" else ""
-                print(f"* {label}, {name}: 1e6 samples take {beyond:.3f} s beyond the 1e3 run{goal}")
+                beyond_cpu = cpus[(label, 10**6, name)] - cpus[(label, 10**3, name)]
+                goal = (f" (target < {target:g} s: wall {'met' if beyond < target else 'NOT met'}, "
+                        f"CPU {'met' if beyond_cpu < target else 'NOT met'})" if target and name == "this" else "")
+                print(f"* {label}, {name}: 1e6 samples take {beyond:.3f} s wall, {beyond_cpu:.3f} s CPU beyond the "
+                      f"1e3 run{goal}")
     for name in trees:
         if ("csv", 10**7, name) in walls:
             key = ("csv", 10**7, name)
-            print(f"* csv 1e7 rows, {name}: {walls[key]:.2f} s whole process, peak RSS {rss[key]:.0f} MB "
-                  "(targets < 3 s, < 1200 MB)")
+            print(f"* csv 1e7 rows, {name}: {walls[key]:.2f} s wall, {cpus[key]:.2f} s CPU, whole process, peak RSS "
+                  f"{rss[key]:.0f} MB (targets < 3 s, < 1200 MB)")
     print(f"# load average at the end {os.getloadavg()[0]:.1f}")
     if not args.keep:
         remove_tree(trees["baseline"])
