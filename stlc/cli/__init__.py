@@ -24,8 +24,6 @@ COMMANDS = {
                                   "trigger (docs/replay.md)."),
     "sweep": ("stlc.cli.sweep", "One spec over many operating points: `stlc sweep SWEEP.toml -o DIR`, then "
                                 "`stlc sweep show DIR`."),
-    "sweep": ("stlc.cli.sweep", "One spec over many operating points: `stlc sweep SWEEP.toml -o DIR`, then "
-                                "`stlc sweep show DIR`."),
     "verify": ("stlc.cli.verify", "Replay SCHEDULE on the chosen model(s) and report each requirement's robustness."),
 }
 
