@@ -105,12 +105,12 @@ def make_models(plant: LinearPlant, which: str) -> list[Model]:
 
 def check_model_choice(plant: LinearPlant, which: str, option: str = "--model") -> None:
     """PlantError, with what to do instead, when `--model which` cannot run on this plant."""
-    if which in ("nonlinear", "both") and plant.config.get("kind") != "microgrid":
+    if which in ("nonlinear", "both") and plant.kind != "microgrid":
         # Checked here so the message can say what to do (the builder only says what is wrong).
         raise PlantError(f'{option} {which}: the nonlinear model needs a kind = "microgrid" plant, got '
-                         f'{plant.config.get("kind")!r}; use afr (the plant\'s own linear model)',
+                         f'{plant.kind!r}; use afr (the plant\'s own linear model)',
                          path=plant.path, key="kind")
-    watched = (plant.config.get("trigger") or {}).get("signal", "df")
+    watched = plant.trigger_signal or "df"
     if which in ("nonlinear", "both") and plant.trigger_threshold is not None and watched != "df":
         # The nonlinear model's trigger event is on |df|: on another signal the two models'
         # schedules would start at different instants, and the replay would not be the schedule.

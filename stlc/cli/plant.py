@@ -13,6 +13,8 @@ from rich.table import Table as RichTable
 from stlc.cli import main
 from stlc.cli.common import err, guarded, out, split_sets
 from stlc.errors import PlantError
+from stlc.plant.data import MicrogridData
+from stlc.plant.dfig_params import DfigParams
 from stlc.plant.model import LinearPlant
 
 if TYPE_CHECKING:
@@ -115,11 +117,11 @@ def _signal_formula(p: LinearPlant, name: str) -> str:
 
 def _show_rich(p: LinearPlant, extrema: list[Extremum]) -> None:
     trig = (
-        f"|{p.config.get('trigger', {}).get('signal', 'df')}| ≥ {p.trigger_threshold:g} at t = {p.trigger_time:.6g} s"
+        f"|{p.trigger_signal or 'df'}| ≥ {p.trigger_threshold:g} at t = {p.trigger_time:.6g} s"
         if p.trigger_threshold is not None and p.trigger_time is not None
         else "none (x0 as given)"
     )
-    out.print(f"[bold]{escape(p.name)}[/bold]  " + escape(f"({p.config.get('kind')}, {p.path}, sha256 {p.sha256[:12]})"))
+    out.print(f"[bold]{escape(p.name)}[/bold]  " + escape(f"({p.kind}, {p.path}, sha256 {p.sha256[:12]})"))
     out.print(f"ts = {p.ts:g} s, T = {p.steps} steps, horizon = {p.horizon:g} s; trigger: {trig}")
     out.print(f"objective weights: effort {p.effort_weight:g}, startup {p.startup_weight:g}")
 
@@ -186,7 +188,7 @@ def _plant_json(p: LinearPlant, extrema: list[Extremum]) -> dict[str, Any]:
     eig = np.linalg.eigvals(p.A) if cont else None
     return {
         "name": p.name,
-        "kind": p.config.get("kind"),
+        "kind": p.kind,
         "path": p.path,
         "sha256": p.sha256,
         "ts": p.ts,
@@ -271,49 +273,72 @@ def show(plant_file: str, sets: tuple[str, ...], as_json: bool, plot: str | None
 @guarded
 def reduce(plant_file: str, sets: tuple[str, ...]) -> None:
     """The SMA first-order model of every DFIG in PLANT ([wtg.dfig], or the shared
-    [nonlinear.dfig]), beside the paper's coefficients, with the modes and participation factors.
+    [nonlinear.dfig]) at its operating point (set by wind_speed when given), beside the paper's
+    coefficients, with the modes and participation factors, and the nonlinear model's residual there.
     """
-    from stlc.plant.dfig import parse_dfig, reduce_dfig
-    from stlc.plant.schema import Table
+    from stlc.plant.sma import reduce_cached
 
     p = load_plant(plant_file, overrides=_overrides(sets))
-    if p.config.get("kind") != "microgrid":
+    if p.data is None or p.data.microgrid is None:
         raise PlantError('nothing to reduce: only kind = "microgrid" plants have WTGs', path=p.path)
-    f_nominal = float(p.config["f_nominal"])
-    for label, table, base, used in _reduction_jobs(Table(p.config, path=p.path)):
+    for label, params, used in _reduction_jobs(p.data.microgrid, p.path):
         err.print(escape(f"reducing {label} ..."))
-        red = reduce_dfig(parse_dfig(table, base_mva=base, f_nominal=f_nominal))
+        red = reduce_cached(params)
         _print_reduction(label, red, used)
+        _print_operating_point(params, red)
+    _print_nonlinear_residual(p)
 
 
-def _reduction_jobs(root: Any) -> list[tuple[str, Any, float, str]]:
-    """(label, DFIG Table, WTG base, what the AFR uses) per distinct DFIG model in the file.
+def _reduction_jobs(mg: MicrogridData, path: str) -> list[tuple[str, DfigParams, str]]:
+    """(label, DFIG at its operating point, what the AFR uses) per distinct DFIG model in the file.
 
     A WTG's own [wtg.dfig] comes first; WTGs without one share [nonlinear.dfig] if present
     (that is the DFIG the nonlinear model gives them), reduced once per WTG base.
     """
-    jobs: list[tuple[str, Any, float, str]] = []
-    shared: dict[float, list[str]] = {}
-    for i, w in enumerate(root.tables("wtg")):
-        name = str(w.data.get("name", f"wtg{i + 1}"))
-        base = float(w.data["base"])
-        has_reduced = isinstance(w.data.get("reduced"), dict)
-        if isinstance(w.data.get("dfig"), dict):
-            used = "its [wtg.reduced]" if has_reduced else "this SMA model"
-            jobs.append((name, w.table("dfig"), base, used))
-        else:
-            shared.setdefault(base, []).append(name)
-    nl = root.data.get("nonlinear")
-    if shared and isinstance(nl, dict) and isinstance(nl.get("dfig"), dict):
-        nl_t = root.table("nonlinear")
-        for base, names in shared.items():
-            jobs.append((", ".join(names) + " ([nonlinear.dfig])", nl_t.table("dfig"), base, "their [wtg.reduced]"))
+    jobs: list[tuple[str, DfigParams, str]] = []
+    shared: dict[float, tuple[list[str], DfigParams]] = {}
+    for w in mg.wtgs:
+        if w.dfig is None:
+            continue
+        if w.dfig_shared:
+            shared.setdefault(w.base, ([], w.dfig))[0].append(w.name)
+            continue
+        used = "its [wtg.reduced]" if w.reduced is not None else "this SMA model"
+        label = w.name + ("" if w.online else " (offline)")
+        jobs.append((label, w.dfig, used))
+    for names, params in shared.values():
+        jobs.append((", ".join(names) + " ([nonlinear.dfig])", params, "their [wtg.reduced]"))
     if not jobs:
         raise PlantError(
             "nothing to reduce: no [wtg.dfig] or [nonlinear.dfig] table (the WTGs give only [wtg.reduced])",
-            path=root.path,
+            path=path,
         )
     return jobs
+
+
+def _print_operating_point(params: DfigParams, red: Any) -> None:
+    tb = red.equilibrium.turbine
+    rotor = "" if tb.radius is None else f", radius {tb.radius:.4f} m, gear ratio {tb.gear_ratio:.4f}"
+    out.print(escape(f"operating point: v_wind = {params.v_wind:g} m/s, P_g = {params.P_g:.6g} pu, "
+                     f"w_r = {red.equilibrium.x[4]:.6g} pu, beta = {params.beta:.4g} deg, "
+                     f"tip-speed ratio {tb.tsr:.4f}, c_p {tb.cp:.4f}{rotor}"), soft_wrap=True)
+
+
+def _print_nonlinear_residual(p: LinearPlant) -> None:
+    """The nonlinear microgrid's max |dy/dt| at its initial state: it starts from the equilibria above."""
+    from stlc.simulate.microgrid import NonlinearMicrogrid
+
+    assert p.data is not None and p.data.microgrid is not None
+    if p.data.microgrid.nonlinear is None:
+        out.print("nonlinear model: none (the plant has no [nonlinear] table)")
+        return
+    try:
+        res = NonlinearMicrogrid(p).equilibrium_residual
+    except PlantError as exc:  # the reductions above stand; say why the network could not start there
+        out.print(escape(f"nonlinear model: cannot start at this operating point: {exc}"), soft_wrap=True)
+        return
+    out.print(f"nonlinear microgrid at t = 0-: equilibrium residual max|dy/dt| = {res:.2e} "
+              "(every DFIG state as above, the DG and the bus solved around them)")
 
 
 def _print_reduction(label: str, red: Any, used: str) -> None:

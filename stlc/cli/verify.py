@@ -180,7 +180,7 @@ def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: 
         raise _recorded_spec_error(exc, [k for k in recorded_params if k not in params], schedule) from None
     inputs = _inputs_for(plant, sf, schedule)
     if model is None:
-        model = "both" if plant.config.get("kind") == "microgrid" else "afr"
+        model = "both" if plant.kind == "microgrid" else "afr"
     with err.status("simulating ...") as status:
         ver = verify_schedule(spec, plant, inputs, make_models(plant, model),
                               on_model=lambda name: status.update(f"simulating the {name} model ..."))

@@ -23,40 +23,13 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from stlc.plant.model import Input, Signal
+from stlc.plant.data import DieselGenerator, ReducedWtg
+from stlc.plant.ports import Input, Signal
 
 Array = npt.NDArray[np.float64]
 
 DG_STATES = ("df", "dPm", "dPv")
 DG_UNITS = ("Hz", "pu", "pu")
-
-
-@dataclass(frozen=True)
-class DieselGenerator:
-    """The DG's frequency-response parameters (paper eq. SFR)."""
-
-    base: float  # S_d, MVA
-    H: float  # inertia constant H_d, s
-    tau_d: float  # engine time constant, s
-    tau_g: float  # governor time constant, s
-    droop: float  # R_D, pu
-
-
-@dataclass(frozen=True)
-class ReducedWtg:
-    """One WTG as the AFR sees it: its first-order model from u_s to ΔP_g, its base and support."""
-
-    name: str
-    base: float  # S_w, MVA
-    support: float  # u_C, the on-magnitude of the Boolean support signal, pu
-    A: float
-    B: float
-    C: float
-    D: float
-
-    @property
-    def model(self) -> tuple[float, float, float, float]:
-        return (self.A, self.B, self.C, self.D)
 
 
 @dataclass(frozen=True)
@@ -126,6 +99,11 @@ def identical_groups(wtgs: tuple[ReducedWtg, ...] | list[ReducedWtg]) -> tuple[t
     for i, w in enumerate(wtgs):
         groups.setdefault((w.base, w.support, *w.model), []).append(i)
     return tuple(tuple(g) for g in groups.values() if len(g) > 1)
+
+
+def signal_names(wtg_names: list[str] | tuple[str, ...]) -> list[str]:
+    """The names of the signals `assemble_afr` defines for WTGs of these names, in its order."""
+    return [*DG_STATES, *(f"{n}.dwr" for n in wtg_names), *(f"{n}.dPg" for n in wtg_names), "rocof"]
 
 
 def assemble_afr(

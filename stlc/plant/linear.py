@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from stlc.plant.model import Input, Signal
+from stlc.plant.ports import Input, Signal
 from stlc.plant.schema import Table
 
 Array = npt.NDArray[np.float64]

@@ -1,10 +1,9 @@
 """The only I/O in stlc.plant: a TOML plant file (plus `--set` overrides) to a `LinearPlant`.
 
-    bytes --tomllib--> tree --overrides--> tree' --schema (Table)--> parameters
-          --afr / linear--> continuous model --zoh--> discrete model --trigger--> x0
+    bytes --tomllib--> tree --overrides--> tree' --schema (Table)--> PlantData --assemble--> LinearPlant
 
-The tree after overrides is what `LinearPlant.config` holds, so a downstream stage (the
-nonlinear simulator) re-reads exactly what was validated here.
+The tree stays here: downstream stages (the nonlinear simulator, `stlc plant reduce`) read the
+typed `PlantData` the plant carries in `LinearPlant.data`, never the TOML tree.
 """
 
 from __future__ import annotations
@@ -14,7 +13,6 @@ import os
 import re
 import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -22,14 +20,14 @@ import numpy as np
 import numpy.typing as npt
 
 from stlc.errors import PlantError
-from stlc.plant.afr import assemble_afr
-from stlc.plant.discretize import zoh
-from stlc.plant.linear import parse_linear
+from stlc.plant.afr import signal_names
+from stlc.plant.assemble import assemble
+from stlc.plant.data import MicrogridData, PlantData, Trigger
+from stlc.plant.linear import LinearParts, parse_linear
 from stlc.plant.microgrid import parse_microgrid
-from stlc.plant.model import Input, LinearPlant, Signal
+from stlc.plant.model import LinearPlant
 from stlc.plant.overrides import apply_overrides
 from stlc.plant.schema import MISSING, Table, did_you_mean
-from stlc.plant.trigger import first_crossing
 from stlc.source import caret_excerpt
 
 Array = npt.NDArray[np.float64]
@@ -40,21 +38,6 @@ STEP_TOLERANCE = 1e-9  # how far horizon/ts may be from a whole number of steps
 # in ts or the horizon (1e-300 s, 1e7 s) is reported by `check_schedulable`. The loader itself
 # accepts any horizon (`stlc plant show` computes a long one's response without a step array).
 MAX_STEPS = 100_000
-
-
-@dataclass(frozen=True)
-class _Model:
-    """The parsed plant before discretisation, whichever kind it came from."""
-
-    states: tuple[str, ...]
-    state_units: tuple[str, ...]
-    inputs: tuple[Input, ...]
-    signals: dict[str, Signal]
-    x0: Array
-    d: Array
-    continuous: tuple[Array, Array, Array] | None  # (A, B, E), or None for a discrete-only file
-    discrete: tuple[Array, Array, Array] | None  # (Ad, Bd, Ed) when given directly
-    identical_groups: tuple[tuple[int, ...], ...] = ()
 
 
 def load_plant(path: str | os.PathLike[str], *, overrides: Mapping[str, str] | None = None) -> LinearPlant:
@@ -121,92 +104,39 @@ def _syntax_error(exc: tomllib.TOMLDecodeError, path: str, text: str) -> PlantEr
 
 def build_plant(tree: dict[str, Any], *, path: str = "<plant>", sha256: str = "") -> LinearPlant:
     """The `LinearPlant` of an already parsed (and overridden) TOML tree."""
+    return assemble(parse_plant(tree, path=path), path=path, sha256=sha256)
+
+
+def parse_plant(tree: dict[str, Any], *, path: str = "<plant>") -> PlantData:
+    """Validate a TOML tree into `PlantData` (PlantError with the key path on the first bad key)."""
     root = Table(tree, path=path)
     kind = root.str("kind", choices=KINDS)
     name = root.str("name", default=Path(path).stem)
-    root.str("description", default="")
-    model = _microgrid_model(root) if kind == "microgrid" else _linear_model(root)
+    description = root.str("description", default="")
+    microgrid = parse_microgrid(root) if kind == "microgrid" else None
+    linear = parse_linear(root) if kind == "linear" else None
+    signals = _signal_names(microgrid, linear)
     ts, steps = parse_schedule(root)
     effort, startup = parse_objective(root)
     trig = root.table("trigger", optional=True)
-    threshold, trig_signal = (None, None)
+    trigger = None
     if trig is not None:
         threshold = trig.float("threshold", positive=True)
         trig_signal = trig.str("signal", default="df" if kind == "microgrid" else MISSING)
-        if trig_signal not in model.signals:
-            raise trig.error("signal", f"unknown signal {trig_signal!r}{did_you_mean(trig_signal, model.signals)}")
+        if trig_signal not in signals:
+            raise trig.error("signal", f"unknown signal {trig_signal!r}{did_you_mean(trig_signal, signals)}")
+        trigger = Trigger(threshold=threshold, signal=trig_signal)
     root.done()
-
-    n, m = len(model.states), len(model.inputs)
-    if model.continuous is not None:
-        A, B, E = model.continuous
-        Ad, Bd, Ed = zoh(A, B, E, ts)
-    else:
-        assert model.discrete is not None
-        Ad, Bd, Ed = model.discrete
-        A, B, E = np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((0, 0))
-
-    x0, t_trig = model.x0, None
-    if threshold is not None:
-        assert trig is not None and trig_signal is not None
-        x0, t_trig = _align_trigger(model, trig, trig_signal, threshold, ts=ts, steps=steps, Ad=Ad, Ed=Ed)
-
-    return LinearPlant(
-        name=name,
-        states=model.states,
-        state_units=model.state_units,
-        inputs=model.inputs,
-        A=A,
-        B=B,
-        E=E,
-        d=model.d,
-        Ad=Ad,
-        Bd=Bd.reshape(n, m),
-        Ed=Ed.reshape(n, len(model.d)),
-        x0=np.asarray(x0, dtype=float),
-        ts=ts,
-        steps=steps,
-        signals=model.signals,
-        effort_weight=effort,
-        startup_weight=startup,
-        trigger_threshold=threshold,
-        trigger_time=t_trig,
-        identical_groups=model.identical_groups,
-        path=path,
-        sha256=sha256,
-        config=tree,
-    )
+    return PlantData(kind=kind, name=name, description=description, ts=ts, steps=steps, effort=effort,
+                     startup=startup, trigger=trigger, microgrid=microgrid, linear=linear)
 
 
-def _microgrid_model(root: Table) -> _Model:
-    p = parse_microgrid(root)
-    afr = assemble_afr(p.dg, p.wtgs, f_nominal=p.f_nominal, load_step_mw=p.load_step)
-    return _Model(
-        states=afr.states,
-        state_units=afr.state_units,
-        inputs=afr.inputs,
-        signals=afr.signals,
-        x0=np.zeros(len(afr.states)),
-        d=afr.d,
-        continuous=(afr.A, afr.B, afr.E),
-        discrete=None,
-        identical_groups=afr.identical_groups,
-    )
-
-
-def _linear_model(root: Table) -> _Model:
-    p = parse_linear(root)
-    mats = (p.M, p.N, p.W)
-    return _Model(
-        states=p.states,
-        state_units=p.state_units,
-        inputs=p.inputs,
-        signals=p.signals,
-        x0=p.x0,
-        d=p.d,
-        continuous=None if p.discrete else mats,
-        discrete=mats if p.discrete else None,
-    )
+def _signal_names(mg: MicrogridData | None, linear: LinearParts | None) -> list[str]:
+    """The signals a trigger may watch, known before the model is assembled."""
+    if linear is not None:
+        return list(linear.signals)
+    assert mg is not None
+    return signal_names([w.name for w in mg.online])
 
 
 def parse_schedule(root: Table) -> tuple[float, int]:
@@ -241,27 +171,3 @@ def parse_objective(root: Table) -> tuple[float, float]:
     if t is None:
         return 1.0, 0.0
     return t.float("effort", default=1.0, nonneg=True), t.float("startup", default=0.0, nonneg=True)
-
-
-def _align_trigger(
-    model: _Model, trig: Table, signal: str, threshold: float, *, ts: float, steps: int, Ad: Array, Ed: Array
-) -> tuple[Array, float]:
-    """The unsupported state when |signal| first reaches the threshold, and when (s)."""
-    sig = model.signals[signal]
-    horizon = steps * ts
-    if model.continuous is not None:
-        A, _, E = model.continuous
-        hit = first_crossing(A, E @ model.d, sig.c, model.x0, threshold, horizon, dt=ts / 50, offset=sig.offset)
-        if hit is not None:
-            return hit.state, hit.time
-    else:
-        x = model.x0.copy()
-        w = Ed @ model.d
-        for k in range(steps + 1):
-            if abs(sig.c @ x + sig.offset) >= threshold:
-                return x, k * ts
-            x = Ad @ x + w
-    raise trig.error(
-        "threshold",
-        f"the unsupported |{signal}| never reaches {threshold!r} {sig.unit} within the horizon ({horizon:g} s)",
-    )

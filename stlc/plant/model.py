@@ -1,6 +1,7 @@
 """The linear plant every solver backend and the AFR check see: discrete, bounded, named.
 
-`load_plant` (stlc.plant.load) builds a `LinearPlant` from a TOML file; the compiler
+`load_plant` (stlc.plant.load) builds a `LinearPlant` from a TOML file (its typed contents in
+`data`, `stlc.plant.data`); the compiler
 encodes `Ad, Bd, Ed`, the monitor reads the signals `simulate` produces. Conventions:
 
 * x(k+1) = Ad x(k) + Bd u(k) + Ed d for k = 0..T-1, with x(0) = x0 and d the constant
@@ -13,37 +14,17 @@ encodes `Ad, Bd, Ed`, the monitor reads the signals `simulate` produces. Convent
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
+from stlc.plant.data import PlantData
+from stlc.plant.ports import Input, Signal
+
+__all__ = ["Input", "LinearPlant", "Signal", "simulate"]
+
 Array = npt.NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class Signal:
-    """A named output y = c.x + d.u + offset, in `unit`."""
-
-    name: str
-    unit: str
-    c: Array
-    d: Array
-    offset: float = 0.0
-    description: str = ""
-
-
-@dataclass(frozen=True)
-class Input:
-    """A plant input. Boolean inputs take 0 or `magnitude`; continuous ones range [lo, hi]."""
-
-    name: str
-    boolean: bool = True
-    magnitude: float = 1.0
-    lo: float = 0.0
-    hi: float = 1.0
-    owner: str = ""  # the unit this input belongs to (a WTG name), for reports
 
 
 @dataclass(frozen=True)
@@ -70,7 +51,17 @@ class LinearPlant:
     identical_groups: tuple[tuple[int, ...], ...] = ()  # inputs that are exact copies of each other
     path: str = "<plant>"
     sha256: str = ""
-    config: dict[str, Any] = field(default_factory=dict, repr=False)  # the validated TOML tree
+    data: PlantData | None = None  # everything the file says, typed (None for a plant built in code)
+
+    @property
+    def kind(self) -> str | None:
+        """"microgrid" or "linear" (None for a plant built in code, without a file)."""
+        return self.data.kind if self.data is not None else None
+
+    @property
+    def trigger_signal(self) -> str | None:
+        """The signal the trigger watches (None without a trigger)."""
+        return self.data.trigger.signal if self.data is not None and self.data.trigger is not None else None
 
     @property
     def horizon(self) -> float:

@@ -19,7 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from stlc.plant.dfig import DfigParams, parse_dfig
+from stlc.plant.dfig_params import DfigParams, parse_dfig
 
 
 @dataclass(frozen=True)

@@ -65,9 +65,8 @@ def initial_state(plant: LinearPlant) -> Array:
     """
     if plant.trigger_time is None:
         return plant.x0
-    states = plant.config.get("state", [])
-    if plant.config.get("kind") == "linear" and isinstance(states, list):
-        return np.array([float(s.get("initial", 0.0)) for s in states])
+    if plant.data is not None and plant.data.linear is not None:
+        return plant.data.linear.x0
     return np.zeros(len(plant.states))
 
 

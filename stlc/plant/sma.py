@@ -19,13 +19,15 @@ A_rd = λ_r holds identically, a check the tests use.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections import OrderedDict
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
 
 from stlc.errors import PlantError
-from stlc.plant.dfig import STATES, W_R, DfigParams, Equilibrium, equilibrium, linearise
+from stlc.plant.dfig_params import STATES, W_R, DfigParams
+from stlc.plant.dfig_steady import Equilibrium, equilibrium, linearise
 
 Array = npt.NDArray[np.float64]
 
@@ -112,3 +114,23 @@ def reduce(params: DfigParams) -> Reduction:
     A, B, C, D = sma(lin.A, lin.B, lin.C, lin.D, float(lam[k].real))
     return Reduction(A=A, B=B, C=C, D=D, eigenvalues=lam, participation=share, selected=k,
                      A_sys=lin.A, B_sys=lin.B, C_sys=lin.C, D_sys=lin.D, equilibrium=eq)
+
+
+_CACHE: OrderedDict[DfigParams, Reduction] = OrderedDict()
+CACHE_SIZE = 256  # reductions kept: a sweep revisits a few operating points per WTG many times
+
+
+def reduce_cached(params: DfigParams) -> Reduction:
+    """`reduce`, remembered per operating point: identical WTGs (and a plant rebuilt at a point
+    it has seen) reduce once. Keyed without the key path, so that the first WTG's path is the one
+    an error names; the result does not depend on it."""
+    key = replace(params, path="", key="")
+    hit = _CACHE.get(key)
+    if hit is None:
+        hit = reduce(params)
+        _CACHE[key] = hit
+        if len(_CACHE) > CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    else:
+        _CACHE.move_to_end(key)
+    return hit

@@ -116,6 +116,6 @@ def _without_disturbance(p: LinearPlant) -> LinearPlant:
 
     d = np.zeros_like(p.d)
     signals = p.signals
-    if p.config.get("kind") == "microgrid" and "rocof" in signals:  # its offset is the disturbance term E d
+    if p.kind == "microgrid" and "rocof" in signals:  # its offset is the disturbance term E d
         signals = {**signals, "rocof": rocof_signal(p.A, p.B, p.E, d)}
     return replace(p, d=d, signals=signals)

@@ -1,10 +1,12 @@
-"""Build the nonlinear microgrid from a plant's TOML tree and put it at an exact equilibrium.
+"""Build the nonlinear microgrid from a plant's typed data and put it at an exact equilibrium.
 
-The AFR and the nonlinear model read the same file: [dg] (H, tau_d, tau_g, droop, base),
-[[wtg]] (name, base, support; [wtg.dfig] if present, else [nonlinear.dfig]), [contingency]
-(load_step) and [nonlinear] (machine, exciter, network). Initialisation, before the step:
+The AFR and the nonlinear model read the same `stlc.plant.data.MicrogridData`: the DG (H, tau_d,
+tau_g, droop, base), the online WTGs (name, base, support, and the DFIG at each one's operating
+point: [wtg.dfig] or [nonlinear.dfig], moved by its wind speed if one is set), the load step and
+[nonlinear] (machine, exciter, network). Initialisation, before the step:
 
-1. each DFIG at its operating point (stlc.plant.dfig.equilibrium, residual ~1e-14);
+1. each DFIG at its operating point: the equilibrium of the SMA reduction the AFR used
+   (`stlc.plant.sma.reduce_cached`, residual ~1e-14);
 2. the bus at |V| = bus_voltage carrying the WTGs' P_g (stator + converter) and stator Q;
    the DG supplies the rest of the load (or dg_p fixes the DG output and the load follows);
 3. the DG from its terminal power: δ = arg(V + (R_a + jX_q) I), then E'_d, E'_q, E_fd, the
@@ -16,7 +18,7 @@ from __future__ import annotations
 
 import cmath
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -24,9 +26,11 @@ import numpy.typing as npt
 
 from stlc.errors import PlantError
 from stlc.plant import dfig
-from stlc.plant.nonlinear_params import NonlinearParams, parse_nonlinear
-from stlc.plant.schema import Table
-from stlc.plant.sma import reduce as sma_reduce
+from stlc.plant.data import DieselGenerator, MicrogridData, PlantData
+from stlc.plant.dfig_params import DfigParams
+from stlc.plant.dfig_steady import Equilibrium
+from stlc.plant.nonlinear_params import NonlinearParams
+from stlc.plant.sma import reduce_cached
 from stlc.simulate.equations import N_DG, System
 
 Array = npt.NDArray[np.float64]
@@ -37,8 +41,8 @@ class Wtg:
     name: str
     base: float  # MVA
     support: float  # u_C, pu
-    params: dfig.DfigParams
-    eq: dfig.Equilibrium
+    params: DfigParams
+    eq: Equilibrium
     sma: tuple[float, float, float, float]  # (A, B, C, D) of this DFIG
 
 
@@ -60,54 +64,36 @@ class Microgrid:
         return len(self.wtgs)
 
 
-def build_microgrid(config: dict[str, Any], *, path: str = "<plant>") -> Microgrid:
-    """The nonlinear microgrid of a ``kind = "microgrid"`` plant tree (PlantError if incomplete)."""
-    root = Table(config, path=path)
-    kind = root.str("kind")
-    if kind != "microgrid":
-        raise root.error("kind", f'the nonlinear model needs a kind = "microgrid" plant, got {kind!r}')
-    f_nom = root.float("f_nominal", positive=True)
-    dg_t = root.table("dg")
-    assert dg_t is not None
-    S_d = dg_t.float("base", positive=True)
-    nl_t = root.table("nonlinear", optional=True)
-    if nl_t is None:
-        raise root.error("nonlinear", "the nonlinear model needs a [nonlinear] table (DG machine, exciter, network)")
-    nl = parse_nonlinear(nl_t, f_nominal=f_nom)
-    wtgs = _wtgs(root, nl, f_nom)
-    cont = root.table("contingency")
-    assert cont is not None
-    load_step = cont.float("load_step") / S_d
-    return _initialise(dg_t, nl, wtgs, f_nom=f_nom, S_d=S_d, load_step=load_step, net_key=nl_t.key_of("network"))
+def build_microgrid(data: PlantData | None, *, path: str = "<plant>") -> Microgrid:
+    """The nonlinear microgrid of a ``kind = "microgrid"`` plant's data (PlantError if incomplete)."""
+    if data is None or data.microgrid is None:
+        kind = None if data is None else data.kind
+        raise PlantError(f'the nonlinear model needs a kind = "microgrid" plant, got {kind!r}', path=path, key="kind")
+    mg = data.microgrid
+    if mg.nonlinear is None:
+        raise PlantError("the nonlinear model needs a [nonlinear] table (DG machine, exciter, network)", path=path,
+                         key="nonlinear")
+    wtgs = _wtgs(mg, path)
+    return _initialise(mg.dg, mg.nonlinear, wtgs, f_nom=mg.f_nominal, S_d=mg.dg.base,
+                       load_step=mg.load_step / mg.dg.base, path=path, net_key="nonlinear.network")
 
 
-def _wtgs(root: Table, nl: NonlinearParams, f_nom: float) -> tuple[Wtg, ...]:
+def _wtgs(mg: MicrogridData, path: str) -> tuple[Wtg, ...]:
+    """The online WTGs with the DFIG at each one's operating point: the reduction the AFR used."""
     out: list[Wtg] = []
-    cache: dict[dfig.DfigParams, tuple[dfig.Equilibrium, tuple[float, float, float, float]]] = {}
-    for i, t in enumerate(root.tables("wtg")):
-        name = t.str("name", default=f"wtg{i + 1}")
-        base = t.float("base", positive=True)
-        support = t.float("support")
-        sub = t.table("dfig", optional=True)
-        if sub is not None:
-            params = dfig.parse_dfig(sub, base_mva=base, f_nominal=f_nom)
-        elif nl.dfig is not None:
-            params = replace(nl.dfig, base_mva=base)
-        else:
-            raise t.error("", "the nonlinear model needs DFIG data: add [wtg.dfig] or [nonlinear.dfig]")
-        key = replace(params, path="", key="")
-        if key not in cache:
-            red = sma_reduce(params)
-            cache[key] = (red.equilibrium, red.coefficients)
-        eq, coeffs = cache[key]
-        out.append(Wtg(name=name, base=base, support=support, params=params, eq=eq, sma=coeffs))
+    for w in mg.online:
+        if w.dfig is None:
+            raise PlantError("the nonlinear model needs DFIG data: add [wtg.dfig] or [nonlinear.dfig]", path=path,
+                             key=w.key)
+        red = reduce_cached(w.dfig)
+        out.append(Wtg(name=w.name, base=w.base, support=w.support, params=w.dfig, eq=red.equilibrium,
+                       sma=red.coefficients))
     return tuple(out)
 
 
-def _initialise(dg_t: Table, nl: NonlinearParams, wtgs: tuple[Wtg, ...], *, f_nom: float, S_d: float,
-                load_step: float, net_key: str) -> Microgrid:
+def _initialise(dg: DieselGenerator, nl: NonlinearParams, wtgs: tuple[Wtg, ...], *, f_nom: float, S_d: float,
+                load_step: float, path: str, net_key: str) -> Microgrid:
     m, ex, net = nl.dg, nl.exciter, nl.network
-    path = dg_t.path
     V0 = net.bus_voltage
     vw = {(w.params.v_ds, w.params.v_qs) for w in wtgs}
     if len(vw) != 1:
@@ -146,9 +132,8 @@ def _initialise(dg_t: Table, nl: NonlinearParams, wtgs: tuple[Wtg, ...], *, f_no
                          path=path, key=f"{net_key}.dg_p")
     xe = Efd / ex.K_A
     phi = math.atan2(v_qs, v_ds) - math.atan2(Vq, Vd)
-    dgp = _dg_params(dg_t)
     system = System(
-        n=len(wtgs), H=dgp["H"], tau_d=dgp["tau_d"], tau_g=dgp["tau_g"], droop=dgp["droop"], P_ref=Te,
+        n=len(wtgs), H=dg.H, tau_d=dg.tau_d, tau_g=dg.tau_g, droop=dg.droop, P_ref=Te,
         V_ref=V0 + xe, machine=m, exciter=ex, P_load=P_L, Q_load=Q_L, cos_phi=math.cos(phi), sin_phi=math.sin(phi),
         scale=scale, c=dfig.coeffs([(w.params, w.eq.turbine) for w in wtgs]),
         c_col=_column(dfig.coeffs([(w.params, w.eq.turbine) for w in wtgs])),
@@ -160,10 +145,6 @@ def _initialise(dg_t: Table, nl: NonlinearParams, wtgs: tuple[Wtg, ...], *, f_no
     assert y0.size == N_DG + 10 * len(wtgs)
     return Microgrid(system=system, wtgs=wtgs, f_nominal=f_nom, y0=y0, V0=(Vd, Vq), load_step=load_step,
                      dg_base=S_d, values=values)
-
-
-def _dg_params(t: Table) -> dict[str, float]:
-    return {k: t.float(k, positive=True) for k in ("H", "tau_d", "tau_g", "droop")}
 
 
 def _column(c: dfig.Coeffs) -> dfig.Coeffs:

@@ -54,7 +54,7 @@ class NonlinearMicrogrid:
     Parameters
     ----------
     plant
-        The loaded plant; its `config` (the validated TOML tree) is re-read for the nonlinear data.
+        The loaded plant; its typed `data` (the DG, the WTGs' DFIGs at their operating points, [nonlinear]).
     rtol, atol, max_step
         Integration tolerances and the largest step (defaults: `DEFAULT_RTOL`, `DEFAULT_ATOL`,
         `DEFAULT_MAX_STEP`).
@@ -73,7 +73,7 @@ class NonlinearMicrogrid:
                  method: str = DEFAULT_METHOD, max_step: float = DEFAULT_MAX_STEP, plot_step: float = PLOT_STEP,
                  jacobian: str = "exact"):
         self.plant = plant
-        self.mg: Microgrid = build_microgrid(plant.config, path=plant.path)
+        self.mg: Microgrid = build_microgrid(plant.data, path=plant.path)
         self.rtol, self.atol, self.method, self.plot_step = rtol, atol, method, plot_step
         self.max_step = max_step
         if jacobian not in ("exact", "numerical"):

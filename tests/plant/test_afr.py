@@ -68,7 +68,8 @@ def test_paper_microgrid_inputs_signals_and_metadata() -> None:
     assert dpg.c.tolist() == [0.0, 0.0, 0.0, 0.0, 0.2550]
     assert dpg.d.tolist() == [0.0, -2.3343]
     assert len(p.sha256) == 64 and p.path.endswith("microgrid.toml")
-    assert p.config["kind"] == "microgrid" and p.config["dg"]["droop"] == 0.05
+    assert p.kind == "microgrid" and p.data is not None and p.data.microgrid is not None
+    assert p.data.microgrid.dg.droop == 0.05
 
 
 def test_three_different_wtgs_every_entry() -> None:

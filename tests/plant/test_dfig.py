@@ -12,6 +12,7 @@ import scipy.linalg
 
 from stlc.errors import PlantError
 from stlc.plant import dfig
+from stlc.plant.dfig_params import DfigParams, parse_dfig
 from stlc.plant.schema import Table
 from stlc.plant.sma import participation_share, reduce, sma
 
@@ -24,8 +25,8 @@ def dfig_tree() -> dict:
     return copy.deepcopy(tree["wtg"][0]["dfig"])
 
 
-def params(tree: dict | None = None, **kw) -> dfig.DfigParams:
-    return dfig.parse_dfig(Table(tree if tree is not None else dfig_tree(), path="t.toml", key="wtg[0].dfig"),
+def params(tree: dict | None = None, **kw) -> DfigParams:
+    return parse_dfig(Table(tree if tree is not None else dfig_tree(), path="t.toml", key="wtg[0].dfig"),
                            base_mva=1.11, **kw)
 
 

@@ -37,7 +37,8 @@ def test_apply_overrides_copies_and_creates_tables() -> None:
 def test_load_step_override_scales_the_disturbance() -> None:
     p = load_plant(MICROGRID, overrides={"contingency.load_step": "0.8"})
     assert p.d.tolist() == pytest.approx([0.8 / 5.0])
-    assert p.config["contingency"]["load_step"] == 0.8  # config is the tree after overrides
+    assert p.data is not None and p.data.microgrid is not None
+    assert p.data.microgrid.load_step == 0.8  # the typed data is the file after overrides
 
 
 def test_horizon_override_changes_steps() -> None:

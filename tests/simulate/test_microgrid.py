@@ -214,14 +214,14 @@ def test_missing_nonlinear_table_is_a_plant_error():
     tree = _tree()
     del tree["nonlinear"]
     with pytest.raises(PlantError, match="nonlinear"):
-        build_microgrid(tree, path="x.toml")
+        build_microgrid(build_plant(tree, path="x.toml").data, path="x.toml")
 
 
 def test_missing_dfig_data_is_a_plant_error():
     tree = _tree()
     del tree["nonlinear"]["dfig"]
     with pytest.raises(PlantError) as info:
-        build_microgrid(tree, path="x.toml")
+        build_microgrid(build_plant(tree, path="x.toml").data, path="x.toml")
     assert info.value.key == "wtg[0]"
 
 
@@ -229,7 +229,7 @@ def test_inconsistent_bus_voltage_is_a_plant_error():
     tree = _tree()
     tree["nonlinear"]["network"]["bus_voltage"] = 1.05
     with pytest.raises(PlantError) as info:
-        build_microgrid(tree, path="x.toml")
+        build_microgrid(build_plant(tree, path="x.toml").data, path="x.toml")
     assert info.value.key == "nonlinear.network.bus_voltage"
 
 

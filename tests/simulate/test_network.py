@@ -15,7 +15,7 @@ from stlc.simulate.equations import N_DG, Aggregate, kcl, local, network_residua
 
 ROOT = Path(__file__).resolve().parents[2]
 PLANT = load_plant(ROOT / "plants" / "microgrid.toml")
-MG = build_microgrid(PLANT.config, path=PLANT.path)
+MG = build_microgrid(PLANT.data, path=PLANT.path)
 
 
 @given(
