@@ -20,6 +20,7 @@ from stlc.plant.data import MicrogridData, PlantData, ReducedWtg, WtgData
 from stlc.plant.discretize import zoh
 from stlc.plant.model import LinearPlant
 from stlc.plant.ports import Input, Signal
+from stlc.plant.ranges import afr_terms, check_discrete, check_linear, check_terms
 from stlc.plant.sma import reduce_cached
 from stlc.plant.trigger import first_crossing
 
@@ -51,8 +52,10 @@ def afr_wtg(w: WtgData) -> ReducedWtg:
     return ReducedWtg(name=w.name, base=w.base, support=w.support, A=A, B=B, C=C, D=D)
 
 
-def _microgrid_model(mg: MicrogridData) -> _Model:
-    afr = assemble_afr(mg.dg, [afr_wtg(w) for w in mg.online], f_nominal=mg.f_nominal, load_step_mw=mg.load_step)
+def _microgrid_model(mg: MicrogridData, path: str) -> _Model:
+    wtgs = [afr_wtg(w) for w in mg.online]
+    check_terms(afr_terms(mg, [w.model for w in wtgs]), path=path)
+    afr = assemble_afr(mg.dg, wtgs, f_nominal=mg.f_nominal, load_step_mw=mg.load_step)
     return _Model(
         states=afr.states,
         state_units=afr.state_units,
@@ -66,9 +69,10 @@ def _microgrid_model(mg: MicrogridData) -> _Model:
     )
 
 
-def _linear_model(data: PlantData) -> _Model:
+def _linear_model(data: PlantData, path: str) -> _Model:
     p = data.linear
     assert p is not None
+    check_linear(p.M, p.N, p.W, path=path, discrete=p.discrete)
     mats = (p.M, p.N, p.W)
     return _Model(
         states=p.states,
@@ -84,7 +88,7 @@ def _linear_model(data: PlantData) -> _Model:
 
 def assemble(data: PlantData, *, path: str = "<plant>", sha256: str = "") -> LinearPlant:
     """The `LinearPlant` of typed plant data (PlantError, with the key, if the trigger never fires)."""
-    model = _microgrid_model(data.microgrid) if data.microgrid is not None else _linear_model(data)
+    model = _microgrid_model(data.microgrid, path) if data.microgrid is not None else _linear_model(data, path)
     ts, steps = data.ts, data.steps
     if data.trigger is not None and data.trigger.signal not in model.signals:  # a WTG taken offline, say
         raise PlantError(f"unknown signal {data.trigger.signal!r}", path=path, key="trigger.signal")
@@ -92,6 +96,7 @@ def assemble(data: PlantData, *, path: str = "<plant>", sha256: str = "") -> Lin
     if model.continuous is not None:
         A, B, E = model.continuous
         Ad, Bd, Ed = zoh(A, B, E, ts)
+        check_discrete(Ad, Bd, Ed, path=path, key="schedule.ts")
     else:
         assert model.discrete is not None
         Ad, Bd, Ed = model.discrete

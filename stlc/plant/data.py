@@ -81,7 +81,7 @@ class MicrogridData:
     wtgs: tuple[WtgData, ...]  # every [[wtg]] in file order, online or not
     load_step: float  # MW, [contingency].load_step
     nonlinear: NonlinearParams | None  # [nonlinear], or None when the file has none
-    wind_speed: float | None = None  # m/s, the file's farm-wide wind_speed (a WTG's own overrides it)
+    wind_speed: float | None = None  # m/s, the file's farm-wide [wind] speed (a WTG's own overrides it)
 
     @property
     def online(self) -> tuple[WtgData, ...]:

@@ -6,8 +6,8 @@ modal analysis (`stlc.plant.sma`, in `stlc.plant.assemble`). A WTG may carry bot
 uses ``[wtg.reduced]`` (the paper's printed numbers, say) and the nonlinear verification model
 uses ``[wtg.dfig]``. A WTG with only ``[wtg.reduced]`` takes the shared ``[nonlinear.dfig]``, if
 any, for the nonlinear model. A top-level ``[nonlinear]`` table (DG machine, network, load)
-belongs to the nonlinear model. ``wind_speed`` (top level, farm-wide, or per WTG) sets a WTG's
-operating point from its power curve (`stlc.plant.operating_point`); ``online = false`` takes a
+belongs to the nonlinear model. A wind speed (``[wind] speed``, farm-wide, or ``wind_speed`` of one
+WTG) sets a WTG's operating point from its power curve (`stlc.plant.operating_point`); ``online = false`` takes a
 WTG out of both models.
 """
 
@@ -71,7 +71,8 @@ def with_shared_dfig(w: WtgData, nl: NonlinearParams | None) -> WtgData:
 def parse_microgrid(root: Table) -> MicrogridData:
     """The typed contents of a microgrid file (root keys other than the shared ones)."""
     f_nominal = root.float("f_nominal", positive=True)
-    farm_wind = root.float("wind_speed", default=None, positive=True)
+    wind_t = root.table("wind", optional=True)
+    farm_wind = wind_t.float("speed", default=None, positive=True) if wind_t is not None else None
     dg = parse_dg(root.table("dg"))  # type: ignore[arg-type]
     wtg_tables = root.tables("wtg", optional=True)
     if not wtg_tables:  # absent or `wtg = []`: one message either way
@@ -96,7 +97,7 @@ def parse_microgrid(root: Table) -> MicrogridData:
         w = with_shared_dfig(w, nl)
         speed = w.wind_speed if w.wind_speed is not None else farm_wind
         if speed is not None:
-            where = f"{w.key}.wind_speed" if w.wind_speed is not None else "wind_speed"
+            where = f"{w.key}.wind_speed" if w.wind_speed is not None else "wind.speed"
             w = wtg_at_wind(w, speed, path=root.path, key=where)
         wtgs.append(w)
     return MicrogridData(f_nominal=f_nominal, dg=dg, wtgs=tuple(wtgs), load_step=load_step, nonlinear=nl,

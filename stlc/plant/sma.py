@@ -19,6 +19,7 @@ A_rd = λ_r holds identically, a check the tests use.
 
 from __future__ import annotations
 
+import math
 from collections import OrderedDict
 from dataclasses import dataclass, replace
 
@@ -104,14 +105,28 @@ def reduce(params: DfigParams) -> Reduction:
     """Equilibrium, linearisation and SMA reduction of one DFIG."""
     eq = equilibrium(params)
     lin = linearise(params, eq)
-    lam, share = participation_share(lin.A, W_R)
+    if not all(np.all(np.isfinite(M)) for M in (lin.A, lin.B, lin.C, lin.D)):
+        raise PlantError("the linearised DFIG is not finite at this operating point (a machine or control value "
+                         "too large or too small to compute with?)", path=params.path, key=params.key)
+    try:
+        lam, share = participation_share(lin.A, W_R)
+    except np.linalg.LinAlgError:
+        raise PlantError("the linearised DFIG has no eigenvector basis at this operating point (a degenerate "
+                         "machine or control value?)", path=params.path, key=params.key) from None
     k = select_mode(lam, share, params.mode_selection)
     if abs(lam[k].imag) > 1e-9 * max(1.0, abs(lam[k])):
         raise PlantError(
             f"the mode with the largest rotor-speed participation is complex ({lam[k]:.4g}); "
             "a first-order model needs a real mode (try mode_selection = \"slowest_real\")",
             path=params.path, key=f"{params.key}.mode_selection")
-    A, B, C, D = sma(lin.A, lin.B, lin.C, lin.D, float(lam[k].real))
+    try:
+        A, B, C, D = sma(lin.A, lin.B, lin.C, lin.D, float(lam[k].real))
+    except np.linalg.LinAlgError:
+        raise PlantError("the SMA reduction is singular at this operating point (the rotor-speed mode is not "
+                         "separate from the others)", path=params.path, key=params.key) from None
+    if not all(map(math.isfinite, (A, B, C, D))):
+        raise PlantError(f"the SMA reduction gives non-finite coefficients ({A:g}, {B:g}, {C:g}, {D:g})",
+                         path=params.path, key=params.key)
     return Reduction(A=A, B=B, C=C, D=D, eigenvalues=lam, participation=share, selected=k,
                      A_sys=lin.A, B_sys=lin.B, C_sys=lin.C, D_sys=lin.D, equilibrium=eq)
 

@@ -49,7 +49,7 @@ def reduce_output(*sets: str) -> list[tuple[float, float, float, float]]:
 @pytest.mark.parametrize("speed", [8.0, 12.0])
 def test_sma_coefficients_move_with_the_wind_as_plant_reduce_says(paper: LinearPlant, speed: float) -> None:
     moved = with_operating_point(paper, wind_speed=speed)
-    printed = reduce_output(f"wind_speed={speed}")
+    printed = reduce_output(f"wind.speed={speed}")
     assert len(printed) == 2
     for i in range(2):
         got = afr_coefficients(moved, i)
@@ -147,8 +147,8 @@ def test_a_printed_reduced_model_cannot_follow_the_wind() -> None:
         with_operating_point(p, wind_speed=8.0)
     assert info.value.key == "wtg[0].wind_speed" and "[wtg[0].reduced]" in str(info.value)
     with pytest.raises(PlantError) as info:
-        load_plant(MICROGRID, overrides={"wind_speed": "8"})
-    assert info.value.key == "wind_speed"
+        load_plant(MICROGRID, overrides={"wind.speed": "8"})
+    assert info.value.key == "wind.speed"
 
 
 def test_a_linear_plant_has_no_operating_point() -> None:
