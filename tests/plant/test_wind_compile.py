@@ -48,3 +48,24 @@ def test_a_schedule_for_different_wtgs_meets_the_spec_when_simulated(tmp_path) -
     # the unsupported plant fails the spec, so the schedule is what makes it hold
     _, off = simulate(p, np.zeros_like(b))
     assert min(v.robustness for v in evaluate(spec, off, ts=p.ts).requirements.values()) < 0
+
+
+def test_verify_rebuilds_the_wind_speed_plant_from_the_schedule(tmp_path) -> None:
+    """The schedule records the wind-speed keys; `stlc verify` rebuilds that plant (not the file's
+    10 m/s one) and replays it on the AFR and on the nonlinear model started at that equilibrium."""
+    out = tmp_path / "s.json"
+    spec = ROOT / "specs" / "paper_no_tls.stl"
+    r = CliRunner().invoke(main, ["compile", str(spec), "--plant", str(DFIG), "--set", "wind.speed=8", "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    assert json.loads(out.read_text())["plant"]["overrides"] == {"wind.speed": "8"}
+    r = CliRunner().invoke(main, ["verify", str(out), "--json"])
+    assert "Traceback" not in r.output and r.exit_code in (0, 1), r.output
+    verdicts = json.loads(r.stdout)
+    text = json.dumps(verdicts)
+    assert "nonlinear" in text and "afr" in text
+    p = load_plant(DFIG, overrides={"wind.speed": "8"})
+    b = np.array([json.loads(out.read_text())["inputs"][u.name] for u in p.inputs], dtype=float)
+    _, signals = simulate(p, b)
+    lowered = lower_text(spec.read_text(), ts=p.ts)
+    afr = evaluate(lowered, signals, ts=p.ts)
+    assert all(v.robustness >= -1e-9 for v in afr.requirements.values())
