@@ -30,7 +30,7 @@ from stlc.plant.dfig_params import DfigParams
 from stlc.plant.dfig_steady import electrical_steady_state, equilibrium
 
 P_LOW = 1e-4  # pu: the smallest generated power counted as "producing" (below it: below cut-in)
-SCAN = 64  # points on (P_LOW, rated] where the power balance is sampled to bracket its root
+SCAN = 9  # points on (P_LOW, rated] where the power balance is sampled to bracket its root (smooth: few suffice)
 BETA_MAX = 45.0  # deg: the largest pitch angle the cap at rated may use
 MPPT_RANGE = (0.5, 1.5)  # pu: rotor speeds the MPPT law is used in (as parse_dfig checks)
 
@@ -49,9 +49,26 @@ def rotor(p: DfigParams) -> tuple[float, float]:
     return tb.radius, tb.gear_ratio
 
 
+_CACHE: dict[tuple[DfigParams, float], DfigParams] = {}
+CACHE_SIZE = 1024  # operating points remembered: a sweep meets each wind speed at many other settings
+
+
 def dfig_at_wind(p: DfigParams, v: float, *, path: str, key: str) -> DfigParams:
     """`p` at the equilibrium on its power curve at wind speed `v` (m/s); PlantError at `key`
-    below cut-in, above cut-out, or where the machine has no steady state."""
+    below cut-in, above cut-out, or where the machine has no steady state. Remembered per
+    (machine, wind speed): the result does not depend on where the table sits in the file."""
+    memo = (replace(p, path="", key=""), float(v))
+    hit = _CACHE.get(memo)
+    if hit is not None:
+        return replace(hit, path=p.path, key=p.key)
+    out = _solve_at_wind(p, v, path=path, key=key)
+    if len(_CACHE) >= CACHE_SIZE:
+        _CACHE.pop(next(iter(_CACHE)))
+    _CACHE[memo] = out
+    return out
+
+
+def _solve_at_wind(p: DfigParams, v: float, *, path: str, key: str) -> DfigParams:
     if not (math.isfinite(v) and v > 0):
         raise _fail(f"a wind speed must be a positive number of m/s, got {v!r}", path, key)
     if v > p.cut_out:
