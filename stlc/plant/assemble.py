@@ -21,7 +21,6 @@ from stlc.plant.discretize import zoh
 from stlc.plant.model import LinearPlant
 from stlc.plant.ports import Input, Signal
 from stlc.plant.ranges import afr_terms, check_discrete, check_linear, check_terms
-from stlc.plant.sma import reduce_cached
 from stlc.plant.trigger import first_crossing
 
 Array = npt.NDArray[np.float64]
@@ -44,11 +43,7 @@ class _Model:
 
 def afr_wtg(w: WtgData) -> ReducedWtg:
     """The first-order model the AFR uses for `w`: its [wtg.reduced], else SMA of its DFIG."""
-    if w.reduced is not None:
-        A, B, C, D = w.reduced
-    else:
-        assert w.dfig is not None  # the parser requires [wtg.reduced] or [wtg.dfig]
-        A, B, C, D = reduce_cached(w.dfig).coefficients
+    A, B, C, D = w.model
     return ReducedWtg(name=w.name, base=w.base, support=w.support, A=A, B=B, C=C, D=D)
 
 

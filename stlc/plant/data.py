@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from stlc.plant.dfig_params import DfigParams
 from stlc.plant.linear import LinearParts
 from stlc.plant.nonlinear_params import NonlinearParams
+from stlc.plant.sma import Reduction, reduce_cached
 
 
 @dataclass(frozen=True)
@@ -70,6 +71,20 @@ class WtgData:
     def afr_from_dfig(self) -> bool:
         """Whether the AFR's first-order model is the SMA reduction of `dfig`."""
         return self.reduced is None
+
+    @property
+    def reduction(self) -> Reduction | None:
+        """The SMA reduction of `dfig` at its operating point (computed once per point), or None."""
+        return reduce_cached(self.dfig) if self.dfig is not None else None
+
+    @property
+    def model(self) -> tuple[float, float, float, float]:
+        """(A_rd, B_rd, C_rd, D_rd), the first-order model the AFR uses: [wtg.reduced], else SMA."""
+        if self.reduced is not None:
+            return self.reduced
+        red = self.reduction
+        assert red is not None  # the parser requires [wtg.reduced] or [wtg.dfig]
+        return red.coefficients
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,6 @@ from stlc.plant.data import DieselGenerator, MicrogridData, PlantData
 from stlc.plant.dfig_params import DfigParams
 from stlc.plant.dfig_steady import Equilibrium
 from stlc.plant.nonlinear_params import NonlinearParams
-from stlc.plant.sma import reduce_cached
 from stlc.simulate.equations import N_DG, System
 
 Array = npt.NDArray[np.float64]
@@ -85,7 +84,8 @@ def _wtgs(mg: MicrogridData, path: str) -> tuple[Wtg, ...]:
         if w.dfig is None:
             raise PlantError("the nonlinear model needs DFIG data: add [wtg.dfig] or [nonlinear.dfig]", path=path,
                              key=w.key)
-        red = reduce_cached(w.dfig)
+        red = w.reduction
+        assert red is not None
         out.append(Wtg(name=w.name, base=w.base, support=w.support, params=w.dfig, eq=red.equilibrium,
                        sma=red.coefficients))
     return tuple(out)
