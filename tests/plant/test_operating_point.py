@@ -165,3 +165,14 @@ def test_wind_speed_below_cut_in_is_a_key_path_error_in_the_cli(cmd: str, extra:
     r = CliRunner().invoke(main, [*cmd.split(), str(DFIG), "--set", "wtg[1].wind_speed=2", *extra])
     assert r.exit_code == 2 and "Traceback" not in r.output
     assert "wtg[1].wind_speed" in r.output and "below cut-in" in r.output
+
+
+def test_plant_reduce_prints_the_operating_point_and_the_nonlinear_residual() -> None:
+    r = CliRunner().invoke(main, ["plant", "reduce", str(DFIG), "--set", "wind.speed=8"])
+    assert r.exit_code == 0, r.output
+    assert r.stdout.count("operating point: v_wind = 8 m/s") == 2
+    m = re.search(r"equilibrium residual max\|dy/dt\| = (\S+)", r.stdout)
+    assert m is not None and float(m.group(1)) < 1e-9
+    p = with_operating_point(load_plant(DFIG), wind_speed=8.0)
+    P_g = p.data.microgrid.wtgs[0].dfig.P_g  # type: ignore[union-attr]
+    assert f"P_g = {P_g:.6g} pu" in r.stdout
