@@ -17,7 +17,7 @@ from stlc.plant.model import simulate
 from tests.plant.helpers import ROOT
 
 DFIG = ROOT / "plants" / "microgrid_dfig.toml"
-SPEC = ROOT / "specs" / "paper.stl"
+SPEC = ROOT / "specs" / "paper_no_tls.stl"  # case 1: 0.3 s with identical WTGs, seconds without
 SETS = {"wtg[0].wind_speed": "9", "wtg[1].wind_speed": "11"}
 
 
