@@ -14,10 +14,9 @@ def plant_context(plant: Any) -> dict[str, Any]:
     from stlc.plant.model import simulate
 
     _, baseline = simulate(plant, np.zeros((len(plant.inputs), plant.steps)))
-    cfg = plant.config or {}
-    nominal = {"df": float(cfg["f_nominal"])} if "df" in plant.signals and isinstance(cfg.get("f_nominal"), (int, float)) else {}
-    bases = {f"{w['name']}.dPg": float(w["base"]) for w in cfg.get("wtg", []) or []
-             if isinstance(w, dict) and "name" in w and isinstance(w.get("base"), (int, float))}
+    mg = plant.data.microgrid if getattr(plant, "data", None) is not None else None
+    nominal = {"df": mg.f_nominal} if mg is not None and "df" in plant.signals else {}
+    bases = {f"{w.name}.dPg": w.base for w in mg.online} if mg is not None else {}
     return {"baseline": baseline, "nominal": nominal, "bases": bases,
             "units": {n: sig.unit for n, sig in plant.signals.items()}}
 
