@@ -51,19 +51,19 @@ def test_a_schedule_for_different_wtgs_meets_the_spec_when_simulated(tmp_path) -
 
 
 def test_verify_rebuilds_the_wind_speed_plant_from_the_schedule(tmp_path) -> None:
-    """The schedule records the wind-speed keys; `stlc verify` rebuilds that plant (not the file's
+    """(At 8 m/s the WTGs' rotors cannot hold the nadir: infeasible.) The schedule records the wind-speed keys; `stlc verify` rebuilds that plant (not the file's
     10 m/s one) and replays it on the AFR and on the nonlinear model started at that equilibrium."""
     out = tmp_path / "s.json"
     spec = ROOT / "specs" / "paper_no_tls.stl"
-    r = CliRunner().invoke(main, ["compile", str(spec), "--plant", str(DFIG), "--set", "wind.speed=8", "-o", str(out)])
+    r = CliRunner().invoke(main, ["compile", str(spec), "--plant", str(DFIG), "--set", "wind.speed=9.5", "-o", str(out)])
     assert r.exit_code == 0, r.output
-    assert json.loads(out.read_text())["plant"]["overrides"] == {"wind.speed": "8"}
+    assert json.loads(out.read_text())["plant"]["overrides"] == {"wind.speed": "9.5"}
     r = CliRunner().invoke(main, ["verify", str(out), "--json"])
     assert "Traceback" not in r.output and r.exit_code in (0, 1), r.output
     verdicts = json.loads(r.stdout)
     text = json.dumps(verdicts)
     assert "nonlinear" in text and "afr" in text
-    p = load_plant(DFIG, overrides={"wind.speed": "8"})
+    p = load_plant(DFIG, overrides={"wind.speed": "9.5"})
     b = np.array([json.loads(out.read_text())["inputs"][u.name] for u in p.inputs], dtype=float)
     _, signals = simulate(p, b)
     lowered = lower_text(spec.read_text(), ts=p.ts)
