@@ -20,13 +20,13 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from stlc.compiler import compile_schedule  # noqa: E402
+from stlc import pipeline  # noqa: E402
 from stlc.dsl import load_spec  # noqa: E402
+from stlc.pipeline.compiler import compile_schedule  # noqa: E402
+from stlc.pipeline.replay import verify_schedule  # noqa: E402
 from stlc.plant.load import load_plant  # noqa: E402
 from stlc.report.plot import save_figure, thresholds  # noqa: E402
-from stlc.robust import auto_margin  # noqa: E402
 from stlc.simulate import make_model  # noqa: E402
-from stlc.verify import verify_schedule  # noqa: E402
 
 CASES = [
     ("case 1 (no TLS)", "specs/paper_no_tls.stl", {}),
@@ -73,11 +73,13 @@ def main() -> None:
         print(f"   max |df_afr - df_nl| = {df_mis.max_abs:.4f} Hz at {df_mis.at_time:.3f} s")
     auto = None
     if not args.skip_auto_margin:
-        spec = load_spec(ROOT / "specs" / "paper.stl", ts=plant.ts, signal_units=units)
+        loaded = pipeline.Plant(plant)
+        spec2 = pipeline.load_spec(ROOT / "specs" / "paper.stl", loaded)
         t0 = time.perf_counter()
-        auto = auto_margin(spec, plant, time_limit_s=args.time_limit,
-                           on_step=lambda s: print(f"   auto-margin {s.phase}: {s.margins} -> {s.note} cost {s.objective} "
-                                                   f"pass={s.passed}", flush=True))
+        options = pipeline.MarginOptions(compile=pipeline.CompileOptions(time_limit_s=args.time_limit))
+        step = pipeline.Hooks(step=lambda s: print(f"   auto-margin {s.phase}: {s.margins} -> {s.note} cost "
+                                                   f"{s.objective} pass={s.passed}", flush=True))
+        auto = pipeline.auto_margin(spec2, loaded, options, hooks=step)
         print(f"## auto-margin on case 2: found={auto.found} margins={auto.margins} cost {auto.objective} "
               f"(untightened {auto.base_objective}), {len(auto.steps)} iterations, {time.perf_counter() - t0:.1f} s")
     figures(Path(args.figures), plant, results, auto, names)

@@ -84,7 +84,7 @@ def main() -> None:
 # that "beyond its solve" is the process's time minus the solve's in both measures.
 TIMED = """
 import sys, time, json
-import stlc.compiler as compiler
+import stlc.pipeline.compiler as compiler
 real = compiler.backend
 class Timed:
     def __init__(self, inner):

@@ -193,13 +193,13 @@ def test_afr_replay_with_a_rocof_trigger_still_runs(schedule: Path) -> None:
 def test_compile_failing_after_the_solve_leaves_no_output(tmp_path: Path, monkeypatch) -> None:
     """-o is written once every step asked for has run: a replay that fails (exit 3) leaves
     neither the schedule nor a temporary file, and an older schedule stays as it was."""
-    import stlc.cli.robust
+    import stlc.pipeline.jobs
     from stlc.errors import SimulationError
 
     def broken(*args: object, **kwargs: object) -> bool:
         raise SimulationError("nonlinear model: error: integration failed at t = 0.5 s")
 
-    monkeypatch.setattr(stlc.cli.robust, "verify_compiled", broken)
+    monkeypatch.setattr(stlc.pipeline.jobs, "verify_schedule", broken)
     out = tmp_path / "out.json"
     out.write_text("previous schedule", encoding="utf-8")
     r = run("compile", ROOT / "specs" / "paper.stl", "--plant", MICROGRID, *FAST, "-o", out, "--verify", "nonlinear")

@@ -23,17 +23,17 @@ ALLOWED: dict[str, set[str]] = {
     "encode": BASE | {"logic", "plant", "milp"},
     "schedule": BASE,
     "simulate": BASE | {"plant"},
-    "compiler": BASE | {"logic", "plant", "monitor", "encode", "solve", "schedule"},
-    "explain": BASE | {"logic", "plant", "encode", "solve"},
-    "verify": BASE | {"logic", "plant", "monitor", "simulate"},
-    "margin": BASE | {"logic", "monitor"},
-    "robust": BASE | {"logic", "plant", "monitor", "simulate", "solve", "compiler", "margin", "verify", "schedule"},
-    "report": BASE | {"logic", "monitor", "schedule", "verify"},
+    # the order of the stages; everything below it, nothing at the edges (report, cli)
+    "pipeline": BASE | {"logic", "dsl", "plant", "monitor", "milp", "encode", "solve", "simulate", "schedule"},
+    "report": BASE | {"logic", "monitor", "schedule", "pipeline"},
     # the sweep's one adapter (sweep/point.py) calls the pipeline a direct compile/verify calls
-    "sweep": BASE | {"logic", "dsl", "plant", "compiler", "robust", "verify", "schedule"},
     "executor": set(),  # generic: a Dask cluster, knows nothing of what runs on it
     "replay": BASE | {"logic", "plant", "simulate", "schedule", "report", "pipeline", "executor"},
-    "cli": None,  # the edge: may import anything
+    "sweep": BASE | {"logic", "dsl", "plant", "pipeline", "schedule"},
+    # the edge: parses arguments, calls the pipeline, renders; the MILP and its solvers only through the pipeline
+    "cli": BASE | {"logic", "dsl", "plant", "monitor", "simulate", "schedule", "pipeline", "report", "sweep", "replay",
+                   "executor",
+                   "__version__"},  # `from stlc import __version__`
     "__main__": {"cli"},
 }
 

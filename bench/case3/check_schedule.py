@@ -15,7 +15,7 @@ import numpy as np
 sys.path.insert(0, "bench/case3")
 from problem import load_case  # noqa: E402
 
-from stlc.compiler import check_schedule  # noqa: E402
+from stlc.pipeline.compiler import check_schedule  # noqa: E402
 from stlc.encode import schedule_cost  # noqa: E402
 
 

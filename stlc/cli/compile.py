@@ -8,6 +8,7 @@ import math
 import os
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import click
@@ -15,11 +16,8 @@ import click
 from stlc.cli import main
 from stlc.cli.common import FiniteFloat, err, guarded, out, set_option, split_sets
 from stlc.cli.verify import check_output, check_plot_suffix, writing
-from stlc.errors import PlantError
 
 PROGRESS_EVERY_S = 0.5
-AUTO_MARGIN_TIME_LIMIT_S = 60.0
-EXPLAIN_MIN_S = 0.5  # with less of --time-limit left, an infeasible spec is not explained
 HINT_AFTER_S = 30.0  # a solve without --time-limit that runs this long is told how to stop it
 
 
@@ -56,35 +54,11 @@ def _parse_margins(values: tuple[str, ...], requirements: list[str]) -> tuple[fl
     return overall or 0.0, per
 
 
-def _without_schedule(res, core, plant, spec: str, plant_path: str, solver: str, params: dict, keys: dict):
-    """The schedule.json of a solve that found no schedule: its status, the model and solver, where from."""
-    from stlc.compiler import file_sha256
-    from stlc.schedule import Schedule
-
-    sv = res.solve
-    return Schedule(
-        status="infeasible" if res.status.value == "infeasible" else "timeout", objective=None, effort=0,
-        startups=0, ts=float(plant.ts), horizon=float(plant.horizon), inputs={}, signals={}, robustness={},
-        solver={"name": solver, "time_s": float(sv.time_s), "gap": sv.gap, "bound": sv.bound,
-                "build_s": float(res.build_time_s), "detail": sv.detail},
-        model=res.model,
-        spec={"path": core.path, "sha256": file_sha256(spec), "params": dict(params), "abspath": os.path.abspath(spec)},
-        plant={"path": plant.path, "sha256": plant.sha256 or file_sha256(plant_path), "overrides": dict(keys),
-               "abspath": os.path.abspath(plant_path)},
-        margins=dict(res.encoding.margins))
-
-
-def _show_spec_warnings(spec: str, plant: Any, params: dict[str, str]) -> None:
-    """The lint warnings a compile should not hide (a window past the horizon is cut there)."""
-    from stlc.dsl import read_spec_text
-    from stlc.dsl.check import lint_text
-    from stlc.source import Severity
-
-    report = lint_text(read_spec_text(spec), path=spec, ts=plant.ts, horizon_steps=plant.steps,
-                       signal_units={n: s.unit for n, s in plant.signals.items()}, params=params)
-    for d in report.diagnostics:
-        if d.severity is Severity.WARNING and d.code in ("W202", "W203", "W204", "W205"):
-            click.echo(d.render(report.source), err=True)
+def _show_spec_warnings(spec: Any) -> None:
+    """The lowering's warnings a compile should not hide (a window past the horizon is cut there)."""
+    for d in spec.warnings:
+        if d.code in ("W202", "W203", "W204", "W205"):
+            click.echo(d.render(spec.source.source), err=True)
 
 
 @main.command()
@@ -126,21 +100,28 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     _check_options(cost_cap=cost_cap, maximize_robustness=maximize_robustness, auto_margin=auto_margin,
                    verify_model=verify_model, emit=emit, as_json=as_json, margin=margin, plot=plot, output=output,
                    inputs=(spec, plant_path))
+    from stlc.pipeline import CompileOptions, check_compilable, load_plant, load_spec
+
     params, keys = split_sets(sets)
-    plant = _load_plant(plant_path, keys, verify_model)
-    core = _load_spec(spec, plant, params)
-    base, per = _parse_margins(margin, [r.name for r in core.requirements])
-    margins: dict[str, float] | float = {r.name: base for r in core.requirements} | per if per else base
+    plant = load_plant(plant_path, keys)
+    check_compilable(plant, verify_model)  # before the spec, the solver and any array of the horizon's length
+    lowered = load_spec(spec, plant, params=params)
+    _show_spec_warnings(lowered)
+    base, per = _parse_margins(margin, lowered.requirements)
+    margins: dict[str, float] | float = {r: base for r in lowered.requirements} | per if per else base
+    # The replay a plot draws: the --verify models', or the AFR's fine grid (the prediction).
+    replay_on = verify_model or ("afr" if plot is not None else None)
+    options = CompileOptions(solver=solver, time_limit_s=time_limit, margins=margins,
+                             maximize_robustness=maximize_robustness, cost_cap=cost_cap,
+                             verify=None if auto_margin else replay_on, force=force)
     if emit == "milp":
-        _emit(core, plant, margins, maximize_robustness, cost_cap, output, force)
+        _emit(lowered, plant, options, output)
         return
     printer = _ProgressPrinter(hint=time_limit is None and not auto_margin)
     try:
-        res, time_limit = _solve(core, plant, spec_params=dict(params), plant_overrides=dict(keys), solver=solver,
-                                 time_limit=time_limit, margins=margins, maximize_robustness=maximize_robustness,
-                                 cost_cap=cost_cap, auto_margin=auto_margin, verify_model=verify_model,
-                                 margin_tol=margin_tol, as_json=as_json, progress=printer, started_at=started,
-                                 force=force)
+        res, time_limit = _solve(lowered, plant, options, auto_margin=auto_margin, verify_model=verify_model,
+                                 margin_tol=margin_tol, as_json=as_json, plot=plot, progress=printer,
+                                 started_at=started)
     except KeyboardInterrupt:
         printer.interrupted()
         sys.exit(130)
@@ -148,38 +129,47 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
 
     err.print(f"model: {model_size(res.model)}", markup=False)
     if res.schedule is None:
-        _no_schedule(res, core, plant, margins=margins, solver=solver, time_limit=time_limit, as_json=as_json,
-                     plot=plot, started_at=started, output=None if auto_margin else output,
-                     record=lambda: _without_schedule(res, core, plant, spec, plant_path, solver, params, keys))
+        _no_schedule(res, plant, time_limit=time_limit, as_json=as_json, plot=plot,
+                     output=None if auto_margin else output)
         sys.exit(1)
-    # Paths are recorded as typed; the absolute ones let `stlc verify` run from any folder.
-    schedule = dataclasses.replace(
-        res.schedule, spec={**res.schedule.spec, "abspath": os.path.abspath(spec)},
-        plant={**res.schedule.plant, "abspath": os.path.abspath(plant_path)})
+    schedule = res.schedule
     _show(schedule, plant, as_json)
-    short = {q: r for q, r in schedule.robustness.items() if r < schedule.margins.get(q, 0.0) - 1e-9}
-    if short:  # only --maximize-robustness returns such a schedule: the best one, but it fails the spec
-        err.print(f"the spec is not met: {', '.join(f'{q} {r:+.4g} < margin {schedule.margins.get(q, 0.0):g}' for q, r in short.items())}"
+    if res.short:  # only --maximize-robustness returns such a schedule: the best one, but it fails the spec
+        err.print(f"the spec is not met: {', '.join(f'{q} {r:+.4g} < margin {schedule.margins.get(q, 0.0):g}' for q, r in res.short.items())}"
                   + (f" (the most robust schedule within --cost-cap {cost_cap:g})" if cost_cap is not None else ""),
                   markup=False)
         _save(output, schedule, as_json)
         sys.exit(1)
     holds = True
-    if verify_model is not None and not auto_margin:
-        from stlc.cli.robust import verify_compiled
-
+    if res.verification is not None:
         # With --json, stdout carries only the schedule JSON; the human verdicts go to stderr.
-        holds = verify_compiled(core, plant, schedule, verify_model, err if as_json else None, plot=plot)
-    elif plot is not None:
-        from stlc.cli.robust import verify_compiled
-
         # The auto-margin search already printed its verdicts; a bare compile shows the prediction.
-        verify_compiled(core, plant, schedule, str(verify_model) if auto_margin else "afr", plot=plot, table=False)
+        if verify_model is not None and not auto_margin:
+            from stlc.cli.verify import print_verification
+
+            print_verification(res.verification, lowered.path, plant.path, err if as_json else None)
+            holds = res.verification.holds
+        if plot is not None:
+            _plot(plot, res.verification, lowered, plant, schedule)
     # Written last: a replay or a figure that fails (exit 2 or 3) leaves no schedule behind,
     # a verdict that fails (exit 1) does; that schedule is the answer, and worth a look.
     _save(output, schedule, as_json)
     if not holds:
         sys.exit(1)
+
+
+def _plot(plot: str, ver: Any, spec: Any, plant: Any, schedule: Any) -> None:
+    from stlc.cli.report import plant_context
+    from stlc.report.plot import figure_title, plot_verification
+
+    names = plant.input_names
+    title = figure_title(f"{Path(spec.path).name} on {plant.name}", status=schedule.status,
+                         gap=schedule.solver.get("gap"),
+                         sets={**(schedule.spec.get("params") or {}), **(schedule.plant.get("overrides") or {})})
+    with writing(plot):
+        plot_verification(plot, spec.core, ver, schedule.matrix(names), names, title=title,
+                          **plant_context(plant.linear))
+    err.print(f"plot written to {plot}", markup=False)
 
 
 def _check_options(*, cost_cap: float | None, maximize_robustness: bool, auto_margin: bool, verify_model: str | None,
@@ -209,47 +199,11 @@ def _check_options(*, cost_cap: float | None, maximize_robustness: bool, auto_ma
             raise click.BadParameter("the plot and the schedule (-o) must be different files", param_hint="--plot")
 
 
-def _load_plant(plant_path: str, keys: dict[str, str], verify_model: str | None) -> Any:
-    """The plant, refused before any spec or solve if it cannot be compiled or verified as asked."""
-    from stlc.plant.load import check_schedulable, load_plant
+def _emit(spec: Any, plant: Any, options: Any, output: str | None) -> None:
+    """`--emit milp`: the model's text dump, on stdout or to -o."""
+    from stlc.pipeline import emit_milp
 
-    plant = load_plant(plant_path, overrides=keys)
-    check_schedulable(plant, keys)  # before any array of the horizon's length
-    if verify_model is not None:
-        from stlc.verify import check_model_choice, make_models
-
-        check_model_choice(plant, verify_model, "--verify")  # before the solve, not after it
-        make_models(plant, verify_model)  # a model that cannot be initialised, too (milliseconds)
-    continuous = [(i, u.name) for i, u in enumerate(plant.inputs) if not u.boolean]
-    if continuous:  # say so before the spec and the solver, with the key to look at
-        i, name = continuous[0]
-        raise PlantError(f"input {name!r} is continuous (boolean = false); stlc compile schedules Boolean "
-                         f"inputs only, so a plant to compile must have only boolean inputs"
-                         + (f" ({len(continuous)} continuous: {', '.join(n for _, n in continuous)})" if len(continuous) > 1 else ""),
-                         path=plant.path, key=f"input[{i}]")
-    return plant
-
-
-def _load_spec(spec: str, plant: Any, params: dict[str, str]) -> Any:
-    from stlc.dsl import load_spec
-
-    core = load_spec(spec, ts=plant.ts, params=params, signal_units={n: s.unit for n, s in plant.signals.items()})
-    _show_spec_warnings(spec, plant, params)
-    return core
-
-
-def _emit(core: Any, plant: Any, margins: Any, maximize_robustness: bool, cost_cap: float | None,
-          output: str | None, force: bool) -> None:
-    """`--emit milp`: the model's text dump, on stdout or to -o (refused like its compile when
-    the model is over the size budget)."""
-    from stlc.encode import build_model, check_size, predict_size
-    from stlc.milp import dump
-
-    if not force:
-        check_size(predict_size(core, plant, margins=margins), plant)
-
-    enc = build_model(core, plant, margins=margins, maximize_robustness=maximize_robustness, cost_cap=cost_cap)
-    text = dump(enc.model)
+    text = emit_milp(spec, plant, options)
     if output:  # -o with --emit: the dump goes to the file, not a schedule
         from stlc.fileio import atomic_write_text
 
@@ -329,28 +283,24 @@ class _ProgressPrinter:
                   "--time-limit S stops a solve with its best schedule", markup=False)
 
 
-def _no_schedule(res: Any, core: Any, plant: Any, *, margins: Any, solver: str, time_limit: float | None,
-                 as_json: bool, plot: str | None, output: str | None, record: Any, started_at: float) -> None:
-    """What a solve without a schedule says: why the spec is infeasible, or that time ran out;
-    `-o` (when given) records the outcome, from `record()`."""
+def _no_schedule(res: Any, plant: Any, *, time_limit: float | None, as_json: bool, plot: str | None,
+                 output: str | None) -> None:
+    """What a compile without a schedule says: why the spec is infeasible, or that time ran out;
+    `-o` (when given) records the outcome."""
+    from stlc.pipeline import CompileStatus
     from stlc.schedule import write_schedule
 
-    deadline = None if time_limit is None else started_at + time_limit
-    if res.status.value == "infeasible" and deadline is not None and deadline - time.perf_counter() < EXPLAIN_MIN_S:
+    if res.status is CompileStatus.INFEASIBLE and res.explanation is None:
         err.print("infeasible (no time left within --time-limit to look for the requirements that clash)",
                   markup=False)
-    elif res.status.value == "infeasible":
-        from stlc.explain import explain_infeasible
+    elif res.status is CompileStatus.INFEASIBLE:
+        if res.explanation is not None:
+            click.echo(res.explanation_text(), err=True)
+            if as_json:
+                import json
 
-        err.print("infeasible: looking for the requirements that clash ...", markup=False)
-        ex = explain_infeasible(core, plant, margins=margins, solver=solver,
-                                time_limit_s=max(5.0, (time_limit or 30.0) / 4), deadline=deadline)
-        click.echo(ex.render(core, plant.ts), err=True)
-        if as_json:
-            import json
-
-            click.echo(json.dumps({"status": "infeasible", **ex.as_dict(core, plant.ts)}, indent=1))
-    elif "ended the build" in res.solve.detail:
+                click.echo(json.dumps({"status": "infeasible", **(res.explanation_dict() or {})}, indent=1))
+    elif "ended the build" in str(res.record.solver.get("detail") or ""):
         err.print(f"the time limit of {time_limit:g} s ended the build, before any solve: no schedule; give a larger "
                   "--time-limit, or make the model smaller (a coarser schedule.ts, a shorter horizon)", markup=False)
     elif time_limit is None:
@@ -363,7 +313,7 @@ def _no_schedule(res: Any, core: Any, plant: Any, *, margins: Any, solver: str, 
     if output:
         # A script that asked for -o finds the outcome there too (no inputs: nothing to verify).
         with writing(output):
-            write_schedule(output, record())
+            write_schedule(output, res.record)
         err.print(f"wrote {output} (status {res.status.value}, no schedule)", markup=False)
 
 
@@ -376,7 +326,7 @@ def _show(schedule: Any, plant: Any, as_json: bool) -> None:
     else:
         from stlc.report.compile import render
 
-        out.print(render(schedule, units={n: sig.unit for n, sig in plant.signals.items()}, width=out.width))
+        out.print(render(schedule, units=plant.units, width=out.width))
 
 
 def _save(output: str | None, schedule: Any, as_json: bool) -> None:
@@ -389,53 +339,59 @@ def _save(output: str | None, schedule: Any, as_json: bool) -> None:
             out.print(f"wrote {output}", markup=False)
 
 
-def _solve(core, plant, *, spec_params: dict, plant_overrides: dict, solver: str, time_limit: float | None,
-           margins, maximize_robustness: bool, cost_cap: float | None, auto_margin: bool, verify_model,
-           margin_tol: float, as_json: bool, progress, started_at: float, force: bool):
+def _solve(spec: Any, plant: Any, options: Any, *, auto_margin: bool, verify_model: str | None, margin_tol: float,
+           as_json: bool, plot: str | None, progress: Any, started_at: float) -> tuple[Any, float | None]:
     """The compile itself (or the auto-margin search of compiles), with what it says on stderr;
-    returns the result and the time limit each compile had."""
-    from stlc.compiler import compile_schedule
+    returns the outcome and the time limit each compile had."""
+    from stlc import pipeline
+    from stlc.pipeline import Hooks, Stage
 
-    if auto_margin:
-        from stlc.cli.robust import run_auto_margin
+    building = _BuildProgress()
 
-        if time_limit is None:
-            # A tightened spec can take a solver minutes to prove optimal; the search needs
-            # schedules, not proofs, so each compile gets a limit unless one is given.
-            time_limit = AUTO_MARGIN_TIME_LIMIT_S
-            err.print(f"auto-margin: each compile stops after {time_limit:g} s with its best schedule "
-                      "(--time-limit to change)", markup=False)
-        search = run_auto_margin(core, plant, model=str(verify_model), tol=margin_tol, solver=solver,
-                                 time_limit_s=time_limit, spec_params=spec_params, plant_overrides=plant_overrides,
-                                 console=err if as_json else None, progress=progress)
-        if search.best is None:
-            sys.exit(1)
-        res = search.best
-    else:
-        building = _BuildProgress()
+    def on_build(est: Any) -> None:
+        if est.over_budget():  # only with --force: a refused one raised ModelTooLarge
+            err.print(f"warning: the model is over the size budget ({'; '.join(est.over_budget())}); "
+                      "building it anyway (--force)", markup=False)
+        building.restart()
+        err.print(f"building the model: about {est.variables:,} variables, {est.rows:,} rows, "
+                  f"{est.nonzeros:,} nonzeros (T = {est.steps:,} steps x {est.inputs} inputs) ...", markup=False)
 
-        def on_build(est: Any) -> None:
-            if est.over_budget():  # only with --force: a refused one raised ModelTooLarge
-                err.print(f"warning: the model is over the size budget ({'; '.join(est.over_budget())}); "
-                          "building it anyway (--force)", markup=False)
-            building.restart()
-            err.print(f"building the model: about {est.variables:,} variables, {est.rows:,} rows, "
-                      f"{est.nonzeros:,} nonzeros (T = {est.steps:,} steps x {est.inputs} inputs) ...", markup=False)
-
-        def on_solve() -> None:
+    def stage(s: Any, detail: str) -> None:
+        if s is Stage.SOLVE:
             building.close()
-            err.print(f"{solver}: solving ...", markup=False)
-            if maximize_robustness:
-                from stlc.compiler import TIE_LIMIT_S
+            err.print(f"{options.solver}: solving ...", markup=False)
+            if options.maximize_robustness:
+                from stlc.pipeline.compiler import TIE_LIMIT_S
 
                 err.print("maximising the smallest robustness, then the cheapest schedule that keeps it "
-                          f"(that second solve: up to {time_limit or TIE_LIMIT_S:g} s)", markup=False)
+                          f"(that second solve: up to {options.time_limit_s or TIE_LIMIT_S:g} s)", markup=False)
+        elif s is Stage.EXPLAIN:
+            err.print("infeasible: looking for the requirements that clash ...", markup=False)
+        elif s is Stage.VERIFY:
+            status.update(f"simulating the {detail} model ...")
+            status.start()
 
-        try:
-            res = compile_schedule(core, plant, solver=solver, time_limit_s=time_limit, margins=margins,
-                                   maximize_robustness=maximize_robustness, cost_cap=cost_cap, progress=progress,
-                                   spec_params=spec_params, plant_overrides=plant_overrides, started_at=started_at,
-                                   force=force, on_build=on_build, build_progress=building, on_solve=on_solve)
-        finally:
-            building.close()
-    return res, time_limit
+    status = err.status("simulating ...")
+    hooks = Hooks(progress=progress, stage=stage, on_build=on_build, build_progress=building)
+    try:
+        if not auto_margin:
+            return pipeline.compile(spec, plant, options, hooks=hooks, started_at=started_at), options.time_limit_s
+        from stlc.cli.margin_table import margin_table, on_step
+        from stlc.pipeline import MarginOptions
+
+        margin_options = MarginOptions(model=str(verify_model), tol=margin_tol,
+                                       compile=dataclasses.replace(options, verify=verify_model if plot else None))
+        if options.time_limit_s is None:
+            err.print(f"auto-margin: each compile stops after {margin_options.time_limit_s:g} s with its best "
+                      "schedule (--time-limit to change)", markup=False)
+        err.print(f"auto-margin: compile, verify on the {verify_model} model, tighten (tolerance {margin_tol:g}) ...",
+                  markup=False)
+        search = pipeline.auto_margin(spec, plant, margin_options,
+                                      hooks=Hooks(progress=progress, step=on_step([0])))
+        (err if as_json else out).print(margin_table(search))
+        if search.best is None:
+            sys.exit(1)
+        return search.best, margin_options.time_limit_s
+    finally:
+        building.close()
+        status.stop()

@@ -273,7 +273,7 @@ def compile_report(path: str, *, spec_path: str, plant_path: str, core: Any, pla
         names = [u.name for u in plant.inputs]
         inputs = schedule.matrix(names)
         if ver is None:
-            from stlc.verify import make_models, verify_schedule
+            from stlc.pipeline.replay import make_models, verify_schedule
 
             ver_fig = verify_schedule(core, plant, inputs, make_models(plant, "afr"))
         else:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import json
 import os
 import re
@@ -23,7 +22,7 @@ from stlc.cli import main
 from stlc.cli.common import err, guarded, out, set_option, split_sets
 from stlc.errors import PlantError, ScheduleError, SpecError, StlcError
 from stlc.fileio import STDOUT, atomic_open
-from stlc.schedule import Schedule, read_schedule
+from stlc.schedule import read_schedule
 
 
 def check_output(path: str | None, option: str, inputs: tuple[str | None, ...] = ()) -> None:
@@ -121,8 +120,9 @@ def _recorded_spec_error(exc: SpecError, recorded: list[str], schedule: str) -> 
     return SpecError(diags, exc.source)
 
 
-def _warn_if_changed(path: str, sha: str | None, what: str) -> None:
-    if sha and Path(path).is_file() and hashlib.sha256(Path(path).read_bytes()).hexdigest() != sha:
+def _warn_if_changed(path: str, sha: str, recorded: str | None, what: str) -> None:
+    """`sha` is the input as read for this replay; `recorded`, the schedule's."""
+    if recorded and sha != recorded:
         err.print(f"warning: {what} {path} changed since the schedule was compiled", markup=False)
 
 
@@ -145,9 +145,8 @@ def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: 
 
     Exit 0 when every requirement holds on every chosen model, 1 when one fails.
     """
-    from stlc.dsl import load_spec
-    from stlc.plant.load import load_plant
-    from stlc.verify import make_models, verify_schedule
+    from stlc import pipeline
+    from stlc.pipeline import Hooks, SpecSource, load_plant, load_spec
 
     check_plot_suffix(plot)
     sf = read_schedule(schedule)
@@ -163,27 +162,26 @@ def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: 
     from stlc.cli.report import check_report_path, verify_report
 
     check_report_path(report, (schedule, spec_file, plant_file), (plot, csv_path))
+    source = SpecSource.read(spec_file)  # each input read once: hashed here, parsed below
     if spec_path is None:
-        _warn_if_changed(spec_file, sf.spec.get("sha256"), "spec")
-    if plant_path is None:
-        _warn_if_changed(plant_file, sf.plant.get("sha256"), "plant")
+        _warn_if_changed(spec_file, source.sha256, sf.spec.get("sha256"), "spec")
     recorded_keys = {k: str(v) for k, v in (sf.plant.get("overrides") or {}).items()}
     recorded_params = {k: str(v) for k, v in (sf.spec.get("params") or {}).items()}
     try:
-        plant = load_plant(plant_file, overrides={**recorded_keys, **keys})
+        plant = load_plant(plant_file, {**recorded_keys, **keys})
     except PlantError as exc:
         raise _recorded_plant_error(exc, {k: v for k, v in recorded_keys.items() if k not in keys}, schedule) from None
+    if plant_path is None:
+        _warn_if_changed(plant_file, plant.sha256, sf.plant.get("sha256"), "plant")
     try:
-        spec = load_spec(spec_file, ts=plant.ts, params={**recorded_params, **params},
-                         signal_units={n: s.unit for n, s in plant.signals.items()})
+        spec = load_spec(source, plant, params={**recorded_params, **params})
     except SpecError as exc:
         raise _recorded_spec_error(exc, [k for k in recorded_params if k not in params], schedule) from None
-    inputs = _inputs_for(plant, sf, schedule)
-    if model is None:
-        model = "both" if plant.kind == "microgrid" else "afr"
+    inputs = pipeline.schedule_inputs(plant, sf, schedule)
     with err.status("simulating ...") as status:
-        ver = verify_schedule(spec, plant, inputs, make_models(plant, model),
-                              on_model=lambda name: status.update(f"simulating the {name} model ..."))
+        ver = pipeline.verify(spec, plant, inputs, model,
+                              hooks=Hooks(stage=lambda _, name: status.update(f"simulating the {name} model ..."))
+                              ).verification
     if plot is not None:
         from stlc.cli.report import plant_context
         from stlc.report.plot import figure_title, plot_verification
@@ -191,39 +189,23 @@ def verify(schedule: str, plant_path: str | None, spec_path: str | None, model: 
         title = figure_title(f"{Path(schedule).name} on {plant.name}", status=sf.status, gap=sf.solver.get("gap"),
                              sets={**recorded_params, **recorded_keys, **params, **keys})
         with writing(plot):
-            plot_verification(plot, spec, ver, inputs, [u.name for u in plant.inputs], title=title,
-                              **plant_context(plant))
+            plot_verification(plot, spec.core, ver, inputs, plant.input_names, title=title,
+                              **plant_context(plant.linear))
     if csv_path is not None:
         with writing(csv_path):
             write_trace_csv(csv_path, ver)
     if report is not None:
-        verify_report(report, schedule_path=schedule, sf=sf, spec_path=spec_file, plant_path=plant_file, core=spec,
-                      plant=plant, ver=ver, inputs=inputs, sets={**params, **keys})
-    ok = all(v.satisfied for v in ver.verdicts.values())
+        verify_report(report, schedule_path=schedule, sf=sf, spec_path=spec_file, plant_path=plant_file, core=spec.core,
+                      plant=plant.linear, ver=ver, inputs=inputs, sets={**params, **keys})
+    ok = ver.holds
     if as_json:
-        click.echo(json.dumps(_as_json(ver), indent=2))
+        click.echo(json.dumps(ver.as_dict(), indent=2))
     else:
         print_verification(ver, spec_file, plant_file)
         for label, path in (("plot", plot), ("trace", csv_path), ("report", report)):
             if path:
                 out.print(f"{label} written to {path}")
     sys.exit(0 if ok else 1)
-
-
-def _inputs_for(plant: Any, sf: Schedule, path: str) -> np.ndarray:
-    names = [u.name for u in plant.inputs]
-    missing = [n for n in names if n not in sf.inputs]
-    extra = [n for n in sf.inputs if n not in names]
-    if missing or extra:
-        raise ScheduleError(f"{path}: inputs: error: the schedule's inputs {sorted(sf.inputs)} do not match "
-                            f"the plant's {names}")
-    rows = [sf.inputs[n] for n in names]
-    if any(len(r) != plant.steps for r in rows):
-        raise ScheduleError(f"{path}: inputs: error: expected {plant.steps} steps per input (the plant's horizon "
-                            f"{plant.horizon:g} s at ts {plant.ts:g} s), got {sorted({len(r) for r in rows})}")
-    if abs(sf.ts - plant.ts) > 1e-12:
-        raise ScheduleError(f"{path}: ts: error: the schedule has ts {sf.ts:g} s, the plant {plant.ts:g} s")
-    return np.array(rows, dtype=float)
 
 
 def write_trace_csv(path: str, ver: Any) -> None:
@@ -277,16 +259,3 @@ def print_verification(ver: Any, spec_file: str, plant_file: str, console: Any =
         if m.signal == "df":
             console.print(f"mismatch {m.models[0]} vs {m.models[1]}: max |df| difference {m.max_abs:.4f} Hz at {m.at_time:.3f} s "
                       f"({m.max_abs_samples:.4f} Hz at the schedule's samples)")
-
-
-def _as_json(ver: Any) -> dict[str, Any]:
-    payload: dict[str, Any] = {"models": {}}
-    for name, v in ver.verdicts.items():
-        payload["models"][name] = {
-            "satisfied": v.satisfied,
-            "t_trigger": v.sim.t_trigger,
-            "requirements": {k: r.as_dict() for k, r in v.monitor.requirements.items()},
-        }
-    payload["mismatch"] = {m.signal: {"max_abs": m.max_abs, "at_time": m.at_time, "max_abs_samples": m.max_abs_samples}
-                           for m in ver.mismatches}
-    return payload

@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from stlc.dsl.ast import SpecFile
-from stlc.dsl.lower import LowerOptions, lower_collect, lower_spec
+from stlc.dsl.lower import LowerOptions, lower_checked, lower_collect, lower_spec
 from stlc.dsl.parse import parse_spec
 from stlc.dsl.printer import format_spec
 from stlc.errors import SpecError
@@ -16,7 +16,11 @@ from stlc.source import Diagnostic, Severity, Source, Span
 
 def read_spec_text(path: str | Path) -> str:
     """A spec file's text; bytes that are not UTF-8 are a SpecError at their line and column."""
-    data = Path(path).read_bytes()
+    return decode_spec(Path(path).read_bytes(), path)
+
+
+def decode_spec(data: bytes, path: str | Path) -> str:
+    """A spec file's bytes as text (read once by the caller, who may hash them too)."""
     if data.startswith(b"\xef\xbb\xbf"):  # a byte-order mark (Windows editors): not part of the text
         data = data[3:]
     try:
@@ -59,5 +63,5 @@ def load_spec(path: str | Path, *, ts: float, params: Mapping[str, str | float] 
     return lower_text(src.text, ts=ts, path=str(path), params=params, signal_units=signal_units)
 
 
-__all__ = ["LowerOptions", "SpecFile", "format_spec", "load_spec", "lower_collect", "lower_spec",
-           "lower_text", "parse_spec", "read_spec", "read_spec_text"]
+__all__ = ["LowerOptions", "SpecFile", "decode_spec", "format_spec", "load_spec", "lower_checked", "lower_collect",
+           "lower_spec", "lower_text", "parse_spec", "read_spec", "read_spec_text"]

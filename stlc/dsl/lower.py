@@ -557,12 +557,22 @@ def lower_collect(spec: ast.SpecFile, opts: LowerOptions) -> tuple[tuple[logic.R
 def lower_spec(spec: ast.SpecFile, *, ts: float, params: Mapping[str, str | float] | None = None,
                signal_units: Mapping[str, str] | None = None, source: Source | None = None) -> logic.CoreSpec:
     """The core IR of a parsed spec for sample time `ts`; raises SpecError on any error."""
+    return lower_checked(spec, ts=ts, params=params, signal_units=signal_units, source=source)[0]
+
+
+def lower_checked(spec: ast.SpecFile, *, ts: float, params: Mapping[str, str | float] | None = None,
+                  signal_units: Mapping[str, str] | None = None, horizon_steps: int | None = None,
+                  source: Source | None = None) -> tuple[logic.CoreSpec, tuple[Diagnostic, ...]]:
+    """`lower_spec` and its warnings (by position, as `stlc lint` sorts them) in one pass; with
+    `horizon_steps`, the warnings include the windows that reach past the plant's horizon."""
     if not (ts > 0 and math.isfinite(ts)):
         raise ValueError(f"ts must be positive, got {ts}")
-    reqs, diags = lower_collect(spec, LowerOptions(ts=ts, params=params or {}, signal_units=signal_units))
+    opts = LowerOptions(ts=ts, params=params or {}, signal_units=signal_units, horizon_steps=horizon_steps)
+    reqs, diags = lower_collect(spec, opts)
     errors = [d for d in diags if d.severity is Severity.ERROR]
     if errors:
         raise SpecError(errors, source)
     if not reqs:
         raise SpecError([Diagnostic(Severity.ERROR, "E112", "the spec has no requirement or formula", NO_SPAN, spec.path)], source)
-    return logic.CoreSpec(reqs, ts, spec.path)
+    warnings = sorted((d for d in diags if d.severity is Severity.WARNING), key=lambda d: (d.span.line, d.span.col))
+    return logic.CoreSpec(reqs, ts, spec.path), tuple(warnings)

@@ -15,7 +15,7 @@ from stlc.fileio import atomic_write_bytes
 from stlc.monitor import robustness_signal
 
 if TYPE_CHECKING:
-    from stlc.verify import Verification
+    from stlc.pipeline.replay import Verification
 
 _COLORS = {"afr": "#1f77b4", "nonlinear": "#d62728"}
 # Requirement colours (shading, worst-time marks): none is a model's line colour.

@@ -74,58 +74,56 @@ def overrides(fixed: tuple[tuple[str, Value], ...], point: tuple[tuple[str, Valu
     return params, keys
 
 
-# -- the compile path; when the pipeline package lands, only this section changes -----------------
+# -- the compile path: the pipeline's entry points, on the point's typed inputs ---------------------
 
 def _plant(task: PointTask, keys: Mapping[str, str]) -> Any:
+    from stlc.pipeline import Plant
     from stlc.plant.load import check_schedulable, loads_plant
 
-    plant = loads_plant(task.base.plant_text, path=task.base.plant_path, overrides=keys)
-    check_schedulable(plant, keys)
+    lp = loads_plant(task.base.plant_text, path=task.base.plant_path, overrides=keys)
+    check_schedulable(lp, keys)
     if task.options.verify != "none":
-        from stlc.verify import check_model_choice
+        from stlc.pipeline.replay import check_model_choice
 
-        check_model_choice(plant, task.options.verify, "verify")
-    continuous = [u.name for u in plant.inputs if not u.boolean]
+        check_model_choice(lp, task.options.verify, "verify")
+    continuous = [u.name for u in lp.inputs if not u.boolean]
     if continuous:
         raise PlantError(f"input {continuous[0]!r} is continuous (boolean = false); a sweep compiles Boolean inputs "
-                         "only", path=plant.path, key="input")
-    return plant
+                         "only", path=lp.path, key="input")
+    return Plant(lp, dict(keys))
 
 
 def _spec(task: PointTask, plant: Any, params: Mapping[str, str]) -> Any:
-    from stlc.dsl import lower_text
+    from stlc.pipeline import SpecSource, load_spec
 
-    return lower_text(task.base.spec_text, ts=plant.ts, path=task.base.spec_path, params=params,
-                      signal_units={n: s.unit for n, s in plant.signals.items()})
+    # the text, not the path: a worker on another machine has no files
+    return load_spec(SpecSource.of_text(task.base.spec_text, task.base.spec_path), plant, params=params)
 
 
-def _compile(task: PointTask, core: Any, plant: Any, params: dict[str, str], keys: dict[str, str]) -> tuple[Any, Any]:
-    """(the compile result whose schedule the row holds, the margin search or None)."""
+def _compile(task: PointTask, spec: Any, plant: Any, params: dict[str, str], keys: dict[str, str]) -> tuple[Any, Any]:
+    """(the compile outcome whose schedule the row holds, the margin search or None)."""
+    from stlc import pipeline
+
     opts = task.options
-    common: dict[str, Any] = {"solver": opts.solver, "time_limit_s": opts.time_limit_s, "threads": opts.threads,
-                              "spec_params": params, "plant_overrides": keys}
+    options = pipeline.CompileOptions(solver=opts.solver, time_limit_s=opts.time_limit_s, threads=opts.threads,
+                                      explain=False)
     if opts.auto_margin:
-        from stlc.robust import auto_margin
-
-        search = auto_margin(core, plant, model=opts.verify, tol=opts.margin_tol, **common)
+        search = pipeline.auto_margin(spec, plant, pipeline.MarginOptions(model=opts.verify, tol=opts.margin_tol,
+                                                                          compile=options))
         return (search.best if search.best is not None else search.base), search
-    from stlc.compiler import compile_schedule
-
-    return compile_schedule(core, plant, margins=opts.margin, **common), None
+    return pipeline.compile(spec, plant, replace(options, margins=opts.margin)), None
 
 
-def _verify(task: PointTask, core: Any, plant: Any, schedule: Any, params: dict[str, str]) -> dict[str, dict[str, float]]:
+def _verify(task: PointTask, spec: Any, plant: Any, schedule: Any, params: dict[str, str]) -> dict[str, dict[str, float]]:
     """Each verifying model's robustness per requirement (the schedule replayed, as `stlc verify`,
     with `--set` of the options' verify_params when there are some)."""
     if task.options.verify == "none":
         return {}
-    from stlc.verify import make_models, verify_schedule
+    from stlc import pipeline
 
     if task.options.verify_params:
-        core = _spec(task, plant, {**params, **{k: set_text(v) for k, v in task.options.verify_params}})
-
-    inputs = schedule.matrix([u.name for u in plant.inputs])
-    ver = verify_schedule(core, plant, inputs, make_models(plant, task.options.verify))
+        spec = _spec(task, plant, {**params, **{k: set_text(v) for k, v in task.options.verify_params}})
+    ver = pipeline.verify(spec, plant, schedule, task.options.verify).verification
     return {name: {q: float(r.robustness) for q, r in v.monitor.requirements.items()} for name, v in ver.verdicts.items()}
 
 
@@ -174,8 +172,8 @@ def _run(task: PointTask) -> dict[str, Any]:
     res, search = _compile(task, core, plant, params, keys)
     margin_s = time.perf_counter() - t
     if res is not None:  # the schedule's own compile (with auto-margin: the last, passing one)
-        row.update(build_s=res.build_time_s, solve_s=float(res.solve.time_s), gap=res.solve.gap,
-                   bound=res.solve.bound)
+        row.update(build_s=res.timings.build_s, solve_s=res.timings.solve_s, gap=res.record.solver.get("gap"),
+                   bound=res.record.solver.get("bound"))
     if search is not None:
         row.update(margin_s=margin_s, margin_found=search.found, margin_iterations=len(search.steps),
                    margin_added_cost=search.added_cost,

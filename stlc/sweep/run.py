@@ -156,11 +156,9 @@ def _drive(client: Any, base: Base, todo: list[PointTask], results: Path, sch: A
 
 def warm_up() -> None:
     """What a point needs imported, imported on a worker before its first point."""
-    import stlc.compiler
     import stlc.dsl
-    import stlc.plant.load
-    import stlc.robust  # and stlc.simulate, the nonlinear model
-    import stlc.verify  # noqa: F401
+    import stlc.pipeline.jobs  # the compiler, the solvers, stlc.simulate (the nonlinear model)
+    import stlc.plant.load  # noqa: F401
 
 
 def _wait_some(pending: set[Any]) -> tuple[set[Any], set[Any]]:

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 from stlc_fixtures import afr_plant, paper_spec
 
-from stlc.compiler import compile_schedule
 from stlc.encode import build_model
 from stlc.monitor import evaluate
+from stlc.pipeline.compiler import compile_schedule
 from stlc.plant.model import simulate
 from stlc.solve import Status, backend
 

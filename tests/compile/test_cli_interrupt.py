@@ -7,7 +7,7 @@ from pathlib import Path
 
 from click.testing import CliRunner
 
-import stlc.compiler
+import stlc.pipeline.jobs
 from stlc.cli import main
 from stlc.solve import Progress
 
@@ -24,7 +24,7 @@ def interrupted_at(t: float):
 
 
 def test_ctrl_c_says_what_was_reached_and_writes_nothing(tmp_path, monkeypatch):
-    monkeypatch.setattr(stlc.compiler, "compile_schedule", interrupted_at(3.0))
+    monkeypatch.setattr(stlc.pipeline.jobs, "compile_schedule", interrupted_at(3.0))
     out = tmp_path / "s.json"
     r = CliRunner().invoke(main, ["compile", SPEC, "--plant", PLANT, "-o", str(out)])
     assert r.exit_code == 130
@@ -35,7 +35,7 @@ def test_ctrl_c_says_what_was_reached_and_writes_nothing(tmp_path, monkeypatch):
 
 
 def test_a_long_solve_without_time_limit_is_told_how_to_stop(monkeypatch):
-    monkeypatch.setattr(stlc.compiler, "compile_schedule", interrupted_at(31.0))
+    monkeypatch.setattr(stlc.pipeline.jobs, "compile_schedule", interrupted_at(31.0))
     r = CliRunner().invoke(main, ["compile", SPEC, "--plant", PLANT])
     assert "no --time-limit" in r.stderr and "--time-limit S stops it with the best one" in r.stderr
     r = CliRunner().invoke(main, ["compile", SPEC, "--plant", PLANT, "--time-limit", "60"])

@@ -10,12 +10,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from stlc_fixtures import absle, afr_plant
 
-from stlc.compiler import compile_schedule
 from stlc.dsl import lower_text
 from stlc.errors import EncodeError
-from stlc.explain import explain_infeasible, split_parts
 from stlc.logic.formula import Always, And, CoreSpec, Pred, Requirement
 from stlc.monitor import robustness
+from stlc.pipeline.compiler import compile_schedule
+from stlc.pipeline.explain import explain_infeasible, split_parts
 from stlc.solve import Status
 from stlc.source import Source, Span
 
@@ -36,7 +36,7 @@ def test_minimal_subset_and_window():
     # without support the nadir is at 1.04 s (step 52) and |df| first exceeds 0.5 near 0.6 s:
     # the clash must contain a step where the unsupported frequency is out of bounds
     assert 0 <= first <= last <= 60
-    text = ex.render(spec, plant.ts)
+    text = ex.render(spec, plant.ts, _source(spec))
     assert "clash.stl:1:1: error: requirement 'nadir' cannot hold together with 'still'" in text
     assert "clashes at step" in text
 
@@ -57,18 +57,24 @@ def test_a_margin_that_makes_the_spec_infeasible_is_named():
     assert compile_schedule(spec, plant, margins=0.3).status is Status.INFEASIBLE
     ex = explain_infeasible(spec, plant, margins=0.3)
     assert ex.requirements == ["nadir"] and ex.margins == {"nadir": 0.3} and ex.holds_without_margins is True
-    text = ex.render(spec, plant.ts)
+    text = ex.render(spec, plant.ts, _source(spec))
     assert "with margin 0.3" in text and "the margins make the spec infeasible" in text
     # Without a margin nothing is said about margins.
     never = CoreSpec((Requirement("never", Always(0, None, Pred((("df", 1.0),), -0.1))),), plant.ts)
     plain = explain_infeasible(never, plant)
-    assert plain.holds_without_margins is None and "margin" not in plain.render(never, plant.ts)
+    assert plain.holds_without_margins is None and "margin" not in plain.render(never, plant.ts, _source(never))
 
 
 # ---- requirements split into their parts ---------------------------------------------------
 
 NADIR = "requirement nadir: always |df| <= 0.5\n"
 LIMIT = "always wtg1.dwr + wtg2.dwr >= -0.01"  # the WTGs may hardly slow down: no support
+
+
+def _source(spec: CoreSpec) -> Source | None:
+    """The spec's text, for the carets (the explainer reads no file)."""
+    path = Path(spec.path)
+    return Source(path.read_text(encoding="utf-8"), spec.path) if path.is_file() else None
 
 
 def _spec(tmp_path, text: str, name: str = "band.stl") -> CoreSpec:
@@ -94,7 +100,7 @@ def test_a_clashing_conjunct_is_reported_with_its_span_and_window(tmp_path, alon
     spec = _spec(tmp_path, text)
     ex = explain_infeasible(spec, plant)
     assert ex.requirements == ["nadir", "band"]
-    rendered = ex.render(spec, plant.ts)
+    rendered = ex.render(spec, plant.ts, _source(spec))
     col = _col(text, 2, LIMIT)
     assert (f"band.stl:2:{col}: error: requirement 'band' cannot hold (its part `{LIMIT}`) "
             "together with 'nadir'") in rendered
@@ -116,7 +122,7 @@ def test_always_is_distributed_over_and(tmp_path, alone):
     spec = _spec(tmp_path, text)
     ex = explain_infeasible(spec, plant)
     col = _col(text, 2, limit)
-    rendered = ex.render(spec, plant.ts)
+    rendered = ex.render(spec, plant.ts, _source(spec))
     assert (f"band.stl:2:{col}: error: requirement 'band' cannot hold (its part `{LIMIT}`) "
             "together with 'nadir'") in rendered
     assert "       | " + " " * (col - 1) + "^" * len(limit) + "\n" in rendered
@@ -136,7 +142,7 @@ def test_parts_inherit_their_requirements_margin(tmp_path):
     text = "requirement band: always wtg1.dwr <= 5 and always |df| <= 0.5\n"
     spec = _spec(tmp_path, text)
     ex = explain_infeasible(spec, plant, margins={"band": 0.3})
-    rendered = ex.render(spec, plant.ts)
+    rendered = ex.render(spec, plant.ts, _source(spec))
     assert "(its part `always |df| <= 0.5`) on this plant" in rendered and "with margin 0.3" in rendered
     assert ex.margins == {"band": 0.3} and ex.holds_without_margins is True
     alone_spec = _spec(tmp_path, "requirement band: always |df| <= 0.5\n", "alone.stl")

@@ -7,8 +7,8 @@ import json
 import pytest
 from stlc_fixtures import afr_plant, paper_spec
 
-from stlc.compiler import compile_schedule
 from stlc.errors import ScheduleError
+from stlc.pipeline.compiler import compile_schedule
 from stlc.schedule import read_schedule, to_json, write_schedule
 
 KEYS = {"status", "objective", "effort", "startups", "ts", "horizon", "inputs", "signals", "robustness",

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from stlc_fixtures import afr_plant, paper_spec
 
-import stlc.compiler as compiler
+import stlc.pipeline.compiler as compiler
 from stlc.errors import SolverError
 from stlc.solve import SolveResult, Status, backend
 

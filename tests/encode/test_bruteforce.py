@@ -14,10 +14,10 @@ from hypothesis import strategies as st
 from stlc_fixtures import random_plant
 from stlc_oracle import all_schedules, batch_cost, batch_signals, formulas, rho
 
-from stlc.compiler import compile_schedule
 from stlc.encode import GUARD, build_model, stl
 from stlc.logic.formula import CoreSpec, Requirement
 from stlc.monitor import reference
+from stlc.pipeline.compiler import compile_schedule
 from stlc.solve import Status, backend
 
 SIZES = [(2, 6), (2, 7), (2, 8), (3, 6)]

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from stlc.compiler import compile_schedule
 from stlc.dsl import lower_text
+from stlc.pipeline.compiler import compile_schedule
 from stlc.plant.load import load_plant
 from stlc.solve import Status
 

@@ -50,11 +50,11 @@ from hypothesis import strategies as st
 from stlc_oracle import batch_cost, batch_signals
 from stlc_oracle import rho as oracle_rho
 
-from stlc.compiler import TIE_SLACK, compile_schedule
 from stlc.dsl import lower_text
 from stlc.encode import GUARD, schedule_cost
 from stlc.logic.formula import CoreSpec
 from stlc.monitor import evaluate, reference
+from stlc.pipeline.compiler import TIE_SLACK, compile_schedule
 from stlc.plant.load import load_plant
 from stlc.plant.model import LinearPlant, simulate
 from stlc.solve import Status

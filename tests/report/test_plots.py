@@ -20,6 +20,7 @@ from stlc.cli import main  # noqa: E402
 from stlc.cli.report import plant_context, spec_units  # noqa: E402
 from stlc.dsl import load_spec  # noqa: E402
 from stlc.logic.formula import Always, CoreSpec, Or, Pred, Requirement  # noqa: E402
+from stlc.pipeline.replay import make_models, verify_schedule  # noqa: E402
 from stlc.plant.load import load_plant  # noqa: E402
 from stlc.report.plot import (  # noqa: E402
     MAX_BARS,
@@ -28,7 +29,6 @@ from stlc.report.plot import (  # noqa: E402
     trace_figure,
     verification_figure,
 )
-from stlc.verify import make_models, verify_schedule  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 SPEC = ROOT / "specs" / "paper.stl"

@@ -15,11 +15,11 @@ from unittest.mock import patch
 from click.testing import CliRunner
 
 from stlc.cli import main
-from stlc.compiler import compile_schedule
 from stlc.dsl import lower_text
 from stlc.encode import build_model, size
-from stlc.explain import explain_infeasible
 from stlc.logic.formula import Always, CoreSpec, Pred, Requirement
+from stlc.pipeline.compiler import compile_schedule
+from stlc.pipeline.explain import explain_infeasible
 from stlc.plant.load import load_plant
 from stlc.solve import Status, backend
 
@@ -38,7 +38,7 @@ def test_a_fine_sample_time_is_refused_before_the_build(tmp_path):
     """`--set schedule.ts=0.001 --time-limit 10` built for 45 s and solved for 36 s; now it is
     refused from its predicted size, with the numbers and what to change, and writes nothing."""
     out = tmp_path / "s.json"
-    with patch("stlc.compiler.build_model", side_effect=AssertionError("built")):
+    with patch("stlc.pipeline.compiler.build_model", side_effect=AssertionError("built")):
         r = run(PAPER, "--plant", PLANT, "--set", "schedule.ts=0.001", "--time-limit", "10", "-o", str(out))
     assert r.exit_code == 2, r.output
     assert "too large to build" in r.stderr and "T = 4,000 steps x 2 inputs" in r.stderr

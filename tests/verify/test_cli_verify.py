@@ -225,3 +225,21 @@ def test_relative_paths_resolve_from_another_folder(tmp_path: Path, monkeypatch)
     r = run("verify", str(work / "out" / "s.json"))
     assert r.exit_code == 0, r.output
     assert "afr: holds" in r.output
+
+
+def test_verify_warns_when_an_input_changed_since_the_compile(tmp_path: Path, monkeypatch) -> None:
+    """The sha256 recorded in the schedule is compared with the files as this replay reads them."""
+    (tmp_path / "lin.stl").write_text("requirement low: always (y >= -0.2)\n")
+    boolean_linear_plant(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    assert run("compile", "lin.stl", "--plant", "lin.toml", "-o", "s.json").exit_code == 0
+    r = run("verify", "s.json")
+    assert r.exit_code == 0 and "changed since" not in r.stderr
+    (tmp_path / "lin.stl").write_text("requirement low: always (y >= -0.25)\n")
+    with open(tmp_path / "lin.toml", "a", encoding="utf-8") as fh:
+        fh.write("# edited\n")
+    r = run("verify", "s.json")
+    assert "warning: spec lin.stl changed since the schedule was compiled" in r.stderr
+    assert "warning: plant lin.toml changed since the schedule was compiled" in r.stderr
+    r = run("verify", "s.json", "--spec", "lin.stl", "--plant", "lin.toml")  # given explicitly: no warning
+    assert "changed since" not in r.stderr

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from stlc.margin import search_margin
+from stlc.pipeline.margin import search_margin
 
 
 def make(error: dict[str, float], infeasible_above: float = 1.0):

@@ -19,11 +19,26 @@ smallest on the searched segment, to within `tol`; each iteration is reported.
 
 from __future__ import annotations
 
+import enum
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Generic, TypeVar
 
 C = TypeVar("C")  # what the compile step returns (a schedule and its cost)
+
+
+class MarginStatus(enum.Enum):
+    """How a margin search ended."""
+
+    UNTIGHTENED_PASSES = "passes-without-margin"
+    FOUND = "found"
+    INFEASIBLE = "infeasible"  # the untightened spec has no schedule
+    TIGHTENED_INFEASIBLE = "tightened-infeasible"  # tightening made it infeasible before a pass
+    EXHAUSTED = "exhausted"  # no passing margin within max_iter compiles
+
+    @property
+    def found(self) -> bool:
+        return self in (MarginStatus.UNTIGHTENED_PASSES, MarginStatus.FOUND)
 
 
 @dataclass(frozen=True)
@@ -47,6 +62,7 @@ class MarginResult(Generic[C]):
     objective: float | None
     steps: tuple[Step, ...] = field(default=())
     reason: str = ""
+    status: MarginStatus = MarginStatus.FOUND
 
     @property
     def added_cost(self) -> float | None:
@@ -87,9 +103,11 @@ def search_margin(
     margins = {r: (start or {}).get(r, 0.0) for r in requirements}
     base, base_obj, rho, passed = attempt("start", margins)
     if base is None:
-        return MarginResult(False, margins, None, None, None, None, tuple(steps), "the untightened spec is infeasible")
+        return MarginResult(False, margins, None, None, None, None, tuple(steps), "the untightened spec is infeasible",
+                            MarginStatus.INFEASIBLE)
     if passed:
-        return MarginResult(True, margins, base, base, base_obj, base_obj, tuple(steps), "passes without a margin")
+        return MarginResult(True, margins, base, base, base_obj, base_obj, tuple(steps), "passes without a margin",
+                            MarginStatus.UNTIGHTENED_PASSES)
 
     fail, passing = dict(margins), None
     best, best_obj = None, None
@@ -100,13 +118,15 @@ def search_margin(
         result, obj, cur_rho, passed = attempt("tighten", margins)
         if result is None:
             return MarginResult(False, margins, None, base, base_obj, None, tuple(steps),
-                                "the tightened spec became infeasible before the nonlinear model passed")
+                                "the tightened spec became infeasible before the nonlinear model passed",
+                                MarginStatus.TIGHTENED_INFEASIBLE)
         if passed:
             passing, best, best_obj = dict(margins), result, obj
             break
         fail = dict(margins)
     if passing is None:
-        return MarginResult(False, margins, None, base, base_obj, None, tuple(steps), f"no passing margin in {max_iter} tries")
+        return MarginResult(False, margins, None, base, base_obj, None, tuple(steps), f"no passing margin in {max_iter} tries",
+                            MarginStatus.EXHAUSTED)
 
     while len(steps) < max_iter and max(passing[r] - fail[r] for r in requirements) > tol:
         mid = {r: 0.5 * (fail[r] + passing[r]) for r in requirements}
@@ -116,4 +136,4 @@ def search_margin(
         else:
             fail = mid
     return MarginResult(True, passing, best, base, base_obj, best_obj, tuple(steps),
-                        f"bracketed to {max(passing[r] - fail[r] for r in requirements):.2g}")
+                        f"bracketed to {max(passing[r] - fail[r] for r in requirements):.2g}", MarginStatus.FOUND)

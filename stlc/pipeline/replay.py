@@ -1,22 +1,27 @@
-"""Replay a schedule on plant models and judge every requirement on every trajectory.
+"""Simulate a schedule on plant models and monitor every requirement on each trajectory.
 
-The compiler promises that the AFR prediction meets the spec; `verify` checks that promise
-on the models a user names (the AFR itself, the nonlinear microgrid, or a model of their own
-behind `stlc.simulate.base.Model`) and measures how far the models disagree.
+`replay` is the one simulate-then-monitor step: the compiler's re-check of its own schedule
+(on `Prediction`, the linear plant's samples), the margin search's verdict on the nonlinear
+model and `stlc verify` all go through it. The compiler promises that the AFR prediction
+meets the spec; `verify_schedule` checks that promise on the models a user names (the AFR
+itself, the nonlinear microgrid, or a model of their own behind `stlc.simulate.base.Model`)
+and measures how far the models disagree.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from stlc.errors import PlantError
 from stlc.logic import CoreSpec
 from stlc.monitor import MonitorResult, evaluate
-from stlc.plant.model import LinearPlant
-from stlc.simulate.base import Model, SimResult
+from stlc.plant.model import LinearPlant, simulate
+from stlc.simulate.base import Model, SimResult, sample_grid
 
 
 @dataclass(frozen=True)
@@ -54,23 +59,69 @@ class Verification:
     def satisfied(self, model: str) -> bool:
         return self.verdicts[model].satisfied
 
+    @property
+    def holds(self) -> bool:
+        """Every requirement holds on every model."""
+        return all(v.satisfied for v in self.verdicts.values())
+
+    def as_dict(self) -> dict[str, Any]:
+        """The verdicts as `stlc verify --json` prints them (no trajectories)."""
+        models = {name: {"satisfied": v.satisfied, "t_trigger": v.sim.t_trigger,
+                         "requirements": {k: r.as_dict() for k, r in v.monitor.requirements.items()}}
+                  for name, v in self.verdicts.items()}
+        mismatch = {m.signal: {"max_abs": m.max_abs, "at_time": m.at_time, "max_abs_samples": m.max_abs_samples}
+                    for m in self.mismatches}
+        return {"models": models, "mismatch": mismatch}
+
+
+Array = npt.NDArray[np.float64]
+
+
+class Prediction:
+    """The linear plant's own samples behind the model protocol, without AfrModel's fine grid:
+    what the compiler re-checks each schedule on (the samples its rows were written for)."""
+
+    name = "afr"
+
+    def __init__(self, plant: LinearPlant):
+        self.plant = plant
+
+    def signal_names(self) -> tuple[str, ...]:
+        return tuple(self.plant.signals)
+
+    def run(self, inputs: Array, *, ts: float, trigger: float | None = None, disturbance: bool = True) -> SimResult:
+        p = self.plant
+        _, samples = simulate(p, inputs)
+        st = sample_grid(float(p.trigger_time or 0.0), p.ts, p.steps)
+        return SimResult(model=self.name, t_trigger=float(p.trigger_time or 0.0), ts=p.ts, t=st, signals=samples,
+                         sample_times=st, samples=samples, units={n: s.unit for n, s in p.signals.items()})
+
+
+def replay(spec: CoreSpec, plant: LinearPlant, inputs: npt.ArrayLike, model: Model) -> ModelVerdict:
+    """Simulate `inputs` (m, T) on `model` and monitor `spec` on its schedule samples."""
+    sim = model.run(np.asarray(inputs, dtype=float), ts=plant.ts, trigger=plant.trigger_threshold)
+    return ModelVerdict(sim, evaluate(spec, sim.samples, ts=plant.ts, t0=sim.t_trigger))
+
+
+def robustness_of(verdict: ModelVerdict) -> dict[str, float]:
+    """Each requirement's robustness in a verdict, as plain floats."""
+    return {name: float(r.robustness) for name, r in verdict.monitor.requirements.items()}
+
 
 def verify_schedule(
     spec: CoreSpec,
     plant: LinearPlant,
-    inputs: np.ndarray,
+    inputs: npt.ArrayLike,
     models: Sequence[Model],
     *,
     on_model: Callable[[str], None] | None = None,
 ) -> Verification:
-    """Simulate `inputs` (m, T) on each model and monitor `spec` on its schedule samples."""
+    """`replay` on each model in turn, and how far the first two models' trajectories differ."""
     verdicts: dict[str, ModelVerdict] = {}
     for model in models:
         if on_model is not None:
             on_model(model.name)
-        sim = model.run(np.asarray(inputs, dtype=float), ts=plant.ts, trigger=plant.trigger_threshold)
-        monitor = evaluate(spec, sim.samples, ts=plant.ts, t0=sim.t_trigger)
-        verdicts[model.name] = ModelVerdict(sim, monitor)
+        verdicts[model.name] = replay(spec, plant, inputs, model)
     return Verification(verdicts, tuple(_mismatches(list(verdicts.values()))))
 
 
@@ -96,7 +147,7 @@ def _mismatches(verdicts: list[ModelVerdict]) -> list[Mismatch]:
 
 def make_models(plant: LinearPlant, which: str) -> list[Model]:
     """The models `--model afr|nonlinear|both` names, AFR first."""
-    from stlc.simulate import make_model
+    from stlc.simulate import make_model  # the nonlinear model's scipy, only when asked
 
     check_model_choice(plant, which)
     kinds = ["afr", "nonlinear"] if which == "both" else [which]

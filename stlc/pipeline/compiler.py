@@ -1,18 +1,16 @@
-"""The pipeline: CoreSpec + LinearPlant -> MILP IR -> backend -> checked Schedule.
+"""The compile stage: CoreSpec + LinearPlant -> MILP IR -> backend -> checked Schedule.
 
-Every schedule a backend returns is simulated on the plant (stlc.plant.model.simulate) and
-monitored (stlc.monitor.evaluate) before it is handed out; a schedule whose monitored
-robustness falls short of its margin is a bug, reported as a SolverError, never returned.
+Every schedule a backend returns is simulated on the plant and monitored
+(`stlc.pipeline.replay.replay` on the plant's own samples) before it is handed out; a
+schedule whose monitored robustness falls short of its margin is a bug, reported as a
+SolverError, never returned.
 """
 
 from __future__ import annotations
 
-import hashlib
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -29,8 +27,9 @@ from stlc.encode import (
 from stlc.encode.affine import PlantAffine
 from stlc.errors import SolverError
 from stlc.logic.formula import CoreSpec
-from stlc.monitor import evaluate
-from stlc.plant.model import LinearPlant, simulate
+from stlc.pipeline.provenance import Provenance, bare_provenance
+from stlc.pipeline.replay import Prediction, replay, robustness_of
+from stlc.plant.model import LinearPlant
 from stlc.schedule import Schedule
 from stlc.solve import SolveResult, Status, backend
 from stlc.solve.base import ProgressFn, out_of_time
@@ -39,7 +38,7 @@ DEFAULT_SOLVER = "highs"
 CHECK_TOL = 1e-9  # float noise allowed between the MILP's rows and the monitor's arithmetic
 
 
-@dataclass
+@dataclass(frozen=True)
 class CompileResult:
     status: Status
     schedule: Schedule | None
@@ -52,19 +51,10 @@ class CompileResult:
         return self.encoding.model.stats().as_dict()
 
 
-def file_sha256(path: str) -> str:
-    try:
-        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-    except OSError:
-        return ""
-
-
 def check_schedule(spec: CoreSpec, plant: LinearPlant, b: np.ndarray) -> tuple[dict[str, list[float]], dict[str, float]]:
-    """Simulate and monitor a (m, T) schedule: (signals, robustness per requirement)."""
-    _, sig = simulate(plant, b)
-    res = evaluate(spec, sig, ts=plant.ts)
-    rob = {name: float(r.robustness) for name, r in res.requirements.items()}
-    return {k: [float(x) for x in v] for k, v in sig.items()}, rob
+    """Simulate and monitor a (m, T) schedule on the plant's samples: (signals, robustness per requirement)."""
+    verdict = replay(spec, plant, b, Prediction(plant))
+    return {k: [float(x) for x in v] for k, v in verdict.sim.samples.items()}, robustness_of(verdict)
 
 
 def compile_schedule(
@@ -79,8 +69,7 @@ def compile_schedule(
     progress: ProgressFn | None = None,
     threads: int = 2,
     symmetry: bool = True,
-    spec_params: dict[str, Any] | None = None,
-    plant_overrides: dict[str, Any] | None = None,
+    provenance: Provenance | None = None,
     tie_break: bool = True,
     started_at: float | None = None,
     force: bool = False,
@@ -100,7 +89,9 @@ def compile_schedule(
     tie-break. A model whose predicted size is over the budget (stlc.encode.size) is refused
     with ModelTooLarge before it is built, unless `force`. `on_build(estimate)` is called
     before the build, `build_progress(fraction)` during it, `on_solve()` when the solver starts.
+    `provenance` is recorded in the schedule (default: the paths alone).
     """
+    prov = provenance or bare_provenance(spec, plant)
     t0 = time.perf_counter()
     deadline = None if time_limit_s is None else (t0 if started_at is None else started_at) + time_limit_s
     # counts of identical WTGs shorten HiGHS's and SCIP's models; CP-SAT propagates better on the b's
@@ -162,14 +153,24 @@ def compile_schedule(
                 "build_s": float(build_s), "detail": res.detail,
                 **({"tie_break": res.extra["tie_break"]} if "tie_break" in res.extra else {})},
         model=enc.model.stats().as_dict(),
-        spec={"path": spec.path, "sha256": file_sha256(spec.path), "params": dict(spec_params or {})},
-        plant={"path": plant.path, "sha256": plant.sha256 or file_sha256(plant.path),
-               "overrides": dict(plant_overrides or {})},
+        spec=dict(prov.spec),
+        plant=dict(prov.plant),
         margins=dict(enc.margins),
         owners={u.name: u.owner for u in plant.inputs if u.owner},
         mode="max-robustness" if maximize_robustness else "min-cost",
     )
     return CompileResult(res.status, sched, enc, res, build_s)
+
+
+def no_schedule_record(res: CompileResult, plant: LinearPlant, solver: str, provenance: Provenance) -> Schedule:
+    """The schedule.json of a solve that found no schedule: its status, the model and solver, where from."""
+    sv = res.solve
+    return Schedule(
+        status="infeasible" if res.status is Status.INFEASIBLE else "timeout", objective=None, effort=0,
+        startups=0, ts=float(plant.ts), horizon=float(plant.horizon), inputs={}, signals={}, robustness={},
+        solver={"name": solver, "time_s": float(sv.time_s), "gap": sv.gap, "bound": sv.bound,
+                "build_s": float(res.build_time_s), "detail": sv.detail},
+        model=res.model, spec=dict(provenance.spec), plant=dict(provenance.plant), margins=dict(res.encoding.margins))
 
 
 def _true_cost(res: SolveResult, cost: float, solver: str) -> SolveResult:
@@ -180,6 +181,7 @@ def _true_cost(res: SolveResult, cost: float, solver: str) -> SolveResult:
     then costs less than the solver says, and that lower cost (and its smaller gap) is the
     answer. A schedule costing more than claimed, or a proven optimum that is not tight,
     means the solver and the encoding disagree."""
+    assert res.objective is not None  # a schedule came with an objective
     tol = 1e-6 * max(1.0, abs(cost))
     if cost > res.objective + tol or (res.status is Status.OPTIMAL and cost < res.objective - tol):
         raise SolverError(f"{solver} reported objective {res.objective} but the schedule costs {cost}")

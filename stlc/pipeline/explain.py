@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import re
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from stlc.encode import BuildTimeout, build_model
@@ -29,7 +30,7 @@ from stlc.encode.build import resolve_margins
 from stlc.logic.formula import Always, And, CoreSpec, Formula, Requirement
 from stlc.plant.model import LinearPlant
 from stlc.solve import Status, backend
-from stlc.source import Diagnostic, Severity, Source, Span
+from stlc.source import NO_SPAN, Diagnostic, Severity, Source, Span
 
 _UNKNOWN = (-1, -1)  # a source gap whose offsets are not known (a node without a span)
 
@@ -88,7 +89,10 @@ def _bare(text: str) -> str:
     return re.sub(r"[()\s]", "", _uncommented(text))
 
 
-def _pieces(phi: Formula) -> list[tuple[Formula, Span | None, tuple, tuple]]:
+_Piece = tuple[Formula, Span | None, tuple[tuple[int, int], ...], tuple[tuple[int, int, str], ...]]
+
+
+def _pieces(phi: Formula) -> list[_Piece]:
     """(formula, span, heads, gaps) of each part of phi, in source order."""
     if isinstance(phi, And):
         groups: list[list[Formula]] = []
@@ -115,8 +119,7 @@ def _pieces(phi: Formula) -> list[tuple[Formula, Span | None, tuple, tuple]]:
         inner = _pieces(phi.arg)
         if len(inner) == 1:
             return [(phi, phi.span, (), ())]
-        ok = phi.span is not None and phi.arg.span is not None
-        head = (phi.span.start, phi.arg.span.start) if ok else _UNKNOWN
+        head = (phi.span.start, phi.arg.span.start) if phi.span is not None and phi.arg.span is not None else _UNKNOWN
         return [(Always(phi.lo, phi.hi, f, span=sp), sp, (head, *heads), gaps) for f, sp, heads, gaps in inner]
     return [(phi, phi.span, (), ())]
 
@@ -148,7 +151,7 @@ def split_parts(spec: CoreSpec) -> list[Part]:
     return parts
 
 
-@dataclass
+@dataclass(frozen=True)
 class Explanation:
     requirements: list[str]  # the requirements a minimal infeasible set of parts comes from
     # requirement -> (first, last) step of its top-level `always`, or of its one clashing part
@@ -185,8 +188,8 @@ class Explanation:
             if p.undecided:
                 notes.append("a feasibility check without it hit the time limit, so it may not be needed")
             span = _where(p, spec)
-            kw = {"span": span} if span is not None else {}
-            out.append(Diagnostic(Severity.ERROR, "infeasible", msg, path=spec.path, notes=tuple(notes), **kw))
+            out.append(Diagnostic(Severity.ERROR, "infeasible", msg, NO_SPAN if span is None else span, path=spec.path,
+                                  notes=tuple(notes)))
         if out and self.holds_without_margins:
             last = out[-1]
             out[-1] = Diagnostic(last.severity, last.code, last.message, last.span, last.path, last.label,
@@ -194,16 +197,15 @@ class Explanation:
                                   "the spec infeasible; try a smaller --margin"))
         return out
 
-    def render(self, spec: CoreSpec, ts: float) -> str:
-        source = read_source(spec)
+    def render(self, spec: CoreSpec, ts: float, source: Source | None = None) -> str:
+        """The diagnostics as text; with the spec's `source`, with carets under each part."""
         return "\n".join(d.render(source) for d in self.diagnostics(spec, ts, source))
 
-    def as_dict(self, spec: CoreSpec, ts: float) -> dict[str, object]:
+    def as_dict(self, spec: CoreSpec, ts: float, source: Source | None = None) -> dict[str, object]:
         """The explanation for `--json`: the requirement-level keys, and `parts`, one entry per
         clashing part (`part`/`of` count within its requirement; `text` is null when the source
         does not spell the part out; `line`..`end_col` are where its diagnostic points, 0
         without a span)."""
-        source = read_source(spec)
         parts = []
         for p in self._parts():
             sp = _where(p, spec)
@@ -226,14 +228,6 @@ def _where(part: Part, spec: CoreSpec) -> Span | None:
     return part.span if part.count > 1 and part.span is not None else spec.requirement(part.requirement).span
 
 
-def read_source(spec: CoreSpec) -> Source | None:
-    try:
-        with open(spec.path, encoding="utf-8") as fh:
-            return Source(fh.read(), spec.path)
-    except OSError:
-        return None
-
-
 def explain_infeasible(spec: CoreSpec, plant: LinearPlant, *, margins: dict[str, float] | float = 0.0,
                        solver: str = "highs", time_limit_s: float = 10.0,
                        deadline: float | None = None) -> Explanation:
@@ -246,10 +240,11 @@ def explain_infeasible(spec: CoreSpec, plant: LinearPlant, *, margins: dict[str,
     given = resolve_margins(spec, margins)  # unknown names fail here, as in a compile
     parts = split_parts(spec)
     by_key = {p.key: p for p in parts}
-    derived = CoreSpec(tuple(Requirement(p.key, p.formula, span=_where(p, spec)) for p in parts), spec.ts, spec.path)
+    derived = CoreSpec(tuple(Requirement(p.key, _formula(p), span=_where(p, spec)) for p in parts), spec.ts, spec.path)
     part_margins = {p.key: given[p.requirement] for p in parts}
 
-    def infeasible(only: set[str], steps: dict[str, set[int]] | None = None, marg=part_margins) -> bool | None:
+    def infeasible(only: set[str], steps: dict[str, set[int]] | None = None,
+                   marg: dict[str, float] | float = part_margins) -> bool | None:
         nonlocal checks
         left = time_limit_s if deadline is None else min(time_limit_s, deadline - time.perf_counter())
         if left <= 0:
@@ -276,7 +271,7 @@ def explain_infeasible(spec: CoreSpec, plant: LinearPlant, *, margins: dict[str,
             keep.remove(key)
         elif verdict is None:
             undecided.add(key)
-    windows = {key: w for key in keep if (w := _window(by_key[key].formula, key, keep, affine.T, infeasible))}
+    windows = {key: w for key in keep if (w := _window(_formula(by_key[key]), key, keep, affine.T, infeasible))}
     found = [dataclasses.replace(by_key[k], window=windows.get(k), undecided=k in undecided) for k in keep]
     names = list(dict.fromkeys(p.requirement for p in found))
     req_windows = {}
@@ -293,7 +288,13 @@ def explain_infeasible(spec: CoreSpec, plant: LinearPlant, *, margins: dict[str,
                        used, without, found)
 
 
-def _window(phi: Formula, key: str, keep: list[str], T: int, infeasible) -> tuple[int, int] | None:
+def _formula(part: Part) -> Formula:
+    assert part.formula is not None  # split_parts always gives one
+    return part.formula
+
+
+def _window(phi: Formula, key: str, keep: list[str], T: int,
+            infeasible: Callable[[set[str], dict[str, set[int]]], bool | None]) -> tuple[int, int] | None:
     """The smallest window [first, last] of steps of the top-level `always` phi that still clashes."""
     if not isinstance(phi, Always):
         return None

@@ -1,0 +1,151 @@
+"""The pipeline's typed inputs, each read once: a spec (its source, core IR and warnings) and a
+plant (the linear model and the overrides it was loaded with).
+
+A spec file is opened once (`SpecSource.read`: its bytes hashed and decoded together), parsed
+once and lowered once, with the warnings a compile shows; a plant file is opened once by
+`stlc.plant.load`. Everything downstream (the compiler, the explainer, provenance) takes these
+objects, never a path.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from stlc.dsl import decode_spec, lower_checked, parse_spec
+from stlc.errors import SpecError
+from stlc.logic import CoreSpec
+from stlc.plant.model import LinearPlant
+from stlc.source import Diagnostic, Source
+
+Value = str | float | int | bool
+
+
+@dataclass(frozen=True)
+class SpecSource:
+    """A spec's text, where it came from and the sha256 of its bytes (as read, before decoding)."""
+
+    text: str
+    path: str = "<string>"
+    sha256: str = ""
+    on_disk: bool = False  # read from `path` (so its absolute path is worth recording)
+
+    @staticmethod
+    def read(path: str | os.PathLike[str]) -> SpecSource:
+        name = os.fspath(path)
+        data = Path(name).read_bytes()
+        return SpecSource(decode_spec(data, name), name, hashlib.sha256(data).hexdigest(), on_disk=True)
+
+    @staticmethod
+    def of_text(text: str, path: str = "<string>") -> SpecSource:
+        return SpecSource(text, path, hashlib.sha256(text.encode("utf-8")).hexdigest())
+
+    @property
+    def source(self) -> Source:
+        return Source(self.text, self.path)
+
+
+@dataclass(frozen=True)
+class Plant:
+    """A loaded plant: the linear model, and the `--set` overrides it was built with."""
+
+    linear: LinearPlant
+    overrides: Mapping[str, str] = field(default_factory=dict)
+    on_disk: bool = False
+
+    @property
+    def path(self) -> str:
+        return self.linear.path
+
+    @property
+    def sha256(self) -> str:
+        return self.linear.sha256
+
+    @property
+    def ts(self) -> float:
+        return float(self.linear.ts)
+
+    @property
+    def steps(self) -> int:
+        return int(self.linear.steps)
+
+    @property
+    def name(self) -> str:
+        return str(self.linear.name)
+
+    @property
+    def units(self) -> dict[str, str]:
+        """Each signal's unit, which the spec's limits are checked against."""
+        return {n: s.unit for n, s in self.linear.signals.items()}
+
+    @property
+    def input_names(self) -> list[str]:
+        return [u.name for u in self.linear.inputs]
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A spec lowered for one sample time: its source, the core IR, the params it was lowered
+    with, and the warnings of that lowering (a window past the horizon, a vacuous comparison)."""
+
+    source: SpecSource
+    core: CoreSpec
+    params: Mapping[str, str] = field(default_factory=dict)
+    warnings: tuple[Diagnostic, ...] = ()
+
+    @property
+    def path(self) -> str:
+        return self.source.path
+
+    @property
+    def requirements(self) -> list[str]:
+        return [r.name for r in self.core.requirements]
+
+
+def set_value(value: Value) -> str:
+    """A `--set` value as the text the command line would give (True -> "true", as TOML writes it)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return str(value)
+
+
+def load_plant(path: str | os.PathLike[str], overrides: Mapping[str, Value] | None = None) -> Plant:
+    """Read a plant file once, with `--set`-style overrides ({"trigger.threshold": 0.1})."""
+    from stlc.plant.load import load_plant as _load
+
+    keys = {k: set_value(v) for k, v in (overrides or {}).items()}
+    return Plant(_load(path, overrides=keys), keys, on_disk=True)
+
+
+def lower(source: SpecSource, *, ts: float, params: Mapping[str, Value] | None = None,
+          units: Mapping[str, str] | None = None, horizon_steps: int | None = None) -> Spec:
+    """Parse and lower a spec source once; SpecError (with the source, for carets) on any error."""
+    given = {k: set_value(v) for k, v in (params or {}).items()}
+    try:
+        parsed = parse_spec(source.text, path=source.path)
+    except SpecError as exc:
+        raise SpecError(exc.diagnostics, source.source) from None
+    core, warnings = lower_checked(parsed, ts=ts, params=given, signal_units=units, horizon_steps=horizon_steps,
+                                   source=source.source)
+    return Spec(source, core, given, warnings)
+
+
+def load_spec(spec: str | os.PathLike[str] | SpecSource, plant: Plant | None = None, *, ts: float | None = None,
+              params: Mapping[str, Value] | None = None) -> Spec:
+    """A spec file (or a `SpecSource`) lowered for `plant` (its ts, signal units and horizon),
+    or, without a plant, for sample time `ts` (a trace's)."""
+    source = spec if isinstance(spec, SpecSource) else SpecSource.read(spec)
+    if plant is not None:
+        return lower(source, ts=plant.ts, params=params, units=plant.units, horizon_steps=plant.steps)
+    if ts is None:
+        raise TypeError("load_spec needs a plant or a sample time ts")
+    return lower(source, ts=ts, params=params)
+
+
+def spec_from_text(text: str, plant: Plant | None = None, *, ts: float | None = None,
+                   params: Mapping[str, Value] | None = None, path: str = "<string>") -> Spec:
+    """`load_spec` on spec text (a notebook cell) instead of a file."""
+    return load_spec(SpecSource.of_text(text, path), plant, ts=ts, params=params)
