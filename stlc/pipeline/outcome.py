@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import enum
 import json
+import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -51,6 +52,21 @@ class Timings:
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
+
+
+def _json(data: Any) -> str:
+    """Strict JSON: ±inf as "inf"/"-inf" (as schedule.json writes them), nan as null."""
+    return json.dumps(_finite(data), indent=1, allow_nan=False) + "\n"
+
+
+def _finite(x: Any) -> Any:
+    if isinstance(x, float) and not math.isfinite(x):
+        return None if math.isnan(x) else ("inf" if x > 0 else "-inf")
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    return x
 
 
 def _schedule_dict(s: Schedule | None) -> Any:
@@ -97,7 +113,7 @@ class CompileOutcome:
                 "timings": self.timings.as_dict()}
 
     def to_json(self) -> str:
-        return json.dumps(self.as_dict(), indent=1) + "\n"
+        return _json(self.as_dict())
 
 
 @dataclass(frozen=True)
@@ -136,7 +152,7 @@ class MarginOutcome:
                 "best": None if self.best is None else self.best.as_dict(), "timings": self.timings.as_dict()}
 
     def to_json(self) -> str:
-        return json.dumps(self.as_dict(), indent=1) + "\n"
+        return _json(self.as_dict())
 
 
 @dataclass(frozen=True)
@@ -153,4 +169,4 @@ class VerifyOutcome:
         return {"status": self.status.value, **self.verification.as_dict(), "timings": self.timings.as_dict()}
 
     def to_json(self) -> str:
-        return json.dumps(self.as_dict(), indent=1) + "\n"
+        return _json(self.as_dict())

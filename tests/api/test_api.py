@@ -204,3 +204,16 @@ def test_a_schedule_read_back_replays_as_compiled(case1, tmp_path):
     back = read_schedule(path)
     again = stlc.verify(spec, plant, back, "afr")
     assert again.holds and back == out.record
+
+
+def test_to_json_is_strict_json_with_infinities_spelled_out(case1):
+    """An empty window's robustness is ±inf; the outcome's JSON spells it as schedule.json does."""
+    spec, plant, out = case1
+    ver = stlc.verify(spec, plant, out.schedule, "afr")
+    verdict = ver.verification.verdicts["afr"]
+    inf = dataclasses.replace(verdict.monitor.requirements["nadir"], robustness=float("inf"))
+    monitor = dataclasses.replace(verdict.monitor, requirements={**verdict.monitor.requirements, "nadir": inf})
+    patched = dataclasses.replace(ver, verification=dataclasses.replace(
+        ver.verification, verdicts={"afr": dataclasses.replace(verdict, monitor=monitor)}))
+    text = patched.to_json()
+    assert "Infinity" not in text and json.loads(text)["models"]["afr"]["requirements"]["nadir"]["robustness"] == "inf"
