@@ -205,12 +205,11 @@ def requirement_names(sweep: SweepFile) -> tuple[str, ...]:
     task = PointTask(Base.of(sweep), "", ())
     params, keys = overrides(sweep.fixed, ())
     plant = _in_file(sweep, "plant", lambda: _plant(task, keys))
-    core = _in_file(sweep, "spec", lambda: _spec(task, plant, params))
+    spec = _in_file(sweep, "spec", lambda: _spec(task, plant, params))
     if sweep.options.verify_params:
         judged = {**params, **{k: set_text(v) for k, v in sweep.options.verify_params}}
         _in_file(sweep, "spec (with [options.verify_params])", lambda: _spec(task, plant, judged))
-    # a CoreSpec's requirements are Requirements, the pipeline's Spec lists their names: either reads here
-    return tuple(getattr(r, "name", r) for r in core.requirements)
+    return tuple(spec.requirements)
 
 
 def check_axes(sweep: SweepFile) -> None:
