@@ -207,7 +207,7 @@ def matrix_strips(names: Sequence[str], inputs: np.ndarray) -> tuple[Strip, ...]
 
 
 def margin_steps(steps: Sequence[Any]) -> tuple[MarginStep, ...]:
-    """The steps of a `stlc.margin.MarginResult` (read by attribute: the report imports no search)."""
+    """The steps of a `stlc.pipeline.MarginOutcome` (read by attribute: the report imports no search)."""
     out = []
     for s in steps:
         worst = min(s.robustness.values()) if s.robustness else None
