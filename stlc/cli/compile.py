@@ -84,11 +84,13 @@ def _show_spec_warnings(spec: Any) -> None:
               metavar="R", help="With --auto-margin: how closely to bracket the smallest margin.")
 @click.option("--force", is_flag=True,
               help="Build a model over the size budget (docs/compiler.md) after a warning, instead of refusing it.")
+@click.option("--report", type=click.Path(dir_okay=False), metavar="FILE.html",
+              help="Write a self-contained HTML report (docs/report.md); also when there is no schedule.")
 @guarded
 def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time_limit: float | None,
             margin: tuple[str, ...], maximize_robustness: bool, cost_cap: float | None, output: str | None,
             as_json: bool, plot: str | None, emit: str | None, verify_model: str | None, auto_margin: bool,
-            margin_tol: float, force: bool) -> None:
+            margin_tol: float, force: bool, report: str | None) -> None:
     """Compile SPEC into the cheapest Boolean support schedule for PLANT.
 
     Exit 0 with a schedule (optimal, or timeout with the best found), 1 when the spec cannot
@@ -100,7 +102,12 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     _check_options(cost_cap=cost_cap, maximize_robustness=maximize_robustness, auto_margin=auto_margin,
                    verify_model=verify_model, emit=emit, as_json=as_json, margin=margin, plot=plot, output=output,
                    inputs=(spec, plant_path))
+    from stlc.cli.report import check_report_path, compile_report
     from stlc.pipeline import CompileOptions, check_compilable, load_plant, load_spec
+
+    if report is not None and emit is not None:
+        raise click.UsageError("--emit milp prints the model and stops; it does not go with --report")
+    check_report_path(report, (spec, plant_path), (output, plot))
 
     params, keys = split_sets(sets)
     plant = load_plant(plant_path, keys)
@@ -110,7 +117,7 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     base, per = _parse_margins(margin, lowered.requirements)
     margins: dict[str, float] | float = {r: base for r in lowered.requirements} | per if per else base
     # The replay a plot draws: the --verify models', or the AFR's fine grid (the prediction).
-    replay_on = verify_model or ("afr" if plot is not None else None)
+    replay_on = verify_model or ("afr" if plot is not None or report is not None else None)
     options = CompileOptions(solver=solver, time_limit_s=time_limit, margins=margins,
                              maximize_robustness=maximize_robustness, cost_cap=cost_cap,
                              verify=None if auto_margin else replay_on, force=force)
@@ -119,18 +126,28 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
         return
     printer = _ProgressPrinter(hint=time_limit is None and not auto_margin)
     try:
-        res, time_limit = _solve(lowered, plant, options, auto_margin=auto_margin, verify_model=verify_model,
-                                 margin_tol=margin_tol, as_json=as_json, plot=plot, progress=printer,
-                                 started_at=started)
+        res, time_limit, search = _solve(lowered, plant, options, auto_margin=auto_margin, verify_model=verify_model,
+                                         margin_tol=margin_tol, as_json=as_json, plot=plot or report, progress=printer,
+                                         started_at=started)
     except KeyboardInterrupt:
         printer.interrupted()
         sys.exit(130)
     from stlc.report.compile import model_size
 
+    def write_report(outcome: Any) -> None:
+        if report is not None:
+            compile_report(report, spec=lowered, plant=plant, outcome=outcome, search=search, time_limit=time_limit,
+                           verified=verify_model is not None)
+            err.print(f"report written to {report}", markup=False)
+
+    if res is None:  # an auto-margin search without a passing schedule (its table said why)
+        write_report(None)
+        sys.exit(1)
     err.print(f"model: {model_size(res.model)}", markup=False)
     if res.schedule is None:
         _no_schedule(res, plant, time_limit=time_limit, as_json=as_json, plot=plot,
                      output=None if auto_margin else output)
+        write_report(res)
         sys.exit(1)
     schedule = res.schedule
     _show(schedule, plant, as_json)
@@ -138,6 +155,7 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
         err.print(f"the spec is not met: {', '.join(f'{q} {r:+.4g} < margin {schedule.margins.get(q, 0.0):g}' for q, r in res.short.items())}"
                   + (f" (the most robust schedule within --cost-cap {cost_cap:g})" if cost_cap is not None else ""),
                   markup=False)
+        write_report(res)
         _save(output, schedule, as_json)
         sys.exit(1)
     holds = True
@@ -151,6 +169,7 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
             holds = res.verification.holds
         if plot is not None:
             _plot(plot, res.verification, lowered, plant, schedule)
+    write_report(res)
     # Written last: a replay or a figure that fails (exit 2 or 3) leaves no schedule behind,
     # a verdict that fails (exit 1) does; that schedule is the answer, and worth a look.
     _save(output, schedule, as_json)
@@ -340,9 +359,11 @@ def _save(output: str | None, schedule: Any, as_json: bool) -> None:
 
 
 def _solve(spec: Any, plant: Any, options: Any, *, auto_margin: bool, verify_model: str | None, margin_tol: float,
-           as_json: bool, plot: str | None, progress: Any, started_at: float) -> tuple[Any, float | None]:
+           as_json: bool, plot: str | None, progress: Any, started_at: float) -> tuple[Any, float | None, Any]:
     """The compile itself (or the auto-margin search of compiles), with what it says on stderr;
-    returns the outcome and the time limit each compile had."""
+    returns the outcome (None when the search found no passing schedule), the time limit each
+    compile had, and the search (None without --auto-margin). `plot`: a figure or report will
+    draw the replay."""
     from stlc import pipeline
     from stlc.pipeline import Hooks, Stage
 
@@ -375,7 +396,7 @@ def _solve(spec: Any, plant: Any, options: Any, *, auto_margin: bool, verify_mod
     hooks = Hooks(progress=progress, stage=stage, on_build=on_build, build_progress=building)
     try:
         if not auto_margin:
-            return pipeline.compile(spec, plant, options, hooks=hooks, started_at=started_at), options.time_limit_s
+            return pipeline.compile(spec, plant, options, hooks=hooks, started_at=started_at), options.time_limit_s, None
         from stlc.cli.margin_table import margin_table, on_step
         from stlc.pipeline import MarginOptions
 
@@ -389,9 +410,7 @@ def _solve(spec: Any, plant: Any, options: Any, *, auto_margin: bool, verify_mod
         search = pipeline.auto_margin(spec, plant, margin_options,
                                       hooks=Hooks(progress=progress, step=on_step([0])))
         (err if as_json else out).print(margin_table(search))
-        if search.best is None:
-            sys.exit(1)
-        return search.best, margin_options.time_limit_s
+        return search.best, margin_options.time_limit_s, search
     finally:
         building.close()
         status.stop()

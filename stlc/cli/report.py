@@ -232,17 +232,19 @@ def write_report(path: str, report: Any) -> None:
         atomic_write_text(path, render_html(report))
 
 
-def compile_report(path: str, *, spec_path: str, plant_path: str, core: Any, plant: Any, params: dict[str, str],
-                   keys: dict[str, str], solver: str, time_limit: float | None, result: Any = None,
-                   schedule: Any = None, ver: Any = None, search: Any = None, failure: str = "",
-                   details: str = "") -> None:
-    """The report of `stlc compile`: the predicted robustness (and the --verify models'), or why
-    there is no schedule."""
+def compile_report(path: str, *, spec: Any, plant: Any, outcome: Any = None, search: Any = None,
+                   verified: bool = False, time_limit: float | None = None, failure: str = "") -> None:
+    """The report of `stlc compile` from the pipeline's objects: `spec` and `plant` (its typed
+    inputs), `outcome` (a CompileOutcome; None when an auto-margin search found none), `search`
+    (the MarginOutcome of --auto-margin). The predicted robustness, the --verify models' when
+    `verified`, or why there is no schedule."""
     import numpy as np
 
     from stlc.monitor import evaluate
     from stlc.report.document import (
+        Note,
         Report,
+        Result,
         margin_steps,
         monitor_results,
         requirement_rows,
@@ -251,61 +253,71 @@ def compile_report(path: str, *, spec_path: str, plant_path: str, core: Any, pla
     )
     from stlc.report.plot import figure_title
 
-    text, notes = _spec_notes(spec_path, plant, params)
-    base = _base("compile", f"{_name(spec_path)} on {plant.name}", [("spec", spec_path), ("plant", plant_path)],
-                 {**params, **keys})
+    lin = plant.linear
+    core = spec.core
+    text = spec.source.text
+    notes = tuple(Note(d.severity.value, d.code, d.message + "".join(f" ({n})" for n in d.notes), d.span.line,
+                       d.span.col) for d in spec.warnings)
+    base = _base("compile", f"{_name(spec.path)} on {lin.name}", [("spec", spec.path), ("plant", plant.path)],
+                 {**spec.params, **plant.overrides})
     results: dict[str, dict[str, Any]] = {}
     figures: tuple[Any, ...] = ()
-    sv: dict[str, Any] = {"name": solver, "settings": {"time limit": f"{time_limit:g} s" if time_limit else "none"}}
-    size: dict[str, int] = {}
-    objective: dict[str, Any] = {}
-    status = ""
+    record = outcome.record if outcome is not None else None
+    solver = (record.solver if record is not None else {}) or {}
+    sv: dict[str, Any] = {"name": solver.get("name", "?"),
+                          "settings": {"time limit": f"{time_limit:g} s" if time_limit else "none"}}
+    if record is not None:
+        sv.update(status=record.status, gap=solver.get("gap"), bound=solver.get("bound"), detail=solver.get("detail"),
+                  times={"build": solver.get("build_s"), "solve": solver.get("time_s"),
+                         **({"explain": outcome.timings.explain_s} if outcome.timings.explain_s else {}),
+                         **({"replay": outcome.timings.verify_s} if outcome.timings.verify_s else {})})
+    schedule = outcome.schedule if outcome is not None else None
+    ver = outcome.verification if outcome is not None else None
+    details = ""
     if schedule is not None:
         predicted = schedule_results(schedule)
         sig = {k: np.asarray(v, dtype=float) for k, v in schedule.signals.items()}
-        where = monitor_results(evaluate(core, sig, ts=plant.ts))  # worst times on the prediction
-        results["predicted"] = {n: type(r)(r.robustness, r.satisfied, where[n].worst_time,
-                                           where[n].first_violation if not r.satisfied else None, r.margin)
-                                for n, r in predicted.items()}
-        if ver is not None:
+        where = monitor_results(evaluate(core, sig, ts=lin.ts))  # worst times on the prediction
+        results["predicted"] = {n: Result(r.robustness, r.satisfied, where[n].worst_time if n in where else None,
+                                          where[n].first_violation if n in where and not r.satisfied else None,
+                                          r.margin) for n, r in predicted.items()}
+        if verified and ver is not None:
             for model, v in ver.verdicts.items():
                 results[model] = monitor_results(v.monitor)
-        names = [u.name for u in plant.inputs]
-        inputs = schedule.matrix(names)
+        inputs = schedule.matrix(plant.input_names)
         if ver is None:
             from stlc.pipeline.replay import make_models, verify_schedule
 
-            ver_fig = verify_schedule(core, plant, inputs, make_models(plant, "afr"))
+            ver = verify_schedule(core, lin, inputs, make_models(lin, "afr"))
+        title = figure_title(base["title"], status=schedule.status, gap=solver.get("gap"), sets=base["sets"])
+        figures = (_verification_figure(core, lin, ver, inputs, title),)
+    elif outcome is not None and not failure:
+        status = outcome.status.value
+        if status == "infeasible":
+            failure = "no schedule: the spec cannot be met on this plant (infeasible)"
+            details = outcome.explanation_text()
+        elif time_limit is not None:
+            failure = f"no schedule found within the time limit of {time_limit:g} s"
         else:
-            ver_fig = ver
-        title = figure_title(base["title"], status=schedule.status, gap=schedule.solver.get("gap"), sets=base["sets"])
-        figures = (_verification_figure(core, plant, ver_fig, inputs, title),)
-        s_sv = schedule.solver
-        status = schedule.status
-        sv.update(status=status, gap=s_sv.get("gap"), bound=s_sv.get("bound"), detail=s_sv.get("detail"),
-                  times={"build": s_sv.get("build_s"), "solve": s_sv.get("time_s")})
-        size = dict(schedule.model)
-        objective = {"cost": schedule.objective, "effort": schedule.effort, "startups": schedule.startups,
-                     "mode": " — the most robust schedule" if schedule.mode == "max-robustness" else ""}
-    elif result is not None:
-        status = result.status.value
-        sv.update(status=status, gap=result.solve.gap, bound=result.solve.bound, detail=result.solve.detail,
-                  times={"build": result.build_time_s, "solve": result.solve.time_s})
-        size = dict(result.model)
-    models = tuple(results) or ("predicted",)
-    steps = margin_steps(search.steps) if search is not None else ()
+            failure = f"the solver stopped without a schedule (status {status})"
     summary = ""
     if search is not None:
-        summary = (f"Smallest passing margin found ({search.reason}); cost {search.objective:g}."
-                   if search.found and search.objective is not None else f"No passing margin: {search.reason}.")
-    extra = {}
-    if ver is not None:
-        for model, v in ver.verdicts.items():
-            extra[model] = _sim_line(v)
-    report = Report(**base, models=models, requirements=requirement_rows(core, text, results), spec_text=text,
-                    notes=notes, failure=failure, details=details, solver=sv, model_size=size, objective=objective,
-                    ts=plant.ts, t0=0.0, strips=strips(schedule) if schedule is not None else (), figures=figures,
-                    margin_steps=steps, margin_summary=summary, extra=extra)
+        summary = (f"Smallest passing margins found ({search.reason}); cost {search.objective:g}"
+                   + (f", {search.added_cost:+g} over the untightened schedule" if search.added_cost is not None else "")
+                   + "." if search.found and search.objective is not None else f"No passing margin: {search.reason}.")
+        if not search.found and not failure and schedule is None:
+            failure = f"no passing margin: {search.reason}"
+    extra = {model: _sim_line(v) for model, v in ver.verdicts.items()} if verified and ver is not None else {}
+    objective: dict[str, Any] = {}
+    if schedule is not None:
+        objective = {"cost": schedule.objective, "effort": schedule.effort, "startups": schedule.startups,
+                     "mode": " — the most robust schedule" if schedule.mode == "max-robustness" else ""}
+    report = Report(**base, models=tuple(results) or ("predicted",), requirements=requirement_rows(core, text, results),
+                    spec_text=text, notes=notes, failure=failure, details=details, solver=sv,
+                    model_size=dict(outcome.model) if outcome is not None else {}, objective=objective,
+                    ts=lin.ts, t0=0.0, strips=strips(schedule) if schedule is not None else (), figures=figures,
+                    margin_steps=margin_steps(search.steps) if search is not None else (), margin_summary=summary,
+                    extra=extra)
     write_report(path, report)
 
 
