@@ -120,6 +120,30 @@ def test_verify_report(tmp_path: Path) -> None:
     assert page.values["svgs"] == 2  # the schedule strips and the signals
 
 
+def test_compile_report_with_verify(tmp_path: Path) -> None:
+    report = tmp_path / "c.html"
+    r = run("compile", SPEC1, "--plant", PLANT, *SHORT, "--verify", "nonlinear", "--json", "--report", str(report))
+    assert r.exit_code in (0, 1), r.stderr
+    data = json.loads(r.stdout)
+    page = _open(report)
+    cells = [c for c in page.values["cells"] if c["model"] == "predicted"]
+    _check(cells, {"predicted": {k: (v >= data["margins"].get(k, 0.0) - 1e-9, _num(v))
+                                 for k, v in data["robustness"].items()}})
+    assert {c["model"] for c in page.values["cells"]} == {"predicted", "nonlinear"}
+    text = page.values["text"]
+    assert "optimal" in text and "variables" in text and "schedule.horizon=2.0" in text
+
+
+def test_compile_report_of_an_infeasible_spec_says_why(tmp_path: Path) -> None:
+    report = tmp_path / "c.html"
+    r = run("compile", SPEC2, "--plant", PLANT, "--set", "eps=-0.2", "--report", str(report))
+    assert r.exit_code == 1
+    page = _open(report)
+    assert [b[:2] for b in page.values["banner"]] == [["*", "inconclusive"]]
+    text = page.values["text"]
+    assert "infeasible" in text and "recovery" in text
+
+
 def test_the_harness_sees_requests_and_errors(tmp_path: Path) -> None:
     # The checks above must be able to fail: a page that loads a remote image and logs an error.
     bad = tmp_path / "bad.html"

@@ -71,3 +71,35 @@ def test_a_failed_write_leaves_nothing(tmp_path: Path, monkeypatch: pytest.Monke
     assert (tmp_path / "r.html").read_text(encoding="utf-8") == "old"  # the old report is untouched
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.html", "s.stl", "trace.csv"]
 
+
+def test_auto_margin_report_has_the_search_trace(tmp_path: Path) -> None:
+    from html.parser import HTMLParser
+
+    root = Path(__file__).resolve().parents[2]
+    report = tmp_path / "r.html"
+    r = CliRunner().invoke(main, ["compile", str(root / "specs" / "paper.stl"), "--plant",
+                                  str(root / "plants" / "microgrid.toml"), "--set", "schedule.horizon=2.5", "--set",
+                                  "schedule.ts=0.05", "--verify", "nonlinear", "--auto-margin", "--margin-tol", "2e-3",
+                                  "--report", str(report)])
+    assert r.exit_code == 0, r.output
+    page = report.read_text(encoding="utf-8")
+    assert "Margin search" in page and "Smallest passing margins found" in page
+
+    class Rows(HTMLParser):
+        rows = 0
+        inside = False
+
+        def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+            if tag == "h2" and ("id", "h-margin") in attrs:
+                self.inside = True
+            elif tag == "tr" and self.inside:
+                self.rows += 1
+            elif tag == "h2":
+                self.inside = False
+
+    p = Rows()
+    p.feed(page)
+    iterations = r.output.count("iteration ")
+    assert iterations >= 2 and p.rows == iterations + 1  # a header row, then one per iteration
+    # the passing schedule holds on the nonlinear model, and the report says so
+    assert 'data-model="nonlinear" data-verdict="holds"' in page
