@@ -184,8 +184,6 @@ SET_KEYS = ["dg.H", "dg.D", "schedule.ts", "schedule.horizon", "trigger.threshol
             "f_nominal", "eps", "nope", "schedule", "wtg[99].x"]
 
 
-@pytest.mark.xfail(strict=False, reason="issue 13 item 2 (tiny or huge plant values: `--set dg.H=1e-300` is a "
-                   "LinAlgError traceback), owned by developer plant and not on main when this suite landed")
 @_fuzz(10)
 @given(key=st.sampled_from(SET_KEYS), value=st.sampled_from(SET_VALUES))
 def test_plant_show_with_set(key: str, value: str) -> None:
