@@ -20,7 +20,6 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from scipy.integrate import solve_ivp
 
 from stlc.errors import SimulationError
 from stlc.plant.model import LinearPlant
@@ -145,6 +144,8 @@ class NonlinearMicrogrid:
     def _integrate(self, seg: Segment, t0: float, t1: float, y0: Array, events: Any = None) -> Any:
         jac = seg.jac if self.jacobian == "exact" else None
         try:
+            from scipy.integrate import solve_ivp  # lazily: a compile without --verify loads no scipy
+
             sol = solve_ivp(seg.rhs, (t0, t1), y0, method=self.method, jac=jac, rtol=self.rtol, atol=self.atol,
                             max_step=self.max_step, dense_output=True, events=events)
         except SimulationError as exc:  # the network solve inside the RHS: say when, and what it usually means

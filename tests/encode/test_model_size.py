@@ -68,9 +68,10 @@ def test_nesting_depth_costs_linear_work():
         assert work[20] < 1.3 * work[18], (family.__name__, work)
 
 
-@pytest.mark.parametrize("depth", [18, 20, 300])
+@pytest.mark.parametrize("depth", [18, 20, 99])
 def test_nested_always_is_one_window(depth):
-    """`always[0, 0.02]` nested 18, 20, 300 deep (6.5 s, 14.6 s, > 60 s in the issue): the
+    """`always[0, 0.02]` nested 18, 20, 99 deep (the issue: 6.5 s, 14.6 s, and > 60 s at 300, which
+    the parser now refuses as nesting over MAX_NESTING = 200 operators): the
     model of one `always[0, 0.02 * depth]`, the predicate's rows and nothing else."""
     p = plant()
     text = f"requirement a: always[0, {0.02 * depth:.2f}] df >= -0.49\n"
@@ -79,7 +80,7 @@ def test_nested_always_is_one_window(depth):
     assert got.binaries == 0 and got.constraints <= 2 * (p.steps + 1)
 
 
-@pytest.mark.parametrize("depth", [18, 20, 300])
+@pytest.mark.parametrize("depth", [18, 20, 99])
 def test_guarded_nesting_is_linear_in_depth_times_T(depth):
     """Under a guard (the `or`), each level gets at most one literal per step and each
     predicate at most two rows per step; before, every level's window copied the rows below
