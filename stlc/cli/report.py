@@ -99,7 +99,7 @@ def check_report_path(path: str | None, inputs: tuple[str | None, ...] = (), oth
 
     import click
 
-    from stlc.cli.verify import check_output
+    from stlc.cli.outputs import check_output
 
     if path is None:
         return
@@ -224,7 +224,7 @@ def _verification_figure(core: Any, plant: Any, ver: Any, inputs: Any, title: st
 
 
 def write_report(path: str, report: Any) -> None:
-    from stlc.cli.verify import writing
+    from stlc.cli.outputs import writing
     from stlc.fileio import atomic_write_text
     from stlc.report.html import render_html
 
