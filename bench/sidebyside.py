@@ -6,6 +6,11 @@ system, of that child alone, from os.wait4) and its peak RSS (ru_maxrss). Median
 repeats. On a shared machine the wall time grows with the load (each process gets a share of
 the cores); the CPU time much less, so it is what a run would take on an idle core, within the
 cost of contended caches (for a single-threaded run; pyarrow's CSV reader uses two threads).
+
+Both trees are byte-compiled first (`compile_bytecode`), as an installed package is: this
+sandbox sets PYTHONDONTWRITEBYTECODE=1, under which every run would compile stlc's ~150
+modules from source again (0.07-0.1 s CPU for a `stlc monitor`), a cost no user with a
+`pip install` pays. `--no-bytecode` in the benches measures that case instead.
 """
 
 from __future__ import annotations
@@ -43,6 +48,29 @@ def baseline_tree(rev: str) -> Path:
         subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), sha], check=True,
                        capture_output=True)
     return tree
+
+
+def compile_bytecode(tree: Path) -> None:
+    """Write the .pyc files of tree/stlc (ignored by git), as `pip install` does: Python reads them
+    even under PYTHONDONTWRITEBYTECODE; a source newer than its .pyc is compiled again, in memory."""
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(tree / "stlc")], check=True, capture_output=True)
+
+
+def remove_bytecode(tree: Path) -> None:
+    """Remove tree/stlc's .pyc files: each run then compiles the modules it imports from source."""
+    for cache in (tree / "stlc").rglob("__pycache__"):
+        for pyc in cache.glob("*.pyc"):
+            pyc.unlink()
+
+
+def prepare(trees: dict[str, Path], bytecode: bool) -> str:
+    """Byte-compile (or strip) every tree the same way; the line to print about it."""
+    for tree in trees.values():
+        (compile_bytecode if bytecode else remove_bytecode)(tree)
+    env = "PYTHONDONTWRITEBYTECODE=1" if os.environ.get("PYTHONDONTWRITEBYTECODE") else "bytecode writes allowed"
+    return (f"# stlc byte-compiled in every tree first, as an install is ({env})" if bytecode else
+            f"# --no-bytecode: stlc's .pyc files removed from every tree ({env}: "
+            f"{'each run compiles from source' if 'DONT' in env else 'the first run writes them'})")
 
 
 def remove_tree(tree: Path) -> None:

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from sidebyside import BASELINE, ROOT, baseline_tree, interleaved, machine, median, remove_tree  # noqa: E402
+from sidebyside import BASELINE, ROOT, baseline_tree, interleaved, machine, median, prepare, remove_tree  # noqa: E402
 
 SPEC = "requirement nadir: always |df| <= 0.5 Hz\nrequirement recovery: always (|df| >= 0.45 Hz -> eventually[0, 1 s] always |df| <= 0.45 Hz)\n"
 
@@ -33,6 +33,8 @@ def main() -> None:
     ap.add_argument("--baseline", default=BASELINE, help="the commit to compare with (default: %(default)s)")
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--keep", action="store_true", help="keep the baseline worktree")
+    ap.add_argument("--no-bytecode", action="store_true",
+                    help="measure without stlc's .pyc files (every run compiles from source; bench/sidebyside.py)")
     ap.add_argument("--only", default="", help="run the rows whose label holds this text")
     args = ap.parse_args()
     trees = {"baseline": baseline_tree(args.baseline), "this": ROOT}
@@ -46,6 +48,7 @@ def main() -> None:
     print(f"# stlc start-up, {datetime.datetime.now(datetime.UTC):%Y-%m-%d %H:%M} UTC; {machine()}")
     print(f"# baseline {args.baseline} ({trees['baseline']}), this checkout {ROOT}; medians of {args.repeats}, "
           "whole process (python -m stlc ...)")
+    print(prepare(trees, bytecode=not args.no_bytecode))
     print("| command | target | baseline wall (s) | this wall (s) | baseline CPU (s) | this CPU (s) | ratio (CPU) | target met (wall / CPU) |")
     print("|---|---|---|---|---|---|---|---|")
 
@@ -84,7 +87,10 @@ def main() -> None:
 # that "beyond its solve" is the process's time minus the solve's in both measures.
 TIMED = """
 import sys, time, json
-import stlc.pipeline.compiler as compiler
+try:
+    import stlc.pipeline.compiler as compiler
+except ModuleNotFoundError:  # the baseline (299a4b2) had it at stlc/compiler.py, calling backend() the same way
+    import stlc.compiler as compiler
 real = compiler.backend
 class Timed:
     def __init__(self, inner):

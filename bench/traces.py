@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from sidebyside import BASELINE, ROOT, baseline_tree, interleaved, machine, median, remove_tree  # noqa: E402
+from sidebyside import BASELINE, ROOT, baseline_tree, interleaved, machine, median, prepare, remove_tree  # noqa: E402
 
 TS = 0.02
 SPEC = ("requirement recovery: always (|df| >= 0.45 Hz -> eventually[0, 1 s] always |df| <= 0.45 Hz)\n"
@@ -84,6 +84,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--large-repeats", type=int, default=2, help="repeats at 1e7 (the baseline takes ~25 s a run)")
     ap.add_argument("--keep", action="store_true", help="keep the baseline worktree")
+    ap.add_argument("--no-bytecode", action="store_true",
+                    help="measure without stlc's .pyc files (every run compiles from source; bench/sidebyside.py)")
     args = ap.parse_args()
     trees = {"baseline": baseline_tree(args.baseline), "this": ROOT}
     sizes = [int(float(s)) for s in args.sizes.split(",")]
@@ -92,6 +94,7 @@ def main() -> None:
     spec.write_text(SPEC)
     print(f"# stlc monitor on trace files, {datetime.datetime.now(datetime.UTC):%Y-%m-%d %H:%M} UTC; {machine()}")
     print(f"# baseline {args.baseline}; whole process, medians; 'this only' formats the baseline cannot read")
+    print(prepare(trees, bytecode=not args.no_bytecode))
     print("| file | samples | baseline wall (s) | this wall (s) | baseline CPU (s) | this CPU (s) | baseline RSS (MB) | this RSS (MB) |")
     print("|---|---|---|---|---|---|---|---|")
     walls: dict[tuple[str, int, str], float] = {}
