@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
+from stlc.dsl import lark_import  # noqa: F401  (first: lark without `regex`)
 from stlc.dsl.ast import SpecFile
 from stlc.dsl.lower import LowerOptions, lower_checked, lower_collect, lower_spec
 from stlc.dsl.parse import parse_spec

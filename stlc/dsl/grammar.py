@@ -29,18 +29,24 @@ def _on_comment(tok: Token) -> None:
         comment_sinks[-1](tok)
 
 
+# What the parser is built with besides the grammar (part of the cache key). The COMMENT
+# callback is kept by reference (a module-level function), so the cached parser calls it too.
+_OPTIONS = {"parser": "lalr", "propagate_positions": True, "maybe_placeholders": False}
+
+
 @functools.lru_cache(maxsize=1)
 def parser() -> Lark:
-    return Lark(
-        grammar_text(),
-        parser="lalr",
-        propagate_positions=True,
-        maybe_placeholders=False,
-        lexer_callbacks={"COMMENT": _on_comment},
-        # Building the LALR tables takes 0.2 s; lark keeps them in a temp file keyed by the
-        # grammar's hash, so every later run loads them in about 10 ms.
-        cache=True,
-    )
+    from stlc.dsl import parser_cache
+
+    text = grammar_text()
+    k = parser_cache.key(text, repr(sorted(_OPTIONS.items())) + " lexer_callbacks=COMMENT")
+    cached = parser_cache.load(k)
+    if cached is not None:
+        return cached
+    # Building the LALR tables takes 0.2-0.3 s; every later start loads them (stlc.dsl.parser_cache).
+    built = Lark(text, lexer_callbacks={"COMMENT": _on_comment}, **_OPTIONS)
+    parser_cache.store(k, built)
+    return built
 
 
 # Plain words for the grammar's terminals, used in "expected ..." messages.
