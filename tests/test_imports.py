@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-HEAVY = ("scipy", "ortools", "matplotlib", "pandas", "pyarrow", "numpy", "lark", "rich")
+HEAVY = ("scipy", "ortools", "matplotlib", "pandas", "pyarrow", "numpy", "lark", "rich", "regex")
 PROBE = """
 import json, sys
 heavy = set(json.loads(sys.argv[2]))
@@ -76,6 +76,18 @@ def test_monitor_loads_no_solver_scipy_pandas_or_matplotlib(tmp_path, suffix):
     spec.write_text("requirement nadir: always |df| <= 0.5 Hz\n")
     # pyarrow reads the CSV; nothing else heavy
     assert loaded("monitor", spec, path) - {"numpy", "lark", "rich"} == ({"pyarrow"} if suffix == ".csv" else set())
+    # --json prints no table: the consoles are made at their first use (stlc.cli.common)
+    assert loaded("monitor", spec, path, "--json") - {"numpy", "lark"} == ({"pyarrow"} if suffix == ".csv" else set())
+
+
+def test_lark_is_imported_without_regex():
+    """lark imports the optional `regex` package (15-20 ms) only for an option stlc does not use;
+    stlc.dsl.lark_import hides it while lark loads, and leaves it importable afterwards."""
+    assert "regex" not in loaded("lint", ROOT / "specs" / "paper.stl")
+    res = subprocess.run([sys.executable, "-c", "import stlc.dsl, sys; assert 'regex' not in sys.modules; "
+                          "import lark.utils; assert not lark.utils._has_regex; import regex"],
+                         capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert res.returncode == 0, res.stderr
 
 
 def test_compile_with_highs_and_no_plot_loads_neither_pandas_nor_matplotlib(tmp_path):

@@ -5,17 +5,19 @@ from __future__ import annotations
 import contextlib
 import functools
 import math
+import os
 import re
 import sys
 from collections.abc import Callable, Iterable
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 import click
-from rich.console import Console, ConsoleDimensions
-from rich.segment import Segment
 
 from stlc.cli import signals
 from stlc.errors import StlcError
+
+if TYPE_CHECKING:
+    from rich.console import Console
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -23,30 +25,82 @@ PIPED_WIDTH = 10_000  # a pipe or a file has no width of its own
 _LINE_END_PADDING = re.compile(r" +(?=\n)")
 
 
-class _Console(Console):
-    """A rich console that, on a pipe or a file (not a terminal), neither wraps a line at 80
-    columns nor pads it with spaces: a value is never cut in two, and what `grep`, `diff` or a
-    log sees is what was meant. COLUMNS, when set, is still the width; a terminal is unchanged."""
+def _console_class() -> type[Console]:
+    from rich.console import Console, ConsoleDimensions
+    from rich.segment import Segment
 
-    @property
-    def size(self) -> ConsoleDimensions:
-        dims = super().size
-        if self.is_terminal or self._width is not None or "COLUMNS" in self._environ:
-            return dims
-        return ConsoleDimensions(PIPED_WIDTH, dims.height)
+    class _Console(Console):
+        """A rich console that, on a pipe or a file (not a terminal), neither wraps a line at 80
+        columns nor pads it with spaces: a value is never cut in two, and what `grep`, `diff` or a
+        log sees is what was meant. COLUMNS, when set, is still the width; a terminal is unchanged."""
 
-    @size.setter
-    def size(self, new_size: tuple[int, int]) -> None:
-        Console.size.fset(self, new_size)  # type: ignore[attr-defined]
+        @property
+        def size(self) -> ConsoleDimensions:
+            dims = super().size
+            if self.is_terminal or self._width is not None or "COLUMNS" in self._environ:
+                return dims
+            return ConsoleDimensions(PIPED_WIDTH, dims.height)
 
-    def _render_buffer(self, buffer: Iterable[Segment]) -> str:
-        text = super()._render_buffer(buffer)
-        return text if self.is_terminal else _LINE_END_PADDING.sub("", text)
+        @size.setter
+        def size(self, new_size: tuple[int, int]) -> None:
+            Console.size.fset(self, new_size)  # type: ignore[attr-defined]
+
+        def _render_buffer(self, buffer: Iterable[Segment]) -> str:
+            text = super()._render_buffer(buffer)
+            return text if self.is_terminal else _LINE_END_PADDING.sub("", text)
+
+    return _Console
+
+
+class _LazyConsole:
+    """A console made at its first use: importing rich costs 0.03-0.1 s, and a command that
+    prints none of its output through rich (`stlc monitor --json`, an error) should not pay it.
+    Everything else is the console's own: attributes, methods and `with console:` (rich's Live
+    uses that) all go to it."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        object.__setattr__(self, "_kwargs", kwargs)
+        object.__setattr__(self, "_made", None)
+
+    def _console(self) -> Console:
+        made = object.__getattribute__(self, "_made")
+        if made is None:
+            made = _console_class()(**object.__getattribute__(self, "_kwargs"))
+            object.__setattr__(self, "_made", made)
+        return cast("Console", made)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._console(), name)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        setattr(self._console(), name, value)
+
+    def __enter__(self) -> Console:
+        return self._console().__enter__()
+
+    def __exit__(self, *exc: object) -> None:
+        self._console().__exit__(*exc)  # type: ignore[arg-type]
 
 
 # Results go to stdout, diagnostics and progress to stderr.
-out = _Console(highlight=False, soft_wrap=False)
-err = _Console(stderr=True, highlight=False)
+out = cast("Console", _LazyConsole(highlight=False, soft_wrap=False))
+err = cast("Console", _LazyConsole(stderr=True, highlight=False))
+
+
+# What makes rich call a stream a terminal besides isatty() (rich.console.Console.is_terminal).
+_RICH_TERMINAL_ENV = ("FORCE_TERMINAL", "TTY_COMPATIBLE", "FORCE_COLOR")
+
+
+def stderr_is_terminal() -> bool:
+    """Whether rich would draw on stderr, without importing rich when it would not: a spinner or
+    a transient progress bar leaves nothing on a pipe or in a file, so a command can skip it
+    (and rich's 0.05-0.1 s import) there."""
+    if any(name in os.environ for name in _RICH_TERMINAL_ENV):
+        return bool(err.is_terminal)
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):  # replaced or closed
+        return False
 
 
 def guarded(fn: F) -> F:

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import click
 
 from stlc.cli import main
-from stlc.cli.common import FiniteFloat, err, guarded, out, rounding_option, split_sets
+from stlc.cli.common import FiniteFloat, err, guarded, out, rounding_option, split_sets, stderr_is_terminal
 from stlc.errors import SpecError
 from stlc.logic.formula import inputs_of, signals_of
 from stlc.monitor import MonitorResult
@@ -27,7 +27,7 @@ if TYPE_CHECKING:
 
     from stlc.pipeline import Spec
 
-# From this many samples on, a progress bar (stderr) shows the subformulas being computed;
+# From this many samples on, a progress bar (stderr, when a terminal) shows the subformulas being computed;
 # from this file size on, a spinner shows the file being read.
 PROGRESS_SAMPLES = 500_000
 PROGRESS_BYTES = 20_000_000
@@ -164,7 +164,9 @@ def _step_noted(exc: SpecError, data: Trace) -> SpecError:
 
 
 def _reading(trace: str) -> ContextManager[object]:
-    """A spinner (stderr) while a large trace file is read and checked."""
+    """A spinner (stderr, a terminal only) while a large trace file is read and checked."""
+    if not stderr_is_terminal():
+        return contextlib.nullcontext()
     try:
         large = os.path.getsize(trace) >= PROGRESS_BYTES
     except OSError:
@@ -175,8 +177,8 @@ def _reading(trace: str) -> ContextManager[object]:
 def _evaluate(spec: Spec, data: Trace) -> MonitorResult:
     from stlc.pipeline.monitoring import monitor
 
-    if data.samples < PROGRESS_SAMPLES or not spec.core.requirements:
-        return monitor(spec, data)
+    if data.samples < PROGRESS_SAMPLES or not spec.core.requirements or not stderr_is_terminal():
+        return monitor(spec, data)  # no bar on a pipe or a file: a transient one would leave nothing there
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn  # for long traces only
 
     columns = (TextColumn("monitoring"), BarColumn(), TextColumn("{task.completed}/{task.total} subformulas"), TimeElapsedColumn())
