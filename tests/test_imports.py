@@ -80,6 +80,19 @@ def test_monitor_loads_no_solver_scipy_pandas_or_matplotlib(tmp_path, suffix):
     assert loaded("monitor", spec, path, "--json") - {"numpy", "lark"} == ({"pyarrow"} if suffix == ".csv" else set())
 
 
+def test_a_long_trace_on_a_pipe_draws_no_progress_bar(tmp_path):
+    """From PROGRESS_SAMPLES on, the monitor shows a progress bar, on a terminal: on a pipe a
+    transient bar leaves nothing, so it is not made, and rich is not imported for it."""
+    from stlc.cli.monitor import PROGRESS_SAMPLES
+
+    t = np.arange(PROGRESS_SAMPLES + 10) * 0.02
+    path = tmp_path / "long.npz"
+    np.savez(path, t=t, df=0.3 * np.sin(t))
+    spec = tmp_path / "s.stl"
+    spec.write_text("requirement nadir: always |df| <= 0.5 Hz\n")
+    assert "rich" not in loaded("monitor", spec, path, "--json")
+
+
 def test_lark_is_imported_without_regex():
     """lark imports the optional `regex` package (15-20 ms) only for an option stlc does not use;
     stlc.dsl.lark_import hides it while lark loads, and leaves it importable afterwards."""
