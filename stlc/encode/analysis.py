@@ -42,6 +42,7 @@ from stlc.logic.formula import (
     children,
     uses_time,
 )
+from stlc.logic.transform import map_bottom_up
 from stlc.logic.when import from_trigger
 
 Array = npt.NDArray[np.float64]
@@ -133,38 +134,14 @@ def merge_windows(phi: Formula) -> Formula:
     window's steps are contiguous and their union, clipped at T (or 0), is the merged window,
     empty exactly when it is; min of mins is the min over the union. A chain of n windows
     is then one operator instead of n levels x T steps of literals and implications."""
-    memo: dict[int, Formula] = {}
-    stack: list[tuple[Formula, bool]] = [(phi, False)]
-    while stack:
-        f, ready = stack.pop()
-        if id(f) in memo:
-            continue
-        kids = children(f)
-        if not ready:
-            stack.append((f, True))
-            stack.extend((c, False) for c in kids if id(c) not in memo)
-            continue
-        new = tuple(memo[id(c)] for c in kids)
-        out = f
-        match f:
-            case Always(lo, hi, _) | Eventually(lo, hi, _) | Historically(lo, hi, _) | Once(lo, hi, _):
-                a = new[0]
-                if type(a) is type(f):
-                    hi2 = None if hi is None or a.hi is None else hi + a.hi
-                    out = type(f)(lo + a.lo, hi2, a.arg, span=f.span)
-                elif a is not f.arg:
-                    out = type(f)(lo, hi, a, span=f.span)
-            case And() | Or():
-                if any(x is not y for x, y in zip(new, kids)):
-                    out = type(f)(new, span=f.span)
-            case Until() | Release() | Since() | Trigger():
-                if new[0] is not f.left or new[1] is not f.right:
-                    out = type(f)(f.lo, f.hi, new[0], new[1], span=f.span)
-            case When(cond, body, supported, vacuous, ref):
-                if new[0] is not cond or new[1] is not body:
-                    out = When(new[0], new[1], supported, vacuous, ref, span=f.span)
-        memo[id(f)] = out
-    return memo[id(phi)]
+    def merged(f: Formula) -> Formula:
+        a = f.arg if isinstance(f, _SAME_KIND) else None
+        if isinstance(f, _SAME_KIND) and isinstance(a, _SAME_KIND) and type(a) is type(f):
+            hi = None if f.hi is None or a.hi is None else f.hi + a.hi
+            return type(f)(f.lo + a.lo, hi, a.arg, span=f.span)
+        return f
+
+    return map_bottom_up(phi, merged)
 
 
 def depth(phi: Formula) -> int:

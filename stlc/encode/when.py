@@ -12,31 +12,16 @@ from collections.abc import Callable
 
 from stlc.encode.affine import PlantAffine
 from stlc.encode.analysis import RobustnessBounds, free_reference
-from stlc.logic.formula import (
-    Always,
-    And,
-    CoreSpec,
-    Eventually,
-    Formula,
-    Historically,
-    Once,
-    Or,
-    Release,
-    Requirement,
-    Since,
-    Trigger,
-    Until,
-    When,
-    children,
-)
+from stlc.logic.formula import CoreSpec, Formula, Requirement, When
 from stlc.logic.span import judged_end
+from stlc.logic.transform import fold_bottom_up, map_bottom_up
 from stlc.plant.model import LinearPlant
 
 
 def bind_free(spec: CoreSpec, plant: LinearPlant | PlantAffine) -> CoreSpec:
     """spec with every `when` bound to its condition on the plant's unsupported trajectory
     (``When.ref``), so that the monitor reads the same triggers the compiler fixed."""
-    if not any(isinstance(f, When) for r in spec.requirements for f in _walk(r.formula)):
+    if not any(_has_when(r.formula) for r in spec.requirements):
         return spec
     linear = plant.plant if isinstance(plant, PlantAffine) else plant
     ends = {r.name: judged_end(r.formula, linear.steps) for r in spec.requirements}
@@ -60,45 +45,14 @@ def _binder(bounds: RobustnessBounds) -> Callable[[When], tuple[bool, ...]]:
 
 def rebind(phi: Formula, ref_of: Callable[[When], tuple[bool, ...] | None]) -> Formula:
     """phi with each When's ``ref`` replaced by ref_of(it) (children first, shared nodes once)."""
-    memo: dict[int, Formula] = {}
-    stack: list[tuple[Formula, bool]] = [(phi, False)]
-    while stack:
-        f, ready = stack.pop()
-        if id(f) in memo:
-            continue
-        kids = children(f)
-        if not ready:
-            stack.append((f, True))
-            stack.extend((c, False) for c in kids if id(c) not in memo)
-            continue
-        new = tuple(memo[id(c)] for c in kids)
-        memo[id(f)] = _rebuilt(f, new, ref_of)
-    return memo[id(phi)]
-
-
-def _rebuilt(f: Formula, new: tuple[Formula, ...], ref_of: Callable[[When], tuple[bool, ...] | None]) -> Formula:
-    if isinstance(f, When):
-        return When(new[0], new[1], f.supported, f.vacuous, ref_of(When(new[0], new[1], f.supported, f.vacuous)),
+    def bound(f: Formula) -> Formula:
+        if not isinstance(f, When):
+            return f
+        return When(f.cond, f.body, f.supported, f.vacuous, ref_of(When(f.cond, f.body, f.supported, f.vacuous)),
                     span=f.span)
-    if all(a is b for a, b in zip(new, children(f))):
-        return f
-    if isinstance(f, (And, Or)):
-        return type(f)(new, span=f.span)
-    if isinstance(f, (Always, Eventually, Historically, Once)):
-        return type(f)(f.lo, f.hi, new[0], span=f.span)
-    if isinstance(f, (Until, Release, Since, Trigger)):
-        return type(f)(f.lo, f.hi, new[0], new[1], span=f.span)
-    raise TypeError(f"not a formula with children: {f!r}")
+
+    return map_bottom_up(phi, bound)
 
 
-def _walk(phi: Formula) -> list[Formula]:
-    out: list[Formula] = []
-    stack, seen = [phi], set()
-    while stack:
-        f = stack.pop()
-        if id(f) in seen:
-            continue
-        seen.add(id(f))
-        out.append(f)
-        stack.extend(children(f))
-    return out
+def _has_when(phi: Formula) -> bool:
+    return fold_bottom_up(phi, lambda f, inner: isinstance(f, When) or any(inner))

@@ -30,30 +30,17 @@ from stlc.logic.formula import (
     Trigger,
     Until,
     When,
-    children,
 )
+from stlc.logic.transform import fold_bottom_up
 
 
 def reach(phi: Formula) -> int:
     """Future samples phi looks at beyond k, an operator without an interval counting its
     lower bound (the `horizon` of stlc.logic.formula with hi = lo for those)."""
-    memo: dict[int, int] = {}
-    keep: list[Formula] = []  # memoised nodes stay alive, so no id() is reused
-    stack: list[tuple[Formula, bool]] = [(phi, False)]
-    while stack:  # children first, without recursion: a formula may nest hundreds deep
-        f, ready = stack.pop()
-        if id(f) in memo:
-            continue
-        if not ready:
-            stack.append((f, True))
-            stack.extend((c, False) for c in children(f) if id(c) not in memo)
-            continue
-        keep.append(f)
-        memo[id(f)] = _node(f, [memo[id(c)] for c in children(f)])
-    return memo[id(phi)]
+    return fold_bottom_up(phi, _node)
 
 
-def _node(f: Formula, inner: list[int]) -> int:
+def _node(f: Formula, inner: tuple[int, ...]) -> int:
     match f:
         case Pred(lags=lags):
             return max((0, *lags))

@@ -9,36 +9,20 @@ walk stops at it.
 
 from __future__ import annotations
 
-from stlc.logic.formula import TIME, And, Formula, Or, Pred, When, children
+from stlc.logic.formula import TIME, Formula, Pred, When
+from stlc.logic.transform import map_bottom_up
 
 
 def from_trigger(body: Formula, tau: int) -> Formula:
     """body with the time term counted from sample tau (body itself when it reads no time)."""
     if tau == 0:
         return body
-    memo: dict[int, Formula] = {}
-    stack: list[tuple[Formula, bool]] = [(body, False)]
-    while stack:
-        f, ready = stack.pop()
-        if id(f) in memo:
-            continue
-        kids = () if isinstance(f, When) else children(f)
-        if not ready:
-            stack.append((f, True))
-            stack.extend((c, False) for c in kids if id(c) not in memo)
-            continue
-        new = tuple(memo[id(c)] for c in kids)
-        out: Formula = f
+
+    def shifted(f: Formula) -> Formula:
         if isinstance(f, Pred):
             ct = sum(c for s, c in f.terms if s == TIME)
             if ct:
-                out = Pred(f.terms, f.const - ct * tau, f.lags, span=f.span)
-        elif any(a is not b for a, b in zip(new, kids)):
-            if isinstance(f, (And, Or)):
-                out = type(f)(new, span=f.span)
-            elif len(new) == 1:
-                out = type(f)(f.lo, f.hi, new[0], span=f.span)  # type: ignore[union-attr,call-arg,misc,arg-type]
-            else:
-                out = type(f)(f.lo, f.hi, new[0], new[1], span=f.span)  # type: ignore[union-attr,call-arg,misc,arg-type]
-        memo[id(f)] = out
-    return memo[id(body)]
+                return Pred(f.terms, f.const - ct * tau, f.lags, span=f.span)
+        return f
+
+    return map_bottom_up(body, shifted, into=lambda f: not isinstance(f, When))

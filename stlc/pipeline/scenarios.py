@@ -13,24 +13,8 @@ from __future__ import annotations
 import functools
 from collections.abc import Callable, Mapping
 
-from stlc.logic.formula import (
-    Always,
-    And,
-    CoreSpec,
-    Eventually,
-    Formula,
-    Historically,
-    Once,
-    Or,
-    Pred,
-    Release,
-    Requirement,
-    Since,
-    Trigger,
-    Until,
-    When,
-    children,
-)
+from stlc.logic.formula import CoreSpec, Formula, Pred, Requirement, When
+from stlc.logic.transform import map_bottom_up
 from stlc.pipeline.replay import ModelVerdict, Verification, replay
 from stlc.pipeline.replay import _mismatches as mismatches
 from stlc.plant.model import LinearPlant
@@ -63,34 +47,14 @@ def expand_margins(margins: float | Mapping[str, float], names: list[str]) -> fl
 
 def rename_signals(phi: Formula, new: Callable[[str], str]) -> Formula:
     """phi with every signal renamed (a `when`'s bound trajectory dropped: it is another plant's)."""
-    memo: dict[int, Formula] = {}
-    stack: list[tuple[Formula, bool]] = [(phi, False)]
-    while stack:
-        f, ready = stack.pop()
-        if id(f) in memo:
-            continue
-        kids = children(f)
-        if not ready:
-            stack.append((f, True))
-            stack.extend((c, False) for c in kids if id(c) not in memo)
-            continue
-        k = tuple(memo[id(c)] for c in kids)
-        out: Formula
-        match f:
-            case Pred(terms, const, lags):
-                out = Pred(tuple((new(s), c) for s, c in terms), const, lags, span=f.span)
-            case And() | Or():
-                out = type(f)(k, span=f.span)
-            case When(_, _, supported, vacuous):
-                out = When(k[0], k[1], supported, vacuous, None, span=f.span)
-            case Always() | Eventually() | Historically() | Once():
-                out = type(f)(f.lo, f.hi, k[0], span=f.span)
-            case Until() | Release() | Since() | Trigger():
-                out = type(f)(f.lo, f.hi, k[0], k[1], span=f.span)
-            case _:
-                out = f
-        memo[id(f)] = out
-    return memo[id(phi)]
+    def renamed_node(f: Formula) -> Formula:
+        if isinstance(f, Pred):
+            return Pred(tuple((new(s), c) for s, c in f.terms), f.const, f.lags, span=f.span)
+        if isinstance(f, When):
+            return When(f.cond, f.body, f.supported, f.vacuous, None, span=f.span)
+        return f
+
+    return map_bottom_up(phi, renamed_node)
 
 
 def scenario_models(plant: LinearPlant, make: Callable[[LinearPlant], list[Model]]) -> list[tuple[str, LinearPlant, Model]]:
