@@ -21,9 +21,9 @@ import numpy as np
 from stlc.encode.affine import PlantAffine, state_bounds
 from stlc.encode.analysis import RobustnessBounds, depth, merge_windows, preds_of
 from stlc.encode.stl import GUARD, DeadlinePassed, StlEncoder, Target
-from stlc.encode.symmetry import aggregate_groups, exact_groups
+from stlc.encode.symmetry import aggregate_groups, exact_groups, without_named
 from stlc.errors import EncodeError
-from stlc.logic.formula import Always, CoreSpec, Formula, Pred, Requirement, inputs_of
+from stlc.logic.formula import Always, CoreSpec, Formula, Pred, Requirement
 from stlc.logic.span import judged_end
 from stlc.milp.ir import Hint, Model, Origin, VarKind
 from stlc.plant.model import LinearPlant
@@ -180,7 +180,7 @@ def build_model(
     if symmetry and aggregate and not states:
         live = _live_preds(reqs, span_bounds, targets)
         agg = [g for g in aggregate_groups(affine, live) if any(affine.rows(p).h[:, g].any() for p in live)]
-        agg = _without_named(agg, plant, reqs)
+        agg = without_named(agg, plant, reqs)
     counted = {i for g in agg for i in g}
     # A counted input has no binaries of its own: its group is one integer count n(j) per step
     # (docs/compiler.md, "Symmetry"); the layered schedule is read back from the counts.
@@ -231,18 +231,6 @@ def build_model(
     if on_progress is not None:
         on_progress(1.0)
     return enc
-
-
-def _without_named(groups: list[tuple[int, ...]], plant: LinearPlant, reqs: list[Requirement]) -> list[tuple[int, ...]]:
-    """Counted groups less the inputs a requirement names as Booleans (`wtg1.on`, a pattern):
-    those need their own binaries, and the unit is no longer interchangeable with the others."""
-    named = set().union(*(inputs_of(r.formula) for r in reqs)) if reqs else set()
-    out = []
-    for g in groups:
-        rest = tuple(i for i in g if plant.inputs[i].name not in named)
-        if len(rest) > 1:
-            out.append(rest)
-    return out
 
 
 def judged_span(spec: CoreSpec, T: int) -> int:

@@ -30,7 +30,7 @@ import numpy as np
 
 from stlc.encode.affine import PlantAffine
 from stlc.encode.analysis import RobustnessBounds, preds_of
-from stlc.encode.symmetry import aggregate_groups
+from stlc.encode.symmetry import aggregate_groups, without_named
 from stlc.errors import EncodeError
 from stlc.logic.formula import (
     Always,
@@ -39,6 +39,7 @@ from stlc.logic.formula import (
     CoreSpec,
     Formula,
     Historically,
+    Input,
     Pred,
     children,
 )
@@ -105,7 +106,9 @@ def predict_size(spec: CoreSpec, plant: LinearPlant, *, margins: dict[str, float
                 L, U = spans.of(r.formula).seq(p)
                 if ((L < t) & (U >= t)).any():  # undecided at some step (build._live_preds)
                     live.add(p)
-        counted = sum(len(g) - 1 for g in aggregate_groups(affine, live) if any(affine.rows(p).h[:, g].any() for p in live))
+        groups = [g for g in aggregate_groups(affine, live) if any(affine.rows(p).h[:, g].any() for p in live)]
+        # as build_model: an input the spec names (`wtg1.on`) keeps its binaries
+        counted = sum(len(g) - 1 for g in without_named(groups, plant, spec.requirements))
     return estimate_size(spec, affine, marg, counted=counted, bounds=bounds, spans=spans)
 
 
@@ -190,7 +193,7 @@ def estimate_size(spec: CoreSpec, affine: PlantAffine, margins: dict[str, float]
                     widest[pkey] = max(widest.get(pkey, T), end)
                     table[pkey] = 1
                 continue
-            if isinstance(f, Const):
+            if isinstance(f, (Const, Input)):  # an input's atom is its binary: no literal of its own
                 continue
             conj = isinstance(f, (And, Always, Historically)) and not under_guard
             if not conj:

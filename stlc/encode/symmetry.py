@@ -13,7 +13,7 @@ least one optimal schedule survives, so the optimum is unchanged.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 
@@ -32,11 +32,14 @@ from stlc.logic.formula import (
     Pattern,
     Pred,
     Release,
+    Requirement,
     Since,
     Trigger,
     Until,
     When,
+    inputs_of,
 )
+from stlc.plant.model import LinearPlant
 
 _UNARY = (Always, Eventually, Historically, Once)
 _BINARY = (Until, Release, Since, Trigger)
@@ -167,4 +170,16 @@ def aggregate_groups(affine: PlantAffine, preds: Iterable[Pred], rtol: float = 1
                 break
         if ok:
             out.append(tuple(group))
+    return out
+
+
+def without_named(groups: list[tuple[int, ...]], plant: LinearPlant, reqs: Sequence[Requirement]) -> list[tuple[int, ...]]:
+    """Counted groups less the inputs a requirement names as Booleans (`wtg1.on`, a pattern):
+    those need their own binaries, and the unit is no longer interchangeable with the others."""
+    named = set().union(*(inputs_of(r.formula) for r in reqs)) if reqs else set()
+    out = []
+    for g in groups:
+        rest = tuple(i for i in g if plant.inputs[i].name not in named)
+        if len(rest) > 1:
+            out.append(rest)
     return out
