@@ -18,8 +18,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-V_FREE = 11.0  # m/s, free wind at the first row (above rated for the paper's turbine: 0.9 pu, pitched)
-CT = 0.8  # thrust coefficient, constant (ASSUMED: the usual below-rated value; Katic et al. 1986 use 0.88)
+V_FREE = 12.0  # m/s, free wind at the first row (above rated for the paper's turbine: 0.9 pu, pitched)
+CT = 0.8  # thrust coefficient, one value for every wind speed (ASSUMED: a typical below-rated value)
 K_WAKE = 0.075  # Jensen wake decay constant, onshore (Katic et al. 1986; WAsP's onshore default)
 SPACING = 7.0  # rotor diameters between rows (a common onshore row spacing)
 COLUMNS = 5  # WTGs to a row

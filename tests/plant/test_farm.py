@@ -13,8 +13,8 @@ from stlc.plant.model import simulate
 
 def test_wakes_slow_every_row_behind_the_first() -> None:
     v = row_winds(6)
-    assert v[0] == 11.0 and all(a > b for a, b in zip(v, v[1:]))
-    assert 0.8 * v[0] < v[-1]  # Jensen deficits of a few rows: 11 -> 9.55 -> ... (no collapse)
+    assert v[0] == 12.0 and all(a > b for a, b in zip(v, v[1:]))
+    assert 0.8 * v[0] < v[-1]  # Jensen deficits of a few rows: 12 -> 10.42 -> 10.28 ... (no collapse)
 
 
 def test_the_family_is_deterministic() -> None:
@@ -32,7 +32,7 @@ def test_copies_are_the_wtgs_of_one_row_and_class() -> None:
 def test_the_spec_is_neither_trivial_nor_infeasible_at_the_extremes() -> None:
     """With no support the nadir fails; with every WTG on it holds, but the rotor limits fail:
     a WTG cannot stay on for the whole horizon, so the limits bind."""
-    n = 10
+    n = 15
     p = loads_plant(farm_plant(n))
     spec = lower_text(farm_spec(n), ts=p.ts)
     assert len(spec.requirements) == 2 + n
@@ -41,4 +41,4 @@ def test_the_spec_is_neither_trivial_nor_infeasible_at_the_extremes() -> None:
     assert off["df"].min() < -0.5 < on["df"].min()
     lim = speed_limits(n)
     assert all(on[f"{w}.dwr"].min() < lim[w] < 0 for w in lim)
-    assert len(set(lim.values())) == 2  # waked WTGs turn slower: less headroom
+    assert len(set(lim.values())) == 2  # the third row's WTGs, below rated, turn slower: less headroom
