@@ -120,8 +120,9 @@ def main() -> None:
             plant.write_text(farm_plant(n, args.horizon))
             spec.write_text(farm_spec(n))
             limit = args.limit_large if n >= 50 else args.limit
-            print(f"<!-- {n} WTGs: {len(groups(n))} groups of copies; load average {os.getloadavg()[0]:.1f} -->",
-                  flush=True)
+            copies = [g for g in groups(n) if len(g) > 1]
+            print(f"<!-- {n} WTGs: {len(copies)} groups of copies, {len(groups(n)) - len(copies)} single; "
+                  f"load average {os.getloadavg()[0]:.1f} -->", flush=True)
             for name, tree in trees.items():
                 print(row(n, name, run_one(tree, plant, spec, limit, args.threads)), flush=True)
     print(f"\nload average at the end: {os.getloadavg()[0]:.1f}")
