@@ -29,6 +29,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from sidebyside import ROOT, baseline_tree, machine  # noqa: E402
 
+sys.path.insert(0, str(ROOT))  # this checkout's stlc (the family's generator), without PYTHONPATH
+
 BASELINE = "9c29fe4"  # main before issue 19 item 3's encoder changes
 
 # One run, in a fresh interpreter: argv = plant, spec, time limit, threads. Uses only what the
