@@ -75,18 +75,17 @@ def _uniform(t: np.ndarray, columns: dict[str, np.ndarray], path: str, lines: np
     n = t.shape[0]
     if n == 1:
         raise TraceError(f"{at}: error: the trace has a single sample, so its step is unknown; expected two or more")
-    dt = np.diff(t)
-    back = np.flatnonzero(dt <= 0)
-    if back.size:
-        i = int(back[0]) + 1
+    lo, hi, back = _steps(t)
+    if back is not None:
+        i = back + 1
         raise TraceError(f"{where(at, lines, i)}: error: time {t[i]:g} does not increase (previous sample: {t[i - 1]:g})")
     if step is not None:
         return _onto(t, columns, path, step)
-    lo, hi = float(dt.min()), float(dt.max())
     if hi - lo <= UNIFORM_RTOL * lo:
         # every step is within the tolerance of any value in [lo, hi], the median included:
         # the verdict of the median test below, without its O(n log n) partition
         return Trace(columns, step_of(t), float(t[0]), path)
+    dt = np.diff(t)
     h = float(np.median(dt))
     off = np.flatnonzero(np.abs(dt - h) > UNIFORM_RTOL * h)
     if off.size == 0:
@@ -97,6 +96,27 @@ def _uniform(t: np.ndarray, columns: dict[str, np.ndarray], path: str, lines: np
                          f"to t = {t[i]:g}, but the median step is {h:g} s (use --resample to interpolate linearly)")
     h = _snap(h, lambda c: abs(c - h) <= UNIFORM_RTOL * h)  # our grid: a round step if one is close
     return _onto(t, columns, path, h)
+
+
+# Samples per piece of the checks below: 512 KB of float64, within a core's L2 cache. A trace of
+# 1e6 samples is 8 MB a column; a pass over it from memory costs 4-5 ms on this machine, and the
+# checks made ten such passes (diff, compare, min, max; arange, *, +, -, max, min).
+_BLOCK = 1 << 16
+
+
+def _steps(t: np.ndarray) -> tuple[float, float, int | None]:
+    """min and max of diff(t), and the first i with t[i + 1] <= t[i] (None when t increases),
+    piece by piece: what np.diff and three passes over it say, in one pass over t."""
+    n = t.shape[0]
+    lows, highs = [], []
+    for i in range(0, n - 1, _BLOCK):
+        d = np.subtract(t[i + 1:i + 1 + _BLOCK], t[i:min(i + _BLOCK, n - 1)])
+        bad = np.flatnonzero(d <= 0)
+        if bad.size:
+            return float("nan"), float("nan"), i + int(bad[0])
+        lows.append(d.min())
+        highs.append(d.max())
+    return float(np.min(lows)), float(np.max(highs)), None
 
 
 def _onto(t: np.ndarray, columns: dict[str, np.ndarray], path: str, h: float) -> Trace:
@@ -134,11 +154,15 @@ def step_of(t: np.ndarray) -> float:
     estimate = (float(t[-1]) - t0) / (n - 1)
 
     def residual(c: float) -> float:
-        buf = np.arange(n, dtype=np.float64)  # then in place: one array per check, not four
-        buf *= c
-        buf += t0
-        np.subtract(t, buf, out=buf)
-        return float(max(buf.max(), -buf.min()))
+        highs, lows = [], []
+        for i in range(0, n, _BLOCK):  # in pieces that stay in the cache: one pass over t in memory
+            buf = np.arange(i, min(i + _BLOCK, n), dtype=np.float64)
+            buf *= c
+            buf += t0
+            np.subtract(t[i:i + _BLOCK], buf, out=buf)
+            highs.append(buf.max())
+            lows.append(buf.min())
+        return float(max(np.max(highs), -np.min(lows)))  # NaN propagates as through one array
 
     base = residual(estimate)
     slack = 2 * base + 1e-12 * max(1.0, abs(t0), abs(float(t[-1])))  # t increases: its extremes are its ends

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import struct
 import zipfile
 import zlib
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 
@@ -17,8 +19,10 @@ _EXPECTED = "expected a .npz archive of 1-D arrays, as numpy.savez writes"
 def read(path: Path, time_column: str) -> Columns:
     _check_zip(path)
     try:
-        with np.load(path, allow_pickle=False) as npz:
-            arrays = {name: np.asarray(npz[name]) for name in npz.files}
+        arrays = _stored_arrays(path)
+        if arrays is None:
+            with np.load(path, allow_pickle=False) as npz:
+                arrays = {name: np.asarray(npz[name]) for name in npz.files}
     except (ValueError, OSError, zipfile.BadZipFile, EOFError, NotImplementedError, zlib.error) as exc:
         # NotImplementedError and zlib.error: a damaged zip header or compressed member
         raise TraceError(f"{path}: error: not a readable .npz file ({exc})") from None
@@ -37,6 +41,61 @@ def read(path: Path, time_column: str) -> Columns:
                          f"the file has {', '.join(arrays)} (use --time-column, or store a scalar 'ts')")
     columns = _columns(path, arrays)
     return Columns(str(path), columns, columns.pop(time_column))
+
+
+def _stored_arrays(path: Path) -> dict[str, np.ndarray] | None:
+    """The arrays of an uncompressed .npz (numpy.savez), each read by one read into its own
+    buffer; None for anything else (compressed, encrypted, Fortran order, a header version or
+    member np.load knows better), which np.load then reads. np.load reads a member through
+    zipfile in 256 KB pieces, copying each twice: for 1e6 samples that is 0.03-0.06 s of a
+    0.1 s run; this is 0.01-0.02 s. The CRC-32 is checked as zipfile checks it."""
+    with zipfile.ZipFile(path) as zf, path.open("rb") as fh:
+        infos = zf.infolist()
+        if not all(i.compress_type == zipfile.ZIP_STORED and not i.flag_bits & 1 and i.filename.endswith(".npy")
+                   for i in infos):
+            return None
+        arrays: dict[str, np.ndarray] = {}
+        for info in infos:
+            arr = _stored_member(fh, info)
+            if arr is None:
+                return None
+            arrays[info.filename[: -len(".npy")]] = arr
+        return arrays
+
+
+def _stored_member(fh: BinaryIO, info: zipfile.ZipInfo) -> np.ndarray | None:
+    fh.seek(info.header_offset)
+    local = fh.read(30)
+    if len(local) != 30 or local[:4] != b"PK\x03\x04":
+        return None
+    name_len, extra_len = struct.unpack("<HH", local[26:30])
+    start = info.header_offset + 30 + name_len + extra_len
+    fh.seek(start)
+    fmt = np.lib.format
+    try:
+        version = fmt.read_magic(fh)
+        if version == (1, 0):
+            shape, fortran, dtype = fmt.read_array_header_1_0(fh)
+        elif version == (2, 0):
+            shape, fortran, dtype = fmt.read_array_header_2_0(fh)
+        else:
+            return None
+    except ValueError:
+        return None  # np.load says what is wrong with it
+    header = fh.tell() - start
+    count = 1
+    for d in shape:
+        count *= d
+    if fortran or dtype.hasobject or len(shape) > 1 or header + count * dtype.itemsize != info.file_size:
+        return None
+    data = np.fromfile(fh, dtype=dtype, count=count)
+    if data.shape[0] != count:
+        return None
+    fh.seek(start)
+    crc = zlib.crc32(data.view(np.uint8) if count else b"", zlib.crc32(fh.read(header)))
+    if crc != info.CRC:
+        raise zipfile.BadZipFile(f"Bad CRC-32 for file {info.filename!r}")  # zipfile's own words
+    return data.reshape(shape)
 
 
 def _check_zip(path: Path) -> None:
