@@ -24,18 +24,20 @@ try:
     main()
 except SystemExit as exc:
     code = exc.code
-print(json.dumps({"code": code, "loaded": sorted({m.split(".")[0] for m in sys.modules} & heavy)}))
+print(json.dumps({"code": code, "loaded": sorted({m.split(".")[0] for m in sys.modules} & heavy),
+                  "stlc": sorted(m for m in sys.modules if m.startswith("stlc."))}))
 """
 
 
-def loaded(*args: str | Path) -> set[str]:
-    """The heavy top-level packages `stlc ARGS` imported (it must exit 0 or 1)."""
+def loaded(*args: str | Path, key: str = "loaded") -> set[str]:
+    """The heavy top-level packages `stlc ARGS` imported (it must exit 0 or 1); key="stlc": its
+    own modules."""
     res = subprocess.run([sys.executable, "-c", PROBE, json.dumps([str(a) for a in args]), json.dumps(HEAVY)],
                          capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert res.returncode == 0, res.stderr
     report = json.loads(res.stdout.strip().splitlines()[-1])
     assert report["code"] in (0, 1, None), res.stderr
-    return set(report["loaded"])
+    return set(report[key])
 
 
 def test_help_and_lint_import_none_of_them():
@@ -109,6 +111,14 @@ def test_compile_with_highs_and_no_plot_loads_neither_pandas_nor_matplotlib(tmp_
     assert "ortools" in got  # the solve did happen
     # nor scipy: the plant's exponential is stlc.plant.discretize.expm
     assert not got & {"pandas", "matplotlib", "pyarrow", "scipy"}, got
+
+
+def test_a_feasible_compile_imports_neither_explain_nor_margin(tmp_path):
+    """What an infeasible spec (explain) and --auto-margin (margin) run is imported when they run."""
+    got = loaded("compile", ROOT / "specs" / "paper_no_tls.stl", "--plant", ROOT / "plants" / "microgrid.toml",
+                 "-o", tmp_path / "s.json", key="stlc")
+    assert "stlc.pipeline.compiler" in got
+    assert not got & {"stlc.pipeline.explain", "stlc.pipeline.margin", "stlc.cli.margin_table"}, got
 
 
 def test_a_monitor_report_loads_no_matplotlib(tmp_path):

@@ -23,9 +23,7 @@ import numpy.typing as npt
 from stlc.errors import PlantError, ScheduleError
 from stlc.logic.formula import CoreSpec, Requirement
 from stlc.pipeline.compiler import CompileResult, compile_schedule, no_schedule_record
-from stlc.pipeline.explain import explain_infeasible
 from stlc.pipeline.inputs import Plant, Spec
-from stlc.pipeline.margin import search_margin
 from stlc.pipeline.options import EXPLAIN_MIN_S, CompileOptions, Hooks, MarginOptions, Stage
 from stlc.pipeline.outcome import (
     CompileOutcome,
@@ -106,6 +104,8 @@ def compile(spec: Spec, plant: Plant, options: CompileOptions = DEFAULT_COMPILE,
     if (outcome.status is CompileStatus.INFEASIBLE and options.explain
             and (deadline is None or deadline - time.perf_counter() >= EXPLAIN_MIN_S)):
         hooks.started(Stage.EXPLAIN, options.solver)
+        from stlc.pipeline.explain import explain_infeasible  # an infeasible spec only
+
         t = time.perf_counter()
         explanation = explain_infeasible(spec.core, plant.linear, margins=_margins(options.margins),
                                          solver=options.solver, time_limit_s=options.explain_limit_s,
@@ -211,6 +211,8 @@ def auto_margin(spec: Spec, plant: Plant, options: MarginOptions = DEFAULT_MARGI
         b = out.schedule.matrix(plant.input_names)
         return {renamed(q, name) if name else q: v for name, p, model in runs
                 for q, v in robustness_of(replay(base[0].core, p, b, model)).items()}
+
+    from stlc.pipeline.margin import search_margin  # --auto-margin only
 
     found = search_margin(spec.requirements, compile_fn, verify_fn, tol=options.tol, max_iter=options.max_iter,
                           on_step=hooks.step)

@@ -12,10 +12,12 @@ import enum
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from stlc.pipeline.margin import Step
 from stlc.solve.base import Progress
+
+if TYPE_CHECKING:  # an annotation only: stlc.pipeline.margin is imported by --auto-margin
+    from stlc.pipeline.margin import Step
 
 SOLVERS = ("highs", "scip", "cpsat")
 MODELS = ("afr", "nonlinear", "both")

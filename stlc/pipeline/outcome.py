@@ -12,14 +12,16 @@ import enum
 import json
 import math
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from stlc.pipeline.explain import Explanation
 from stlc.pipeline.inputs import Spec
-from stlc.pipeline.margin import MarginStatus, Step
 from stlc.pipeline.replay import Verification
 from stlc.schedule import Schedule, to_json
 from stlc.solve import Status
+
+if TYPE_CHECKING:  # annotations only: explain and margin are imported where they run
+    from stlc.pipeline.explain import Explanation
+    from stlc.pipeline.margin import MarginStatus, Step
 
 
 class CompileStatus(enum.Enum):
