@@ -13,9 +13,11 @@ figures move with the machine's load; compare the columns of one run.
 from __future__ import annotations
 
 import argparse
+import atexit
 import datetime
 import json
 import os
+import shutil
 import sys
 import tempfile
 from pathlib import Path
@@ -39,6 +41,7 @@ def main() -> None:
     args = ap.parse_args()
     trees = {"baseline": baseline_tree(args.baseline), "this": ROOT}
     tmp = Path(tempfile.mkdtemp(prefix="stlc-startup-"))
+    atexit.register(shutil.rmtree, tmp, True)  # the trace files (GBs at 1e7), however the run ends
     spec = tmp / "s.stl"
     spec.write_text(SPEC)
     t = np.arange(1000) * 0.02

@@ -16,8 +16,12 @@ beyond the 1e3 one (start-up); 1e7 rows < 3 s with peak RSS < 1.2 GB.
 from __future__ import annotations
 
 import argparse
+import atexit
 import datetime
+import json
 import os
+import shutil
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -77,7 +81,26 @@ def files(tmp: Path, n: int, with_new: bool) -> dict[str, tuple[Path, list[str]]
     return out
 
 
+def files_apart(tmp: Path, n: int) -> dict[str, tuple[Path, list[str]]]:
+    """files(), written by a child process: Linux keeps a process's peak RSS across exec, and a
+    child's starts at its parent's RSS at the fork, so this process must never hold the 1e7-sample
+    arrays (0.3-1 GB) while it spawns the runs it measures."""
+    res = subprocess.run([sys.executable, __file__, "--write-files", str(n), str(tmp)], capture_output=True,
+                         text=True, check=True)
+    return {label: (Path(path), extra) for label, (path, extra) in json.loads(res.stdout).items()}
+
+
+def own_rss_mb() -> float:
+    """This process's resident set now (VmRSS): the least peak RSS a child can report."""
+    with open("/proc/self/status") as fh:
+        return next(int(line.split()[1]) / 1024 for line in fh if line.startswith("VmRSS:"))
+
+
 def main() -> None:
+    if sys.argv[1:2] == ["--write-files"]:
+        made = files(Path(sys.argv[3]), int(sys.argv[2]), with_new=True)
+        print(json.dumps({label: (str(path), extra) for label, (path, extra) in made.items()}))
+        return
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--baseline", default=BASELINE)
     ap.add_argument("--sizes", default="1e3,1e6,1e7")
@@ -90,18 +113,21 @@ def main() -> None:
     trees = {"baseline": baseline_tree(args.baseline), "this": ROOT}
     sizes = [int(float(s)) for s in args.sizes.split(",")]
     tmp = Path(tempfile.mkdtemp(prefix="stlc-traces-"))
+    atexit.register(shutil.rmtree, tmp, True)  # the trace files (GBs at 1e7), however the run ends
     spec = tmp / "s.stl"
     spec.write_text(SPEC)
     print(f"# stlc monitor on trace files, {datetime.datetime.now(datetime.UTC):%Y-%m-%d %H:%M} UTC; {machine()}")
     print(f"# baseline {args.baseline}; whole process, medians; 'this only' formats the baseline cannot read")
     print(prepare(trees, bytecode=not args.no_bytecode))
+    print(f"# peak RSS: of each run (ru_maxrss), at least this process's {own_rss_mb():.0f} MB (Linux counts the "
+          "parent's RSS at the fork); the trace files are written by a child process")
     print("| file | samples | baseline wall (s) | this wall (s) | baseline CPU (s) | this CPU (s) | baseline RSS (MB) | this RSS (MB) |")
     print("|---|---|---|---|---|---|---|---|")
     walls: dict[tuple[str, int, str], float] = {}
     rss: dict[tuple[str, int, str], float] = {}
     cpus: dict[tuple[str, int, str], float] = {}
     for n in sizes:
-        made = files(tmp, n, with_new=True)
+        made = files_apart(tmp, n)
         repeats = args.repeats if n < 10**7 else args.large_repeats
         for label, (path, extra) in made.items():
             which = trees if not extra else {"this": ROOT}
