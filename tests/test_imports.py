@@ -76,10 +76,23 @@ def test_monitor_loads_no_solver_scipy_pandas_or_matplotlib(tmp_path, suffix):
         path.write_text("t,df\n" + "".join(f"{a!r},{b!r}\n" for a, b in zip(t.tolist(), df.tolist(), strict=True)))
     spec = tmp_path / "s.stl"
     spec.write_text("requirement nadir: always |df| <= 0.5 Hz\n")
-    # pyarrow reads the CSV; nothing else heavy
-    assert loaded("monitor", spec, path) - {"numpy", "lark", "rich"} == ({"pyarrow"} if suffix == ".csv" else set())
+    # a CSV this small is numpy's to parse (csvfile.SMALL_BYTES); nothing else heavy
+    assert loaded("monitor", spec, path) - {"numpy", "lark", "rich"} == set()
     # --json prints no table: the consoles are made at their first use (stlc.cli.common)
-    assert loaded("monitor", spec, path, "--json") - {"numpy", "lark"} == ({"pyarrow"} if suffix == ".csv" else set())
+    assert loaded("monitor", spec, path, "--json") - {"numpy", "lark"} == set()
+
+
+def test_a_large_csv_is_read_by_pyarrow(tmp_path):
+    from stlc.monitor.readers.csvfile import SMALL_BYTES
+
+    t = np.arange(SMALL_BYTES // 20) * 0.02
+    rows = "".join(f"{a!r},{b!r}\n" for a, b in zip(t.tolist(), (0.3 * np.sin(t)).tolist(), strict=True))
+    assert len(rows) > SMALL_BYTES
+    path = tmp_path / "long.csv"
+    path.write_text("t,df\n" + rows)
+    spec = tmp_path / "s.stl"
+    spec.write_text("requirement nadir: always |df| <= 0.5 Hz\n")
+    assert loaded("monitor", spec, path, "--json") - {"numpy", "lark"} == {"pyarrow"}
 
 
 def test_a_long_trace_on_a_pipe_draws_no_progress_bar(tmp_path):

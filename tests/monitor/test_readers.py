@@ -55,6 +55,28 @@ def test_pyarrow_refuses_what_the_exact_readers_must_place(tmp_path):
         assert _arrow_rows(b"t,df\n" + body, 5, ["t", "df"]) is None
 
 
+@pytest.mark.parametrize("body", ["{t!r},{y!r}\n", "{t:.10g}, {y:.6e}\r\n", "{t!r},{y!r}\n\n", "{t!r},{y:.3g}x\n"])
+def test_a_small_csv_reads_as_pyarrow_reads_it(tmp_path, monkeypatch, body):
+    """Below SMALL_BYTES, loadtxt parses first: the same arrays, lines and errors as pyarrow first."""
+    from stlc.monitor.readers import csvfile
+
+    t, df = event(300)
+    path = tmp_path / "small.csv"
+    path.write_text("t,df\n" + "".join(body.format(t=a, y=b) for a, b in zip(t.tolist(), df.tolist(), strict=True)),
+                    newline="")
+
+    def read():
+        try:
+            cols = csvfile.read(path, "t")
+        except TraceError as exc:
+            return str(exc)
+        return cols.t.tolist(), cols.columns["df"].tolist(), cols.lines.tolist()
+
+    small = read()
+    monkeypatch.setattr(csvfile, "SMALL_BYTES", -1)  # pyarrow first, as for a large file
+    assert read() == small
+
+
 def test_csv_with_absolute_hz_and_spaces(tmp_path):
     t, df = event()
     p = tmp_path / "pmu.csv"

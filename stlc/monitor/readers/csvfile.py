@@ -6,6 +6,11 @@ numpy.loadtxt, which builds Python floats row by row), and that is installed alr
 Parquet. polars would be as fast but is one more large dependency for the same job. When
 pyarrow refuses the body (a blank line, a field that is not a number, a ragged row), numpy and
 then the row-by-row reader take over, so errors name the exact line and column as before.
+
+A small file (a body up to SMALL_BYTES, some 6,000 rows) goes to numpy's loadtxt first: it
+parses that in a few ms, while importing pyarrow costs 0.06-0.1 s of CPU, more than the rest
+of a 1e3-sample `stlc monitor` beyond the interpreter and numpy. The two parse every float
+alike (tests/monitor/test_readers.py), and what loadtxt refuses still goes to pyarrow.
 """
 
 from __future__ import annotations
@@ -19,6 +24,9 @@ import numpy as np
 from stlc.errors import TraceError
 from stlc.monitor.readers.arrowfile import to_numpy
 from stlc.monitor.readers.columns import Columns, did_you_mean
+
+# Bytes of body up to which loadtxt parses first (about 6,000 rows of a time and a value).
+SMALL_BYTES = 256 * 1024
 
 
 def read(path: Path, time_column: str) -> Columns:
@@ -40,13 +48,13 @@ def read(path: Path, time_column: str) -> Columns:
         raise TraceError(f"{path}:1: error: the first line is blank; expected the header row (such as 't,df') there")
     names = [c.strip() for c in _fields(path, 1, header_line)]
     _check_header(path, names, time_column)
-    parsed = _arrow_rows(data, end + 1, names)
+    small = len(data) - end - 1 <= SMALL_BYTES
+    parsed = _fast_rows(_body(path, data), names) if small else None
     if parsed is None:
-        text = _decode(path, data, data)
-        if "\n" not in text:
-            text = text.replace("\r", "\n")
-        body = text.partition("\n")[2]
-        parsed = _fast_rows(body, names)
+        parsed = _arrow_rows(data, end + 1, names)
+    if parsed is None:
+        body = _body(path, data)
+        parsed = None if small else _fast_rows(body, names)  # a small body's loadtxt has refused it already
         if parsed is None:
             parsed = _slow_rows(path, body, names)
     columns, lines = parsed
@@ -59,6 +67,14 @@ def read(path: Path, time_column: str) -> Columns:
             raise TraceError(f"{path}:{lines[bad[0]]}: error: column {name!r} is {col[bad[0]]}; expected a finite number")
     t = columns.pop(time_column)
     return Columns(str(path), columns, t, lines=lines)
+
+
+def _body(path: Path, data: bytes) -> str:
+    """The text after the header line (classic Mac line ends made line feeds)."""
+    text = _decode(path, data, data)
+    if "\n" not in text:
+        text = text.replace("\r", "\n")
+    return text.partition("\n")[2]
 
 
 def _decode(path: Path, data: bytes, part: bytes) -> str:
