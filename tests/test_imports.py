@@ -43,7 +43,8 @@ def loaded(*args: str | Path, key: str = "loaded") -> set[str]:
 def test_help_and_lint_import_none_of_them():
     # listing the commands imports none of them: not even numpy, the DSL's lark or rich
     assert loaded("--help") == set()
-    assert loaded("lint", ROOT / "specs" / "paper.stl") <= {"numpy", "lark", "rich"}
+    # on a pipe the summary line has no colour to give: plain text, no rich
+    assert loaded("lint", ROOT / "specs" / "paper.stl") <= {"numpy", "lark"}
     assert loaded("fmt", ROOT / "specs" / "paper.stl") <= {"numpy", "lark", "rich"}
 
 

@@ -95,10 +95,19 @@ def stderr_is_terminal() -> bool:
     """Whether rich would draw on stderr, without importing rich when it would not: a spinner or
     a transient progress bar leaves nothing on a pipe or in a file, so a command can skip it
     (and rich's 0.05-0.1 s import) there."""
+    return _is_terminal(err, sys.stderr)
+
+
+def stdout_is_terminal() -> bool:
+    """Whether rich would style stdout (colour): on a pipe or a file, plain text is what it prints."""
+    return _is_terminal(out, sys.stdout)
+
+
+def _is_terminal(console: Console, stream: Any) -> bool:
     if any(name in os.environ for name in _RICH_TERMINAL_ENV):
-        return bool(err.is_terminal)
+        return bool(console.is_terminal)
     try:
-        return sys.stderr.isatty()
+        return bool(stream.isatty())
     except (AttributeError, ValueError):  # replaced or closed
         return False
 

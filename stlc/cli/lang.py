@@ -10,7 +10,7 @@ import sys
 import click
 
 from stlc.cli import main
-from stlc.cli.common import FiniteFloat, guarded, out, rounding_option, set_option, split_sets
+from stlc.cli.common import FiniteFloat, guarded, out, rounding_option, set_option, split_sets, stdout_is_terminal
 from stlc.dsl import format_spec, read_spec, read_spec_text
 from stlc.dsl.check import lint_text
 from stlc.errors import SpecError
@@ -81,7 +81,11 @@ def lint(spec: str, plant: str | None, fmt: str, as_json: bool, sets: tuple[str,
             click.echo(d.render(report.source))
         style = "red" if report.errors else ("yellow" if report.warnings else "green")
         summary = f"{spec}: {report.errors} error(s), {report.warnings} warning(s)"
-        out.print(f"[{style}]{summary}[/{style}]" if report.diagnostics else f"[green]{spec}: ok[/green]")
+        line = summary if report.diagnostics else f"{spec}: ok"
+        if stdout_is_terminal():
+            out.print(f"[{style}]{line}[/{style}]" if report.diagnostics else f"[green]{line}[/green]")
+        else:  # no colour on a pipe, so plain text, without importing rich for it
+            click.echo(line)
     sys.exit(1 if report.errors else 0)
 
 
