@@ -55,7 +55,7 @@ def test_milp_accepts_the_best_known_schedule(setting):
     assert res.objective == pytest.approx(BEST_KNOWN, abs=1e-6)
 
 
-@pytest.mark.parametrize("solver", ["highs", "scip", "cpsat"])
+@pytest.mark.parametrize("solver", ["highs", "scip"])
 def test_no_backend_bounds_above_the_best_known(setting, solver):
     spec, plant = setting
     res = compile_schedule(spec, plant, solver=solver, time_limit_s=8)
@@ -64,3 +64,22 @@ def test_no_backend_bounds_above_the_best_known(setting, solver):
     if res.schedule is not None:
         assert res.schedule.objective >= max(res.solve.bound, BEST_KNOWN) - 1e-6
         assert min(res.schedule.robustness.values()) >= 0
+
+
+def test_cpsat_bounds_at_the_best_known_in_a_window(setting):
+    """CP-SAT on case 3 with the counts of the 185 schedule fixed outside steps 10..49 (the first
+    rise of the support, around the nadir): that restriction's optimum is 185 too (it holds the
+    185 schedule, and nothing of the whole problem is cheaper), so a CP-SAT translation that cut
+    the 185 schedule off, or let a cheaper one in, fails here. On the whole problem CP-SAT gave
+    no bound at all within 8 s at load 7 (its presolve alone took longer); the window is proven
+    in about 2 s of CPU."""
+    spec, plant = setting
+    enc = build_model(spec, plant)
+    m = enc.model
+    for j, v in enumerate(enc.counts[0][1]):
+        if not 10 <= j < 50:
+            m.vars[v] = dataclasses.replace(m.vars[v], lo=float(COUNTS[j]), hi=float(COUNTS[j]))
+    res = backend("cpsat").solve(m, time_limit_s=60, threads=1)
+    assert res.status is Status.OPTIMAL, res.detail
+    assert res.bound is not None and res.bound <= BEST_KNOWN + 1e-6
+    assert res.objective == pytest.approx(BEST_KNOWN, abs=1e-6)
