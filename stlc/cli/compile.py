@@ -56,11 +56,17 @@ def _show_spec_warnings(spec: Spec) -> None:
               help="Build a model over the size budget (docs/compiler.md) after a warning, instead of refusing it.")
 @click.option("--report", type=click.Path(dir_okay=False), metavar="FILE.html",
               help="Write a self-contained HTML report (docs/report.md); also when there is no schedule.")
+@click.option("--lns/--no-lns", "lns", default=True, show_default=True,
+              help="Min-cost HiGHS/SCIP: after a short exact search, search around its incumbent, then the "
+                   "exact search again from the best (docs/performance.md); --no-lns: one exact search.")
+@click.option("--lns-seconds", type=FiniteFloat(min=0), default=30.0, show_default=True, metavar="S",
+              help="The longest the neighbourhood search runs (with --time-limit: at most 60 % of what is left).")
 @guarded
 def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time_limit: float | None,
             margin: tuple[str, ...], maximize_robustness: bool, cost_cap: float | None, output: str | None,
             as_json: bool, plot: str | None, emit: str | None, verify_model: str | None, auto_margin: bool,
-            margin_tol: float, force: bool, report: str | None, rounding: str | None) -> None:
+            margin_tol: float, force: bool, report: str | None, rounding: str | None, lns: bool,
+            lns_seconds: float) -> None:
     """Compile SPEC into the cheapest Boolean support schedule for PLANT.
 
     Exit 0 with a schedule (optimal, or timeout with the best found), 1 when the spec cannot
@@ -74,7 +80,7 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
                    inputs=(spec, plant_path))
     from stlc.cli.report import check_report_path, compile_report
     from stlc.pipeline import CompileOptions, check_compilable, load_plant, load_spec
-    from stlc.pipeline.options import margins_from_text
+    from stlc.pipeline.options import LnsOptions, margins_from_text
 
     if report is not None and emit is not None:
         raise click.UsageError("--emit milp prints the model and stops; it does not go with --report")
@@ -93,7 +99,8 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     replay_on = verify_model or ("afr" if plot is not None or report is not None else None)
     options = CompileOptions(solver=solver, time_limit_s=time_limit, margins=margins,
                              maximize_robustness=maximize_robustness, cost_cap=cost_cap,
-                             verify=None if auto_margin else replay_on, force=force)
+                             verify=None if auto_margin else replay_on, force=force,
+                             lns=LnsOptions(enabled=lns, lns_s=lns_seconds))
     if emit == "milp":
         _emit(lowered, plant, options, output)
         return

@@ -35,6 +35,7 @@ from stlc.plant.model import LinearPlant
 from stlc.schedule import Schedule
 from stlc.solve import SolveResult, Status, backend
 from stlc.solve.base import ProgressFn, out_of_time
+from stlc.solve.lns import LnsOptions, solve_within_budget
 
 DEFAULT_SOLVER = "highs"
 CHECK_TOL = 1e-9  # float noise allowed between the MILP's rows and the monitor's arithmetic
@@ -83,6 +84,7 @@ def compile_schedule(
     build_progress: Callable[[float], None] | None = None,
     on_solve: Callable[[], None] | None = None,
     hint: np.ndarray | None = None,
+    lns: LnsOptions | None = None,
 ) -> CompileResult:
     """The cheapest schedule whose predicted response meets `spec` (robustness >= margins).
 
@@ -99,6 +101,11 @@ def compile_schedule(
     `provenance` is recorded in the schedule (default: the paths alone). `hint`, a (m, T) 0/1
     schedule, is handed to the backend as a solution hint (stlc.milp.Hint): where its search
     starts, never what it may return; the schedule is re-checked like any other.
+
+    `lns` (default `LnsOptions()`, on) spends a min-cost solve's budget on a short exact
+    search, neighbourhood search around its incumbent, and the exact search again from the best
+    (stlc.solve.lns); its bound and gap are the exact searches'. CP-SAT, which runs its own
+    neighbourhood search, and --maximize-robustness solve plainly.
     """
     prov = provenance or bare_provenance(spec, plant)
     t0 = time.perf_counter()
@@ -126,8 +133,13 @@ def compile_schedule(
     if left is not None and left <= 0:
         res = out_of_time(solver, 0.0)
     else:
-        res = backend(solver).solve(enc.model, time_limit_s=left, threads=threads, progress=progress,
-                                    hint=None if hint is None else enc.hint_from(hint))
+        start = None if hint is None else enc.hint_from(hint)
+        opts = LnsOptions() if lns is None else lns
+        if opts.enabled and solver != "cpsat" and not maximize_robustness:
+            res = solve_within_budget(backend(solver), enc.model, schedule_steps(enc), time_limit_s=left,
+                                      threads=threads, progress=progress, hint=start, options=opts)
+        else:
+            res = backend(solver).solve(enc.model, time_limit_s=left, threads=threads, progress=progress, hint=start)
     if res.values is None:
         status = Status.INFEASIBLE if res.status is Status.INFEASIBLE else Status.TIMEOUT
         return CompileResult(status, None, enc, res, build_s)
@@ -171,6 +183,18 @@ def compile_schedule(
         mode="max-robustness" if maximize_robustness else "min-cost",
     )
     return CompileResult(res.status, sched, enc, res, build_s)
+
+
+def schedule_steps(enc: Encoding) -> list[tuple[int, ...]]:
+    """The schedule's variables per step j: every input's binary b_i(j) and every count n(j)."""
+    steps: list[list[int]] = [[] for _ in range(enc.T)]
+    for flat, v in enumerate(enc.b_vars):
+        if v >= 0:
+            steps[flat % enc.T].append(v)
+    for _, nvars in enc.counts:
+        for j, v in enumerate(nvars):
+            steps[j].append(v)
+    return [tuple(s) for s in steps]
 
 
 def no_schedule_record(res: CompileResult, plant: LinearPlant, solver: str, provenance: Provenance) -> Schedule:

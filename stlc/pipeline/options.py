@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from stlc.solve.base import Progress
+from stlc.solve.lns import LnsOptions as LnsOptions  # re-exported: the CLI never imports stlc.solve
 
 if TYPE_CHECKING:  # an annotation only: stlc.pipeline.margin is imported by --auto-margin
     from stlc.pipeline.margin import Step
@@ -84,6 +85,12 @@ class CompileOptions:
     not name is off, steps past its end are off, and a hint that breaks the spec is dropped by
     the solver. Which schedules are feasible, and so a proven optimum's cost, never depends
     on it; under a time limit it may change which incumbent is returned.
+
+    `lns` is how a min-cost HiGHS or SCIP solve spends its budget: a short exact search, a
+    neighbourhood search around its incumbent, the exact search again from the best schedule
+    (stlc.solve.lns; `LnsOptions(enabled=False)` is the plain exact search). An easy problem
+    is proven in the first search and never sees the rest; bound and gap are the exact
+    searches'.
     """
 
     solver: str = "highs"
@@ -99,6 +106,7 @@ class CompileOptions:
     verify: str | None = None
     force: bool = False  # build a model over the size budget (stlc.encode.size) instead of refusing it
     hint: Mapping[str, Sequence[int]] | None = None  # a schedule to warm-start from (docs above)
+    lns: LnsOptions = field(default_factory=LnsOptions)  # how the budget is spent (docs above)
 
     def __post_init__(self) -> None:
         if self.solver not in SOLVERS:
