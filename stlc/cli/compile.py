@@ -60,7 +60,7 @@ def _show_spec_warnings(spec: Spec) -> None:
               help="Min-cost HiGHS/SCIP: after a short exact search, search around its incumbent, then the "
                    "exact search again from the best (docs/performance.md); --no-lns: one exact search.")
 @click.option("--lns-seconds", type=FiniteFloat(min=0), default=30.0, show_default=True, metavar="S",
-              help="The longest the neighbourhood search runs (with --time-limit: at most 60 % of what is left).")
+              help="The longest the neighbourhood search runs (with --time-limit: at most 80 % of what is left; it also ends after 10 s without a cheaper schedule).")
 @guarded
 def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time_limit: float | None,
             margin: tuple[str, ...], maximize_robustness: bool, cost_cap: float | None, output: str | None,

@@ -40,20 +40,22 @@ class LnsOptions:
 
     `enabled` False is exactly the plain exact search. With a time limit L, the LNS gets
     min(`lns_s`, `share` * (L - `first_s`)) after the first exact search; without one, `lns_s`
-    and then the exact search runs to the proof.
+    and then the exact search runs to the proof. It ends sooner after `stall_s` without a
+    cheaper schedule, or at the first search's bound (then the schedule is optimal).
     """
 
     enabled: bool = True
     first_s: float = 5.0  # the plain exact search alone first: an easy problem is proven here
     lns_s: float = 30.0  # the longest the LNS runs
-    share: float = 0.6  # of the time left after the first search, at most, for the LNS
+    share: float = 0.8  # of the time left after the first search, at most, for the LNS
+    stall_s: float = 10.0  # the LNS ends after this long without a cheaper schedule
     sub_s: float = 2.0  # one sub-MILP's limit
     free: float = 0.25  # the fraction of the steps a round frees at first
     windows: int = 2  # the freed steps come in this many windows
     seed: int = 0
 
     def __post_init__(self) -> None:
-        for name in ("first_s", "lns_s", "sub_s"):
+        for name in ("first_s", "lns_s", "sub_s", "stall_s"):
             v = getattr(self, name)
             if not (v >= 0 and math.isfinite(v)):
                 raise ValueError(f"{name} must be a finite number of seconds >= 0, got {v}")
@@ -149,8 +151,10 @@ def polish(solver: Backend, model: Model, steps: Sequence[Sequence[int]], values
     fraction = options.free
     rounds = improved = 0
     step = objective_step(model)
+    last_better = time.perf_counter()
     while ((max_rounds is None or rounds < max_rounds) and (end is None or time.perf_counter() < end - 0.05)
-           and (target is None or objective > target + 1e-6 * max(1.0, abs(target)))):
+           and (target is None or objective > target + 1e-6 * max(1.0, abs(target)))
+           and (end is None or time.perf_counter() - last_better < options.stall_s)):
         rounds += 1
         # every other round moves the edges of the on-periods instead of re-planning windows:
         # a cheaper schedule often has the same periods at another phase (bench/case3/README.md)
@@ -163,6 +167,7 @@ def polish(solver: Backend, model: Model, steps: Sequence[Sequence[int]], values
         if res.values is not None and res.objective is not None and improves(model, res.objective, objective):
             values, objective = res.values, res.objective
             improved += 1
+            last_better = time.perf_counter()
             if on_improve is not None:
                 on_improve(objective)
         elif res.status in (Status.OPTIMAL, Status.INFEASIBLE):  # nothing cheaper here: look wider
