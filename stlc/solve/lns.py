@@ -24,6 +24,7 @@ the feasible set), and the compiler re-checks it like any other.
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
@@ -53,6 +54,10 @@ class LnsOptions:
     free: float = 0.25  # the fraction of the steps a round frees at first
     windows: int = 2  # the freed steps come in this many windows
     seed: int = 0
+    # the durations above are of an idle core; on a loaded machine each is stretched by the
+    # load per core (1 to 4x, from the load average): a first search of 5 s wall at load 6
+    # on 2 cores is 1.7 s of work, and would stop case 2 (1.5 s idle) before its proof
+    pace: float | None = None  # None: from the load average; a number: that stretch
 
     def __post_init__(self) -> None:
         for name in ("first_s", "lns_s", "sub_s", "stall_s"):
@@ -63,6 +68,8 @@ class LnsOptions:
             raise ValueError(f"share must be in (0, 1], got {self.share}")
         if not 0 < self.free <= 1:
             raise ValueError(f"free must be in (0, 1], got {self.free}")
+        if self.pace is not None and not 1 <= self.pace <= 100:
+            raise ValueError(f"pace must be in [1, 100], got {self.pace}")
         if self.windows < 1:
             raise ValueError(f"windows must be >= 1, got {self.windows}")
 
@@ -70,6 +77,26 @@ class LnsOptions:
 FREE_MIN = 0.1  # the freed fraction stays within [FREE_MIN, FREE_MAX]
 FREE_MAX = 0.8
 FREE_STEP = 0.05
+
+
+PACE_MAX = 4.0
+
+
+def load_pace() -> float:
+    """How many times longer a CPU-bound second takes here than on an idle core: the load
+    average per core, within [1, PACE_MAX] (1 where the platform has no load average)."""
+    try:
+        load = os.getloadavg()[0]
+    except (AttributeError, OSError):
+        return 1.0
+    return min(PACE_MAX, max(1.0, load / (os.cpu_count() or 1)))
+
+
+def stretched(options: LnsOptions) -> LnsOptions:
+    """`options` with its durations in wall seconds at the machine's present load."""
+    pace = load_pace() if options.pace is None else options.pace
+    return replace(options, first_s=options.first_s * pace, sub_s=options.sub_s * pace,
+                   stall_s=options.stall_s * pace, pace=pace)
 
 
 def objective_step(model: Model) -> float:
@@ -187,6 +214,7 @@ def solve_within_budget(solver: Backend, model: Model, steps: Sequence[Sequence[
     searches'; its schedule is the cheapest of all the searches found."""
     if not options.enabled or model.maximize or not steps:
         return solver.solve(model, time_limit_s=time_limit_s, threads=threads, progress=progress, hint=hint)
+    options = stretched(options)
     t0 = time.perf_counter()
     deadline = None if time_limit_s is None else t0 + time_limit_s
 

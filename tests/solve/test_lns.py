@@ -23,7 +23,17 @@ from stlc.pipeline.compiler import check_schedule, compile_schedule, schedule_st
 from stlc.plant.load import load_plant
 from stlc.solve import Status, backend
 from stlc.solve.base import SolveResult
-from stlc.solve.lns import LnsOptions, neighbourhood, objective_step, pick_windows, polish, solve_within_budget
+from stlc.solve.lns import (
+    PACE_MAX,
+    LnsOptions,
+    load_pace,
+    neighbourhood,
+    objective_step,
+    pick_windows,
+    polish,
+    solve_within_budget,
+    stretched,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 PLANT = str(ROOT / "plants" / "microgrid.toml")
@@ -75,7 +85,7 @@ def test_the_budget_search_reaches_the_optimum(name, optima):
     """The whole method, its neighbourhood search made to run (a first exact search too short
     to prove anything), ends at the optimum the plain search proved, proven again."""
     spec, plant = setting(name)
-    r = compile_schedule(spec, plant, lns=LnsOptions(first_s=0.2, lns_s=2.0, sub_s=0.5))
+    r = compile_schedule(spec, plant, lns=LnsOptions(first_s=0.2, lns_s=2.0, sub_s=0.5, pace=1.0))
     assert r.solve.extra.get("lns_rounds", 0) >= 1
     assert r.status is Status.OPTIMAL and r.schedule.objective == pytest.approx(optima[name])
     assert r.solve.bound == pytest.approx(optima[name], abs=1e-6)
@@ -125,7 +135,7 @@ def test_never_dearer_than_the_exact_search_it_starts_from():
     steps = schedule_steps(enc)
     hint = enc.hint_from(np.ones((enc.m, enc.T), dtype=int))
     rec = Recording()
-    opts = LnsOptions(first_s=1.0, lns_s=3.0, sub_s=1.0)
+    opts = LnsOptions(first_s=1.0, lns_s=3.0, sub_s=1.0, pace=1.0)
     res = solve_within_budget(rec, enc.model, steps, time_limit_s=6.0, threads=1, progress=None, hint=hint,
                               options=opts)
     first = rec.calls[0][2]
@@ -147,7 +157,7 @@ def test_every_solve_it_asks_for_ends_by_the_deadline():
     limit = 4.0
     t0 = time.perf_counter()
     solve_within_budget(rec, enc.model, schedule_steps(enc), time_limit_s=limit, threads=1, progress=None, hint=None,
-                        options=LnsOptions(first_s=1.0, sub_s=0.5))
+                        options=LnsOptions(first_s=1.0, sub_s=0.5, pace=1.0))
     assert len(rec.calls) >= 2  # the first exact search, then rounds
     for t, lim, _, _ in rec.calls:
         assert lim is not None and lim > 0 and t + lim <= t0 + limit + 1e-3
@@ -166,7 +176,7 @@ def test_an_easy_problem_is_the_plain_search():
 
 def test_without_a_time_limit_it_ends_proven(optima):
     spec, plant = setting("startups")
-    r = compile_schedule(spec, plant, lns=LnsOptions(first_s=0.2, lns_s=1.0, sub_s=0.5))
+    r = compile_schedule(spec, plant, lns=LnsOptions(first_s=0.2, lns_s=1.0, sub_s=0.5, pace=1.0))
     assert r.status is Status.OPTIMAL and r.schedule.objective == pytest.approx(optima["startups"])
     assert r.solve.bound == pytest.approx(optima["startups"], abs=1e-6) and r.solve.gap == 0.0
 
@@ -180,6 +190,12 @@ def test_objective_step_and_windows():
     rng = np.random.default_rng(0)
     free = pick_windows(rng, 100, 0.3, 2)
     assert 15 <= len(free) <= 30 and free <= set(range(100))
+
+
+def test_durations_stretch_with_the_load():
+    o = stretched(LnsOptions(first_s=5.0, sub_s=2.0, stall_s=10.0, lns_s=30.0, pace=2.0))
+    assert (o.first_s, o.sub_s, o.stall_s, o.lns_s) == (10.0, 4.0, 20.0, 30.0)  # the LNS's whole budget stays
+    assert 1.0 <= load_pace() <= PACE_MAX
 
 
 def test_options_are_checked():
