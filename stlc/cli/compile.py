@@ -57,7 +57,7 @@ def _show_spec_warnings(spec: Spec) -> None:
 @click.option("--report", type=click.Path(dir_okay=False), metavar="FILE.html",
               help="Write a self-contained HTML report (docs/report.md); also when there is no schedule.")
 @click.option("--lns/--no-lns", "lns", default=True, show_default=True,
-              help="Min-cost HiGHS/SCIP: after a short exact search, search around its incumbent, then the "
+              help="Min-cost HiGHS: after a short exact search, search around its incumbent, then the "
                    "exact search again from the best (docs/performance.md); --no-lns: one exact search.")
 @click.option("--lns-seconds", type=FiniteFloat(min=0), default=30.0, show_default=True, metavar="S",
               help="The longest the neighbourhood search runs (with --time-limit: at most 80 % of what is left; it also ends after 10 s without a cheaper schedule).")

@@ -104,8 +104,9 @@ def compile_schedule(
 
     `lns` (default `LnsOptions()`, on) spends a min-cost solve's budget on a short exact
     search, neighbourhood search around its incumbent, and the exact search again from the best
-    (stlc.solve.lns); its bound and gap are the exact searches'. CP-SAT, which runs its own
-    neighbourhood search, and --maximize-robustness solve plainly.
+    (stlc.solve.lns); its bound and gap are the exact searches'. Only with HiGHS, the default:
+    CP-SAT runs its own neighbourhood search, and SCIP proves case 2 in 7.5 s, past the first
+    search; --maximize-robustness solves plainly.
     """
     prov = provenance or bare_provenance(spec, plant)
     t0 = time.perf_counter()
@@ -135,7 +136,7 @@ def compile_schedule(
     else:
         start = None if hint is None else enc.hint_from(hint)
         opts = LnsOptions() if lns is None else lns
-        if opts.enabled and solver != "cpsat" and not maximize_robustness:
+        if opts.enabled and solver == "highs" and not maximize_robustness:
             res = solve_within_budget(backend(solver), enc.model, schedule_steps(enc), time_limit_s=left,
                                       threads=threads, progress=progress, hint=start, options=opts)
         else:

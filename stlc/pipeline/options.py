@@ -86,7 +86,7 @@ class CompileOptions:
     the solver. Which schedules are feasible, and so a proven optimum's cost, never depends
     on it; under a time limit it may change which incumbent is returned.
 
-    `lns` is how a min-cost HiGHS or SCIP solve spends its budget: a short exact search, a
+    `lns` is how a min-cost HiGHS solve spends its budget: a short exact search, a
     neighbourhood search around its incumbent, the exact search again from the best schedule
     (stlc.solve.lns; `LnsOptions(enabled=False)` is the plain exact search). An easy problem
     is proven in the first search and never sees the rest; bound and gap are the exact

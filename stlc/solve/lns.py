@@ -6,7 +6,7 @@ improving its incumbent while its bound creeps; sub-MILPs that free a few time w
 the schedule and fix the rest to the incumbent find the near-optimal schedules in seconds
 (docs/performance.md, "Case 3 within a budget"). The method only reads the IR and a list of
 the schedule's variables per time step, so it is the same for every spec and plant and every
-MathOpt backend:
+backend (the compiler uses it with HiGHS, the default):
 
 1. the exact search for `first_s` seconds: an easy problem ends here, proven, as before;
 2. LNS: each round frees `windows` random windows of steps (together a fraction of the
