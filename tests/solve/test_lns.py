@@ -83,9 +83,11 @@ def all_on(model: Model, enc, steps) -> np.ndarray:
 @pytest.mark.parametrize("name", list(FAMILY))
 def test_the_budget_search_reaches_the_optimum(name, optima):
     """The whole method, its neighbourhood search made to run (a first exact search too short
-    to prove anything), ends at the optimum the plain search proved, proven again."""
+    to prove anything, with every unit on as its hint so that it has an incumbent at any
+    load), ends at the optimum the plain search proved, proven again."""
     spec, plant = setting(name)
-    r = compile_schedule(spec, plant, lns=LnsOptions(first_s=0.2, lns_s=2.0, sub_s=0.5, pace=1.0))
+    on = np.ones((len(plant.inputs), plant.steps), dtype=int)
+    r = compile_schedule(spec, plant, hint=on, lns=LnsOptions(first_s=0.2, lns_s=2.0, sub_s=0.5, pace=1.0))
     assert r.solve.extra.get("lns_rounds", 0) >= 1
     assert r.status is Status.OPTIMAL and r.schedule.objective == pytest.approx(optima[name])
     assert r.solve.bound == pytest.approx(optima[name], abs=1e-6)
