@@ -251,7 +251,7 @@ def solve_within_budget(solver: Backend, model: Model, steps: Sequence[Sequence[
                   options=options, threads=threads, target=floor,
                   on_improve=lambda c: report(time.perf_counter() - t0, c, first.bound))
     note = f"LNS: {done.rounds} rounds, {done.improvements} better, {first.objective:g} -> {done.objective:g}"
-    extra = {"lns_rounds": done.rounds, "lns_improvements": done.improvements}
+    extra: dict[str, object] = {"lns_rounds": done.rounds, "lns_improvements": done.improvements}
     lt = left()
     if lt is not None and lt <= 0.05:
         return SolveResult(Status.TIMEOUT, first.solver, done.values, done.objective, first.bound,
