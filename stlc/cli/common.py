@@ -79,7 +79,7 @@ class _LazyConsole:
         return self._console().__enter__()
 
     def __exit__(self, *exc: object) -> None:
-        self._console().__exit__(*exc)  # type: ignore[arg-type]
+        self._console().__exit__(*exc)
 
 
 # Results go to stdout, diagnostics and progress to stderr.

@@ -92,7 +92,9 @@ def _stored_member(fh: BinaryIO, info: zipfile.ZipInfo) -> np.ndarray | None:
     if data.shape[0] != count:
         return None
     fh.seek(start)
-    crc = zlib.crc32(data.view(np.uint8) if count else b"", zlib.crc32(fh.read(header)))
+    # an ndarray is a buffer; numpy's stubs do not say so to Python 3.11's typeshed (no __buffer__)
+    body: bytes = data.view(np.uint8) if count else b""  # type: ignore[assignment]
+    crc = zlib.crc32(body, zlib.crc32(fh.read(header)))
     if crc != info.CRC:
         raise zipfile.BadZipFile(f"Bad CRC-32 for file {info.filename!r}")  # zipfile's own words
     return data.reshape(shape)
