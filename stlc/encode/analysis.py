@@ -319,7 +319,15 @@ class RobustnessBounds:
                 if self.free:
                     return pr.free[:n], pr.free[:n]
                 return pr.lo[:n] - pr.dropped[:n], pr.hi[:n] + pr.dropped[:n]
-            case Input() | Pattern():  # +-inf, set by the binaries: never decided in advance
+            case Input(_, lag, value):
+                # set by the binaries, except where it reads past the sample at the horizon:
+                # there every input is off (plant.model.extended_schedule); a read past the
+                # span's end is of its last sample, as every signal's (monitor.semantics)
+                lo, hi = np.full(T + 1, -INF), np.full(T + 1, INF)
+                past = np.minimum(np.arange(T + 1) + lag, T) > self.affine.T
+                lo[past] = hi[past] = -INF if value else INF
+                return lo, hi
+            case Pattern():  # +-inf, set by the binaries: never decided in advance
                 return np.full(T + 1, -INF), np.full(T + 1, INF)
             case And(args):
                 bs = [self.seq(a) for a in args]

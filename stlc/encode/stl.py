@@ -820,12 +820,16 @@ class StlEncoder:
 
     def _input_lit(self, phi: Input, k: int) -> Lit:
         """The input's own binary at clip(k + lag, 0, T) (at T the last step's is held): the
-        literal of `wtg1.on` is b(j) itself, of `not wtg1.on` its complement, with no row."""
+        literal of `wtg1.on` is b(j) itself, of `not wtg1.on` its complement, with no row.
+        Past T the input is off, which the bounds decide before a literal is asked for."""
         i = self.affine.input_index.get(phi.name)
         if i is None:
             known = ", ".join(u.name for u in self.affine.plant.inputs)
             raise EncodeError(f"{phi.name!r} is not an input of plant {self.affine.plant.name!r} (it has: {known})")
-        j = min(max(k + phi.lag, 0), self.T, self.T - 1)
+        at = min(k + phi.lag, self.end)  # past the span's end, its last sample (as the monitor)
+        if at > self.T:
+            raise EncodeError(f"input {phi.name!r} read past the horizon at step {at}, where it is off")
+        j = min(max(at, 0), self.T - 1)
         var = self.b_vars[i * self.T + j]
         if var < 0:
             raise EncodeError(f"input {phi.name!r} is counted with identical units and has no binary of its own")
