@@ -324,8 +324,8 @@ class RobustnessBounds:
                 # there every input is off (plant.model.extended_schedule); a read past the
                 # span's end is of its last sample, as every signal's (monitor.semantics)
                 lo, hi = np.full(T + 1, -INF), np.full(T + 1, INF)
-                past = np.minimum(np.arange(T + 1) + lag, T) > self.affine.T
-                lo[past] = hi[past] = -INF if value else INF
+                off = np.minimum(np.arange(T + 1) + lag, T) > self.affine.T
+                lo[off] = hi[off] = -INF if value else INF
                 return lo, hi
             case Pattern():  # +-inf, set by the binaries: never decided in advance
                 return np.full(T + 1, -INF), np.full(T + 1, INF)
