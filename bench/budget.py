@@ -160,7 +160,7 @@ def main() -> None:
             print(f"| {name} (best {best[name]:g}) | {limit:g} | {k} | {x['status']} | {fmt(x['cost'])} | {fmt(bound)} "
                   f"| {fmt(gap, 's')} | {fmt(hit, '.1f')} | {x['wall']:.1f} / {x['cpu']:.1f} |")
     print(f"\nload average at the end: {os.getloadavg()[0]:.1f}; old = --no-lns (the plain exact search), "
-          "new = the default budget search")
+          "new = --lns, the budget search (off by default)")
 
 
 if __name__ == "__main__":

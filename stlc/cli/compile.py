@@ -56,7 +56,7 @@ def _show_spec_warnings(spec: Spec) -> None:
               help="Build a model over the size budget (docs/compiler.md) after a warning, instead of refusing it.")
 @click.option("--report", type=click.Path(dir_okay=False), metavar="FILE.html",
               help="Write a self-contained HTML report (docs/report.md); also when there is no schedule.")
-@click.option("--lns/--no-lns", "lns", default=True, show_default=True,
+@click.option("--lns/--no-lns", "lns", default=False, show_default=True,
               help="Min-cost HiGHS: after a short exact search, search around its incumbent, then the "
                    "exact search again from the best (docs/performance.md); --no-lns: one exact search.")
 @click.option("--lns-seconds", type=FiniteFloat(min=0), default=30.0, show_default=True, metavar="S",

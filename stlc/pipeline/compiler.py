@@ -102,7 +102,7 @@ def compile_schedule(
     schedule, is handed to the backend as a solution hint (stlc.milp.Hint): where its search
     starts, never what it may return; the schedule is re-checked like any other.
 
-    `lns` (default `LnsOptions()`, on) spends a min-cost solve's budget on a short exact
+    `lns` (default off; `LnsOptions()` turns it on) spends a min-cost solve's budget on a short exact
     search, neighbourhood search around its incumbent, and the exact search again from the best
     (stlc.solve.lns); its bound and gap are the exact searches'. Only with HiGHS, the default:
     CP-SAT runs its own neighbourhood search, and SCIP proves case 2 in 7.5 s, past the first
@@ -135,7 +135,7 @@ def compile_schedule(
         res = out_of_time(solver, 0.0)
     else:
         start = None if hint is None else enc.hint_from(hint)
-        opts = LnsOptions() if lns is None else lns
+        opts = LnsOptions(enabled=False) if lns is None else lns  # opt-in: CompileOptions says why
         if opts.enabled and solver == "highs" and not maximize_robustness:
             res = solve_within_budget(backend(solver), enc.model, schedule_steps(enc), time_limit_s=left,
                                       threads=threads, progress=progress, hint=start, options=opts)

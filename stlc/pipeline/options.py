@@ -88,9 +88,11 @@ class CompileOptions:
 
     `lns` is how a min-cost HiGHS solve spends its budget: a short exact search, a
     neighbourhood search around its incumbent, the exact search again from the best schedule
-    (stlc.solve.lns; `LnsOptions(enabled=False)` is the plain exact search). An easy problem
-    is proven in the first search and never sees the rest; bound and gap are the exact
-    searches'.
+    (stlc.solve.lns). It is off by default (`LnsOptions(enabled=False)`, the plain exact
+    search); `LnsOptions()` turns it on (`stlc compile --lns`). It finds cheaper schedules on
+    hard problems within a budget (case 3 at 30 s: 189 against 205), but an easy problem that
+    the 5 s first search does not prove pays for the search and the restart (case 2: 24.9 s
+    against 7.4 s, idle machine); bound and gap are the exact searches'.
     """
 
     solver: str = "highs"
@@ -106,7 +108,8 @@ class CompileOptions:
     verify: str | None = None
     force: bool = False  # build a model over the size budget (stlc.encode.size) instead of refusing it
     hint: Mapping[str, Sequence[int]] | None = None  # a schedule to warm-start from (docs above)
-    lns: LnsOptions = field(default_factory=LnsOptions)  # how the budget is spent (docs above)
+    # off by default: idle, it made case 2 3.4x slower (7.4 s -> 24.9 s; docs/performance.md)
+    lns: LnsOptions = field(default_factory=lambda: LnsOptions(enabled=False))
 
     def __post_init__(self) -> None:
         if self.solver not in SOLVERS:

@@ -205,3 +205,16 @@ def test_options_are_checked():
         LnsOptions(share=0)
     with pytest.raises(ValueError, match="sub_s"):
         LnsOptions(sub_s=math.inf)
+
+
+def test_the_budget_search_is_opt_in():
+    """Off unless asked for: on an idle machine it made case 2 3.4x slower (docs/performance.md)."""
+    from click.testing import CliRunner
+
+    from stlc.cli.compile import compile as compile_cmd
+    from stlc.pipeline.options import CompileOptions
+
+    assert CompileOptions().lns.enabled is False
+    assert LnsOptions().enabled is True  # what `--lns` and `CompileOptions(lns=LnsOptions())` ask for
+    assert "--lns / --no-lns" in CliRunner().invoke(compile_cmd, ["--help"]).output
+    assert "[default: no-lns]" in " ".join(CliRunner().invoke(compile_cmd, ["--help"]).output.split())
