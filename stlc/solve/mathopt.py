@@ -143,8 +143,20 @@ class MathOptBackend:
         handed = time.perf_counter() - t0  # part of the time limit: seconds for a large model
         if time_limit_s is not None and time_limit_s - handed <= 0:
             return out_of_time(self.name, handed)
-        res = self._solve(proto, len(model.vars), None if time_limit_s is None else time_limit_s - handed,
-                          threads, progress, model_params, presolve=True)
+        limit = None if time_limit_s is None else time_limit_s - handed
+        try:
+            res = self._solve(proto, len(model.vars), limit, threads, progress, model_params, presolve=True)
+        except SolverError as first:
+            if self.name != "highs":
+                raise
+            # HiGHS's presolve also fails outright now and then (kError [INTERNAL]: once in the
+            # brute force, on a near-tie model it solved when run again): once more without
+            # presolve, and the first error is what is reported when that fails too
+            try:
+                res = self._solve(proto, len(model.vars), limit, threads, progress, model_params, presolve=False)
+            except SolverError:
+                raise first from None
+            res = replace(res, detail=f"presolve failed ({first}); solved without presolve. {res.detail}".strip())
         res = replace(res, time_s=res.time_s + handed)
         if self.name != "highs" or res.status is not Status.INFEASIBLE:
             return res

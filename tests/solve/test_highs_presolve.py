@@ -54,3 +54,33 @@ def test_highs_flags_a_false_presolve_claim():
     model, _ = witness()
     res = backend("highs").solve(model, time_limit_s=60, threads=1)
     assert res.extra.get("presolve_false_infeasible") is True
+
+
+def test_a_highs_error_with_presolve_is_retried_without_it(monkeypatch):
+    """HiGHS once raised kError [INTERNAL] in the brute force (not reproducible alone): the
+    solve is retried without presolve, and an error there too reports the first one."""
+    from stlc.errors import SolverError
+
+    model, _ = witness()
+    solver = backend("highs")
+    real = type(solver)._solve
+    calls: list[bool] = []
+
+    def flaky(self, *args, presolve):
+        calls.append(presolve)
+        if presolve:
+            raise SolverError("highs failed: HighsStatus: kError [INTERNAL]")
+        return real(self, *args, presolve=presolve)
+
+    monkeypatch.setattr(type(solver), "_solve", flaky)
+    res = solver.solve(model, time_limit_s=60, threads=1)
+    assert calls == [True, False]
+    assert res.status is Status.OPTIMAL and "presolve failed" in res.detail
+    check_point(model, res.values)
+
+    def broken(self, *args, presolve):
+        raise SolverError(f"highs failed: {'first' if presolve else 'second'}")
+
+    monkeypatch.setattr(type(solver), "_solve", broken)
+    with pytest.raises(SolverError, match="first"):
+        solver.solve(model, time_limit_s=60, threads=1)
