@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 from stlc.dsl import ast
-from stlc.dsl.lower_context import LowerContext, shown
+from stlc.dsl.lower.context import LowerContext, shown
 from stlc.dsl.printer import format_number
 from stlc.dsl.units import unit_dim
 from stlc.source import Span

@@ -10,9 +10,9 @@ Every problem is collected as a Diagnostic; `lower_spec` raises them together as
 `stlc lint` shows them (with the warnings this pass also finds) and goes on.
 
 This module holds the entry points and the requirement level; each construct is lowered in a
-module of its own (`lower_expr`, `lower_units`, `lower_time`, `lower_shapes`, `lower_calculus`,
-`lower_formula`, `lower_when`, `lower_patterns`, `lower_params`; docs/architecture.md), all
-methods of one `_Lowerer` that share `lower_context.LowerContext`.
+module of this package (`expr`, `units`, `time`, `shapes`, `calculus`, `formula`, `when`,
+`patterns`, `params`; docs/architecture.md), all methods of one `_Lowerer` that share
+`context.LowerContext`.
 """
 
 from __future__ import annotations
@@ -22,16 +22,16 @@ from collections.abc import Mapping
 
 from stlc import logic
 from stlc.dsl import ast
-from stlc.dsl.lower_calculus import CalculusLowering
-from stlc.dsl.lower_context import LowerOptions
-from stlc.dsl.lower_expr import ExprLowering
-from stlc.dsl.lower_formula import FormulaLowering
-from stlc.dsl.lower_params import ParamsLowering
-from stlc.dsl.lower_patterns import PatternsLowering
-from stlc.dsl.lower_shapes import ShapesLowering
-from stlc.dsl.lower_time import TimeLowering, round_steps
-from stlc.dsl.lower_units import UnitsLowering
-from stlc.dsl.lower_when import WhenLowering
+from stlc.dsl.lower.calculus import CalculusLowering
+from stlc.dsl.lower.context import LowerOptions
+from stlc.dsl.lower.expr import ExprLowering
+from stlc.dsl.lower.formula import FormulaLowering
+from stlc.dsl.lower.params import ParamsLowering
+from stlc.dsl.lower.patterns import PatternsLowering
+from stlc.dsl.lower.shapes import ShapesLowering
+from stlc.dsl.lower.time import TimeLowering, round_steps
+from stlc.dsl.lower.units import UnitsLowering
+from stlc.dsl.lower.when import WhenLowering
 from stlc.dsl.printer import format_formula, format_number
 from stlc.errors import SpecError
 from stlc.logic.span import reach

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 from stlc import logic
 from stlc.dsl import ast
-from stlc.dsl.lower_context import LowerContext, shown
-from stlc.dsl.lower_refs import refs
-from stlc.dsl.lower_values import Lin
+from stlc.dsl.lower.context import LowerContext, shown
+from stlc.dsl.lower.refs import refs
+from stlc.dsl.lower.values import Lin
 from stlc.dsl.printer import format_number
 from stlc.logic.names import rate_name
 

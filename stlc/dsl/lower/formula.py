@@ -5,8 +5,8 @@ from __future__ import annotations
 
 from stlc import logic
 from stlc.dsl import ast
-from stlc.dsl.lower_context import LowerContext
-from stlc.dsl.lower_values import Lin, core_pred
+from stlc.dsl.lower.context import LowerContext
+from stlc.dsl.lower.values import Lin, core_pred
 from stlc.source import Span
 
 

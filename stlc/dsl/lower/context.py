@@ -1,5 +1,5 @@
 """What every part of the lowering shares: its options, its state while one spec is lowered, its
-diagnostics, and the methods the parts (the lower_* modules, one construct each) call on each other."""
+diagnostics, and the methods the parts (the modules of this package, one construct each) call on each other."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 from stlc import logic
 from stlc.dsl import ast
-from stlc.dsl.lower_values import Lin, Quantity, Target
+from stlc.dsl.lower.values import Lin, Quantity, Target
 from stlc.dsl.printer import format_number
 from stlc.source import NO_SPAN, Diagnostic, Severity, Span
 
@@ -84,7 +84,7 @@ class LowerContext(ABC):
     # What the parts call on each other, by the module that defines it: _Lowerer (stlc.dsl.lower) is
     # every part at once, and abstractmethod makes it fail at once if one of these is missing.
 
-    # lower_expr.py
+    # expr.py
     @abstractmethod
     def _expr(self, e: ast.Expr, *, allow_signals: bool, target: "Target | None" = None) -> Lin | None: ...
 
@@ -94,7 +94,7 @@ class LowerContext(ABC):
     @abstractmethod
     def _ref(self, e: ast.Ref, allow_signals: bool, target: "Target | None") -> Lin | None: ...
 
-    # lower_units.py
+    # units.py
     @abstractmethod
     def _scale(self, unit: str | None, span: Span) -> float | None: ...
 
@@ -113,7 +113,7 @@ class LowerContext(ABC):
     @abstractmethod
     def _target_of(self, refs: list[str]) -> "Target | None": ...
 
-    # lower_time.py
+    # time.py
     @abstractmethod
     def _lag(self, e: ast.Shifted) -> int | None: ...
 
@@ -130,11 +130,11 @@ class LowerContext(ABC):
     def _steps(self, seconds: float, span: Span, ts: float, *notes: str, what: str = "bounds",
                role: str = "lo") -> int | None: ...
 
-    # lower_params.py
+    # params.py
     @abstractmethod
     def _constant(self, e: ast.Expr) -> Quantity | None: ...
 
-    # lower_shapes.py
+    # shapes.py
     @abstractmethod
     def _call(self, e: ast.Call, fn: str, args: tuple[ast.Expr, ...], allow_signals: bool,
               target: "Target | None") -> Lin | None: ...
@@ -145,23 +145,23 @@ class LowerContext(ABC):
     @abstractmethod
     def _shape_predicate(self, diff: Lin, sp: Span) -> logic.Formula | None: ...
 
-    # lower_calculus.py
+    # calculus.py
     @abstractmethod
     def _window(self, e: ast.WindowOp, allow_signals: bool) -> Lin | None: ...
 
     @abstractmethod
     def _rate(self, e: ast.Call, arg_expr: ast.Expr, allow_signals: bool) -> Lin | None: ...
 
-    # lower_formula.py
+    # formula.py
     @abstractmethod
     def _formula(self, f: ast.Formula, *, unbounded_above: bool, top: bool = False) -> logic.Formula | None: ...
 
-    # lower_when.py
+    # when.py
     @abstractmethod
     def _when(self, f: ast.When, cond: ast.Formula, body: ast.Formula, unsupported: bool, *,
               unbounded_above: bool) -> logic.Formula | None: ...
 
-    # lower_patterns.py
+    # patterns.py
     @abstractmethod
     def _atom(self, expr: ast.Ref | ast.Shifted, sp: Span) -> logic.Formula | None: ...
 

@@ -8,10 +8,10 @@ import sys
 
 from stlc import logic
 from stlc.dsl import ast, shapes
-from stlc.dsl.lower_context import LowerContext
-from stlc.dsl.lower_refs import TIME_NAME, mentions_time, refs
-from stlc.dsl.lower_units import TIME_TARGET, rate_target
-from stlc.dsl.lower_values import PENDING, Lin, Target
+from stlc.dsl.lower.context import LowerContext
+from stlc.dsl.lower.refs import TIME_NAME, mentions_time, refs
+from stlc.dsl.lower.units import TIME_TARGET, rate_target
+from stlc.dsl.lower.values import PENDING, Lin, Target
 from stlc.dsl.units import unit_dim
 from stlc.source import Span
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from stlc import logic
 from stlc.dsl import ast
-from stlc.dsl.lower_context import LowerContext
+from stlc.dsl.lower.context import LowerContext
 
 
 def _find_when(f: ast.Formula) -> ast.When | None:

@@ -6,9 +6,9 @@ import math
 import re
 
 from stlc.dsl import ast
-from stlc.dsl.lower_context import LowerContext
-from stlc.dsl.lower_time import ROUNDINGS
-from stlc.dsl.lower_values import Quantity
+from stlc.dsl.lower.context import LowerContext
+from stlc.dsl.lower.time import ROUNDINGS
+from stlc.dsl.lower.values import Quantity
 from stlc.dsl.units import UNITS, unit_dim
 from stlc.source import NO_SPAN
 

@@ -6,9 +6,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from stlc.dsl import ast
-from stlc.dsl.lower_context import LowerContext
-from stlc.dsl.lower_refs import TIME_NAME, refs
-from stlc.dsl.lower_values import PENDING, Lin, Target
+from stlc.dsl.lower.context import LowerContext
+from stlc.dsl.lower.refs import TIME_NAME, refs
+from stlc.dsl.lower.values import PENDING, Lin, Target
 from stlc.dsl.printer import format_number
 from stlc.dsl.units import PERIOD_UNITS, through_base, unit_dim, unit_scale
 from stlc.logic.names import rate_of

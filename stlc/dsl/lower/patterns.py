@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from stlc import logic
 from stlc.dsl import ast
-from stlc.dsl.lower_context import LowerContext
-from stlc.dsl.lower_refs import ref_nodes
+from stlc.dsl.lower.context import LowerContext
+from stlc.dsl.lower.refs import ref_nodes
 from stlc.source import Span
 
 
