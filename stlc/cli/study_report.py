@@ -20,7 +20,7 @@ MAX_TABLE_ROWS = 500  # rows of a points or events table; the rest are counted
 
 
 def _exact(x: Any) -> str:
-    from stlc.report.html import exact
+    from stlc.report.html_text import exact
 
     if x is None:
         return ""
@@ -28,7 +28,7 @@ def _exact(x: Any) -> str:
 
 
 def _shown(x: Any, digits: int = 4, *, sign: bool = False) -> str:
-    from stlc.report.html import rounded
+    from stlc.report.html_text import rounded
 
     if x is None:
         return "–"

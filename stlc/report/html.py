@@ -9,127 +9,13 @@ section lists them all. Verdicts are words and symbols, not only colours.
 
 from __future__ import annotations
 
-import html
 import math
-import re
 from collections.abc import Iterable, Sequence
 
-from stlc.report.document import FAILS, HOLDS, INCONCLUSIVE, Cell, Figure, Note, Report, Strip, TableSection
-
-CSP = "default-src 'none'; style-src 'unsafe-inline'; img-src data:; font-src data:"
-MODEL_LABEL = {"afr": "AFR model", "nonlinear": "nonlinear model", "predicted": "AFR prediction (compile)",
-               "trace": "recorded trace"}
-SYMBOL = {HOLDS: "✓", FAILS: "✗", INCONCLUSIVE: "?"}
-WORD = {HOLDS: "holds", FAILS: "fails", INCONCLUSIVE: "inconclusive"}
-
-STYLE = """
-:root { --ink: #1f2328; --muted: #59636e; --rule: #d1d9e0; --holds: #1a7f37; --holds-bg: #dafbe1;
-  --fails: #cf222e; --fails-bg: #ffebe9; --inc: #7d4e00; --inc-bg: #fff8c5; --mono: ui-monospace, "DejaVu Sans Mono",
-  Menlo, Consolas, monospace; }
-* { box-sizing: border-box; }
-html { color: var(--ink); background: #fff; font: 15px/1.45 system-ui, "DejaVu Sans", "Segoe UI", Arial, sans-serif; }
-body { margin: 0; }
-main { max-width: 1000px; margin: 0 auto; padding: 24px 28px 48px; }
-h1 { font-size: 1.6em; margin: 0 0 4px; }
-h2 { font-size: 1.2em; margin: 28px 0 8px; padding-bottom: 3px; border-bottom: 1px solid var(--rule); }
-h3 { font-size: 1.02em; margin: 16px 0 6px; }
-p.sub { color: var(--muted); margin: 0 0 12px; }
-code, pre, .mono { font-family: var(--mono); font-size: 0.88em; }
-pre { background: #f6f8fa; border: 1px solid var(--rule); padding: 8px 10px; overflow-x: auto; white-space: pre-wrap;
-  word-break: break-all; }
-table { border-collapse: collapse; width: 100%; margin: 6px 0 10px; font-size: 0.92em; }
-th, td { border: 1px solid var(--rule); padding: 4px 7px; text-align: left; vertical-align: top; }
-th { background: #f6f8fa; font-weight: 600; }
-td.num, th.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
-table.kv th { width: 11em; }
-.banner { display: grid; gap: 8px; margin: 8px 0 4px; }
-.verdict-box { border: 2px solid; border-radius: 6px; padding: 10px 14px; display: flex; gap: 12px; align-items: baseline; }
-.verdict-box .big { font-size: 1.35em; font-weight: 700; min-width: 1.2em; text-align: center; }
-.verdict-box p { margin: 2px 0 0; }
-.holds { color: var(--holds); } .fails { color: var(--fails); } .inconclusive { color: var(--inc); }
-.verdict-box.holds { background: var(--holds-bg); border-color: var(--holds); }
-.verdict-box.fails { background: var(--fails-bg); border-color: var(--fails); }
-.verdict-box.inconclusive { background: var(--inc-bg); border-color: var(--inc); }
-.verdict-box .what { color: var(--ink); }
-td.v { font-weight: 600; white-space: nowrap; }
-th.src { font-weight: 600; } th.src code { white-space: pre-wrap; font-weight: 400; word-break: break-word; }
-td.when { white-space: nowrap; font-variant-numeric: tabular-nums; }
-table.data { font-size: 0.84em; } table.data td, table.data th { padding: 3px 5px; }
-table.data.wide { font-size: 0.76em; } table.data.wide td, table.data.wide th { padding: 2px 3px; }
-.spec { border: 1px solid var(--rule); background: #fbfcfd; font-family: var(--mono); font-size: 0.85em;
-  padding: 6px 0; overflow-x: auto; }
-.spec .l { display: grid; grid-template-columns: 3.2em 1fr; }
-.spec .n { color: var(--muted); text-align: right; padding-right: 10px; user-select: none; }
-.spec .t { white-space: pre-wrap; word-break: break-word; padding-right: 8px; }
-.spec mark { color: inherit; border-radius: 2px; padding: 0 1px; }
-.spec mark.holds { background: var(--holds-bg); border-bottom: 2px solid var(--holds); }
-.spec mark.fails { background: var(--fails-bg); border-bottom: 2px solid var(--fails); }
-.spec mark.inconclusive { background: var(--inc-bg); border-bottom: 2px dashed var(--inc); }
-.spec .tag { font-family: system-ui, sans-serif; font-size: 0.85em; font-weight: 600; margin-left: 8px; }
-.spec .diag { margin: 2px 10px 4px 3.2em; padding: 3px 8px; border-left: 3px solid var(--inc); background: var(--inc-bg);
-  font-family: system-ui, sans-serif; }
-.spec .diag.error { border-color: var(--fails); background: var(--fails-bg); }
-.spec .c { color: #6e7781; }
-figure { margin: 12px 0 18px; break-inside: avoid; page-break-inside: avoid; }
-figure svg { width: 100%; height: auto; display: block; }
-figcaption { color: var(--muted); font-size: 0.9em; margin-top: 4px; }
-details { margin: 8px 0; } summary { cursor: pointer; color: var(--muted); }
-.legend { font-size: 0.85em; color: var(--muted); }
-.failure { white-space: pre-wrap; }
-footer { margin-top: 32px; color: var(--muted); font-size: 0.85em; border-top: 1px solid var(--rule); padding-top: 6px; }
-@page { size: A4; margin: 14mm 12mm 16mm; }
-@media print {
-  html { font-size: 9.5pt; }
-  main { max-width: none; padding: 0; }
-  h2 { break-after: avoid; page-break-after: avoid; }
-  table, .verdict-box, figure, .spec .l { break-inside: avoid; page-break-inside: avoid; }
-  .verdict-box, .spec mark, th { -webkit-print-color-adjust: exact; print-color-adjust: exact; }
-  summary { display: none; }
-}
-@media (max-width: 640px) { main { padding: 12px; } }
-"""
-
-
-def esc(x: object) -> str:
-    return html.escape(str(x), quote=True)
-
-
-def exact(x: float | None) -> str:
-    """The exact value of a float as text (repr: it reads back to the same float)."""
-    if x is None:
-        return "-"
-    if math.isinf(x):
-        return "inf" if x > 0 else "-inf"
-    return repr(float(x))
-
-
-def rounded(x: float | None, digits: int = 4, *, sign: bool = False) -> str:
-    if x is None:
-        return "–"
-    if math.isnan(x):
-        return "nan"
-    if math.isinf(x):
-        return "+∞" if x > 0 else "−∞"
-    x = float(x) + 0.0  # -0.0 reads as 0
-    text = f"{x:+.{digits}g}" if sign else f"{x:.{digits}g}"
-    return text.replace("-", "−")
-
-
-def num(x: float | None, digits: int = 4, *, sign: bool = False, unit: str = "") -> str:
-    """A rounded number with its exact value in the title (hover, and screen readers)."""
-    shown = rounded(x, digits, sign=sign) + (f" {unit}" if unit and x is not None else "")
-    return f'<span title="{esc(exact(x))}">{esc(shown)}</span>'
-
-
-def seconds(x: float | None) -> str:
-    return num(x, 6, unit="s") if x is not None else "–"
-
-
-def model_label(model: str, labels: dict[str, str] | None = None) -> str:
-    if labels and model in labels:
-        return labels[model]
-    return MODEL_LABEL.get(model, model)
-
+from stlc.report.document import FAILS, HOLDS, INCONCLUSIVE, Cell, Figure, Note, Report, TableSection
+from stlc.report.html_style import CSP, STYLE
+from stlc.report.html_svg import inline_svg, strip_svg
+from stlc.report.html_text import SYMBOL, WORD, esc, exact, model_label, num, rounded, seconds
 
 COMPACT_FROM = 3  # models from which the requirement table has one cell per model (A4 width)
 
@@ -329,49 +215,6 @@ def _combined(verdicts: Iterable[str]) -> str:
     return HOLDS
 
 
-def strip_svg(strips: Sequence[Strip], ts: float, t0: float = 0.0) -> str:
-    """The schedule as one row per input, its on-intervals as bars (each with a title)."""
-    steps = max((s.steps for s in strips), default=0)
-    if not strips or steps == 0:
-        return ""
-    label_w = 8 + 7 * max(len(s.name) for s in strips)
-    width, row_h = 900, 16
-    plot_w = width - label_w - 12
-    height = row_h * len(strips) + 30
-    sx = plot_w / steps
-    parts = [f'<svg viewBox="0 0 {width} {height}" role="img" aria-label="schedule: '
-             f'{esc(", ".join(f"{s.name} on {len(s.runs)} times" for s in strips[:8]))}'
-             f'{" ..." if len(strips) > 8 else ""}" xmlns="http://www.w3.org/2000/svg" font-family="sans-serif" font-size="11">']
-    for i, s in enumerate(strips):
-        y = i * row_h
-        parts.append(f'<text x="{label_w - 6}" y="{y + 12}" text-anchor="end">{esc(s.name)}</text>'
-                     f'<rect x="{label_w}" y="{y + 2}" width="{plot_w:.1f}" height="{row_h - 4}" fill="#f3f4f6"/>')
-        for a, b in s.runs:
-            t_on, t_off = t0 + a * ts, t0 + (b + 1) * ts
-            parts.append(f'<rect x="{label_w + a * sx:.2f}" y="{y + 2}" width="{max((b - a + 1) * sx, 0.8):.2f}" '
-                         f'height="{row_h - 4}" fill="#2da44e"><title>{esc(s.name)} on {t_on:.6g} s to {t_off:.6g} s'
-                         f"</title></rect>")
-    base = row_h * len(strips) + 4
-    ticks = _ticks(t0, t0 + steps * ts)
-    for t in ticks:
-        x = label_w + (t - t0) / ts * sx
-        parts.append(f'<line x1="{x:.1f}" x2="{x:.1f}" y1="0" y2="{base}" stroke="#d1d9e0" stroke-width="0.6"/>'
-                     f'<text x="{x:.1f}" y="{base + 13}" text-anchor="middle">{t:g}</text>')
-    parts.append(f'<text x="{label_w + plot_w}" y="{base + 25}" text-anchor="end" fill="#59636e">time [s]</text></svg>')
-    return "".join(parts)
-
-
-def _ticks(lo: float, hi: float) -> list[float]:
-    span = hi - lo
-    if span <= 0:
-        return [lo]
-    raw = span / 8
-    mag = 10 ** math.floor(math.log10(raw))
-    step = next(m * mag for m in (1, 2, 2.5, 5, 10) if m * mag >= raw)
-    first = math.ceil(lo / step) * step
-    return [round(first + i * step, 10) for i in range(int((hi - first) / step + 1e-9) + 1)]
-
-
 def _schedule(rep: Report) -> str:
     if not rep.strips:
         return ""
@@ -390,24 +233,6 @@ def _schedule(rep: Report) -> str:
             f'<details><summary>On-intervals [s] of each input</summary><table><thead><tr><th scope="col">input</th>'
             f'<th scope="col" class="num">on steps</th><th scope="col">intervals [s]</th></tr></thead><tbody>{rows}'
             "</tbody></table></details></section>")
-
-
-_SVG_HEAD = re.compile(r"^.*?(<svg\b)", re.S)
-_SVG_SIZE = re.compile(r'(<svg\b[^>]*?)\s(?:width|height)="[^"]*"')
-_SVG_ID = re.compile(r'\bid="([^"]+)"')
-
-
-def inline_svg(svg: str, alt: str, prefix: str) -> str:
-    """A matplotlib SVG document as an inline element: no XML prolog, scalable, ids made unique
-    to this figure (two figures must not share a clip path id), labelled for screen readers."""
-    body = _SVG_HEAD.sub(r"\1", svg, count=1)
-    for _ in range(2):
-        body = _SVG_SIZE.sub(r"\1", body, count=1)
-    ids = set(_SVG_ID.findall(body))
-    if ids:
-        body = re.sub(r'\bid="([^"]+)"', lambda m: f'id="{prefix}-{m.group(1)}"', body)
-        body = re.sub(r"#([A-Za-z_][\w.-]*)", lambda m: f"#{prefix}-{m.group(1)}" if m.group(1) in ids else m.group(0), body)
-    return body.replace("<svg", f'<svg role="img" aria-label="{esc(alt)}"', 1)
 
 
 def _figures(figs: Sequence[Figure], heading: str = "Signals") -> str:

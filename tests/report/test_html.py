@@ -16,7 +16,9 @@ from stlc.report.document import (
     Result,
     Strip,
 )
-from stlc.report.html import CSP, inline_svg, render_html, strip_svg
+from stlc.report.html import render_html
+from stlc.report.html_style import CSP
+from stlc.report.html_svg import inline_svg, strip_svg
 
 SPEC = "# a comment <b>\nrequirement a: always |df| <= 0.5 Hz\nrequirement b<script>: always x >= 1\n"
 
