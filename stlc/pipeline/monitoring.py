@@ -6,7 +6,6 @@ and a notebook's monitor load the DSL and the monitor only: no encoder, plant or
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable, Iterator, Mapping
 from typing import Any
 
@@ -14,7 +13,8 @@ import numpy as np
 import numpy.typing as npt
 
 from stlc.errors import TraceError
-from stlc.logic.formula import CoreSpec, Formula, Pred, inputs_of, reads
+from stlc.logic.formula import CoreSpec, Formula, Pred, children, inputs_of, reads
+from stlc.logic.transform import fold_bottom_up
 from stlc.monitor import MonitorResult, evaluate
 from stlc.monitor.trace import Trace, require_signals
 from stlc.pipeline.inputs import Spec
@@ -116,31 +116,21 @@ def trace_warnings(spec: Spec, data: Trace) -> tuple[Diagnostic, ...]:
 def _window_reach(phi: Formula) -> int:
     """Steps the bounded windows of phi reach when nested (an unbounded one adds nothing of its
     own: it ranges over the trace, whatever its length), shifts included."""
-    if isinstance(phi, Pred):
-        return max((abs(d) for d in phi.lags), default=0)
-    hi = getattr(phi, "hi", None)
-    own = hi if isinstance(hi, int) else 0
-    return own + max((_window_reach(c) for c in _children(phi)), default=0)
+    def reach(f: Formula, kids: tuple[int, ...]) -> int:
+        if isinstance(f, Pred):
+            return max((abs(d) for d in f.lags), default=0)
+        hi = getattr(f, "hi", None)
+        return (hi if isinstance(hi, int) else 0) + max(kids, default=0)
 
-
-def _children(node: object) -> Iterator[Formula]:
-    for f in dataclasses.fields(node):  # type: ignore[arg-type]
-        if f.name == "span":
-            continue
-        value = getattr(node, f.name)
-        for v in value if isinstance(value, tuple) else (value,):
-            if dataclasses.is_dataclass(v) and not isinstance(v, type) and not isinstance(v, tuple):
-                yield v  # type: ignore[misc]
+    return fold_bottom_up(phi, reach)
 
 
 def _preds(phi: Formula) -> Iterator[Pred]:
-    """Every predicate of a formula, whatever its operators (their children are its fields)."""
-    stack: list[object] = [phi]
+    """Every predicate of a formula, last child first (the order its warnings are listed in)."""
+    stack: list[Formula] = [phi]
     while stack:
         node = stack.pop()
         if isinstance(node, Pred):
             yield node
-        elif isinstance(node, tuple):
-            stack.extend(node)
-        elif dataclasses.is_dataclass(node) and not isinstance(node, type):
-            stack.extend(getattr(node, f.name) for f in dataclasses.fields(node) if f.name != "span")
+        else:
+            stack.extend(children(node))
