@@ -21,57 +21,38 @@ from stlc.encode.affine import PlantAffine
 from stlc.logic.formula import (
     Always,
     And,
-    Const,
     CoreSpec,
-    Eventually,
     Formula,
-    Historically,
     Input,
-    Once,
     Or,
     Pattern,
     Pred,
-    Release,
     Requirement,
-    Since,
-    Trigger,
-    Until,
-    When,
     inputs_of,
 )
+from stlc.logic.transform import map_bottom_up
 from stlc.plant.model import LinearPlant
-
-_UNARY = (Always, Eventually, Historically, Once)
-_BINARY = (Until, Release, Since, Trigger)
 
 
 def canonical(phi: Formula, rename: dict[str, str]) -> Formula:
     """phi with signals renamed, And/Or flattened, deduplicated and sorted by text."""
-    match phi:
-        case Pred(const=const):
-            shifted = sorted((rename.get(s, s), c, d) for s, c, d in phi.shifted_terms)
-            return Pred(tuple((s, c) for s, c, _ in shifted), const, tuple(d for _, _, d in shifted))
-        case Const():
-            return Const(phi.value)
-        case Input(name, lag, value):
-            return Input(rename.get(name, name), lag, value)
-        case Pattern(kind, name, n):
-            return Pattern(kind, rename.get(name, name), n)
-        case And(args) | Or(args):
-            cls = type(phi)
-            flat: list[Formula] = []
-            for a in args:
-                ca = canonical(a, rename)
-                flat.extend(ca.args if isinstance(ca, cls) else (ca,))
-            uniq = sorted(set(flat), key=repr)
-            return uniq[0] if len(uniq) == 1 else cls(tuple(uniq))
-        case _ if isinstance(phi, _UNARY):
-            return type(phi)(phi.lo, phi.hi, canonical(phi.arg, rename))
-        case _ if isinstance(phi, _BINARY):
-            return type(phi)(phi.lo, phi.hi, canonical(phi.left, rename), canonical(phi.right, rename))
-        case When(cond, body, supported, vacuous, ref):
-            return When(canonical(cond, rename), canonical(body, rename), supported, vacuous, ref)
-    raise TypeError(f"not a formula: {phi!r}")
+    def node(f: Formula) -> Formula:
+        match f:
+            case Pred(const=const):
+                shifted = sorted((rename.get(s, s), c, d) for s, c, d in f.shifted_terms)
+                return Pred(tuple((s, c) for s, c, _ in shifted), const, tuple(d for _, _, d in shifted))
+            case Input(name, lag, value):
+                return Input(rename.get(name, name), lag, value)
+            case Pattern(kind, name, n):
+                return Pattern(kind, rename.get(name, name), n)
+            case And(args) | Or(args):  # the children are canonical already
+                cls = type(f)
+                flat = [c for a in args for c in (a.args if isinstance(a, cls) else (a,))]
+                uniq = sorted(set(flat), key=repr)
+                return uniq[0] if len(uniq) == 1 else cls(tuple(uniq))
+        return f
+
+    return map_bottom_up(phi, node)
 
 
 def _conjuncts(phi: Formula) -> list[Formula]:
