@@ -69,7 +69,7 @@ def read_trace(path: str | Path, *, time_column: str = "t", resample: bool = Fal
 # ---- sampling --------------------------------------------------------------------------
 
 
-def _uniform(t: np.ndarray, columns: dict[str, np.ndarray], path: str, lines: np.ndarray | None, resample: bool,
+def _uniform(t: np.ndarray, columns: dict[str, np.ndarray], path: str, lines: np.ndarray | range | None, resample: bool,
              step: float | None = None, *, where_path: str | None = None) -> Trace:
     at = where_path or path  # the file the samples are in (a COMTRADE .dat, not its .cfg)
     n = t.shape[0]

@@ -70,7 +70,7 @@ def test_a_small_csv_reads_as_pyarrow_reads_it(tmp_path, monkeypatch, body):
             cols = csvfile.read(path, "t")
         except TraceError as exc:
             return str(exc)
-        return cols.t.tolist(), cols.columns["df"].tolist(), cols.lines.tolist()
+        return cols.t.tolist(), cols.columns["df"].tolist(), list(cols.lines)
 
     small = read()
     monkeypatch.setattr(csvfile, "SMALL_BYTES", -1)  # pyarrow first, as for a large file

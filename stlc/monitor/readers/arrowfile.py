@@ -81,7 +81,9 @@ def to_numpy(col: Any, dtype: str = "float64") -> np.ndarray:
     pyarrow's own to_numpy imports pandas (0.5-1 s) on first use."""
     import pyarrow as pa
 
-    col = col.cast(pa.float64() if dtype == "float64" else pa.int64())
+    kind = pa.float64() if dtype == "float64" else pa.int64()
+    if col.type != kind:  # a cast imports pyarrow.compute (0.1-0.3 s): only when the type differs
+        col = col.cast(kind)
     parts = [np.frombuffer(ch.buffers()[1], dtype=dtype, count=len(ch), offset=ch.offset * 8) for ch in col.chunks]
     return np.concatenate(parts) if parts else np.empty(0, dtype=dtype)
 

@@ -25,7 +25,7 @@ class Columns:
     t: np.ndarray | None  # sample times in seconds; None when ts is given instead
     ts: float | None = None
     t0: float = 0.0
-    lines: np.ndarray | None = None  # the line of each sample, in a text file
+    lines: np.ndarray | range | None = None  # the line of each sample, in a text file
     units: Mapping[str, str] = field(default_factory=dict)
     unusable: Mapping[str, str] = field(default_factory=dict)  # channel -> why it is not a signal
     sample_file: str | None = None  # the file `lines` and sample numbers refer to, when not `path`
@@ -37,7 +37,7 @@ class Columns:
         return next(iter(self.columns.values())).shape[0] if self.columns else 0
 
 
-def where(path: str, lines: np.ndarray | None, row: int) -> str:
+def where(path: str, lines: np.ndarray | range | None, row: int) -> str:
     """`file:line` in a text file, `file: sample k` otherwise."""
     return f"{path}:{lines[row]}" if lines is not None else f"{path}: sample {row}"
 

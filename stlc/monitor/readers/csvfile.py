@@ -17,6 +17,9 @@ from __future__ import annotations
 
 import csv
 import io
+import mmap
+import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -30,38 +33,42 @@ SMALL_BYTES = 256 * 1024
 
 
 def read(path: Path, time_column: str) -> Columns:
-    data = path.read_bytes()
-    if data.startswith(b"\xef\xbb\xbf"):
-        data = data[3:]
-    if not data.strip():
-        raise TraceError(f"{path}: error: the file is empty; expected a header row such as 't,df'")
+    data = _contents(path)
+    start = 3 if data[:3] == b"\xef\xbb\xbf" else 0
     # the header ends at the first line feed; a file without one has classic Mac line ends
-    end = data.find(b"\n")
+    end = data.find(b"\n", start)
     if end < 0:
-        end = data.find(b"\r")
+        end = data.find(b"\r", start)
     if end < 0:
         end = len(data)
-    header_line = _decode(path, data, data[:end])
+    head = data[start:end]
+    if not head.strip() and _NOT_SPACE.search(data, start) is None:
+        raise TraceError(f"{path}: error: the file is empty; expected a header row such as 't,df'")
+    header_line = _decode(path, data[:2], 0, head)
     if header_line.endswith("\r"):
         header_line = header_line[:-1]
     if not header_line.strip():
         raise TraceError(f"{path}:1: error: the first line is blank; expected the header row (such as 't,df') there")
     names = [c.strip() for c in _fields(path, 1, header_line)]
     _check_header(path, names, time_column)
-    small = len(data) - end - 1 <= SMALL_BYTES
-    parsed = _fast_rows(_body(path, data), names) if small else None
+    stop = _last_byte(data, end + 1)  # blank lines and spaces at the end are no rows: pyarrow is not refused for them
+    small = stop - end - 1 <= SMALL_BYTES
+    parsed = _fast_rows(_body(path, data, start).rstrip(" \t\r\n"), names) if small else None
     if parsed is None:
-        parsed = _arrow_rows(data, end + 1, names)
+        parsed = _arrow_rows(data, end + 1, names, stop)
     if parsed is None:
-        body = _body(path, data)
+        body = _body(path, data, start)
         parsed = None if small else _fast_rows(body, names)  # a small body's loadtxt has refused it already
         if parsed is None:
             parsed = _slow_rows(path, body, names)
     columns, lines = parsed
-    n = lines.shape[0]
-    if n == 0:
+    if len(lines) == 0:
         raise TraceError(f"{path}:1: error: the trace has a header but no samples")
     for name, col in columns.items():
+        # the sum is one pass without a temporary and is finite when every sample is (an overflow
+        # of finite samples is only a second look)
+        if np.isfinite(np.add.reduce(col)):
+            continue
         bad = np.flatnonzero(~np.isfinite(col))
         if bad.size:
             raise TraceError(f"{path}:{lines[bad[0]]}: error: column {name!r} is {col[bad[0]]}; expected a finite number")
@@ -69,20 +76,49 @@ def read(path: Path, time_column: str) -> Columns:
     return Columns(str(path), columns, t, lines=lines)
 
 
-def _body(path: Path, data: bytes) -> str:
+_NOT_SPACE = re.compile(rb"\S")
+_SPACE = b" \t\r\n"
+
+
+def _contents(path: Path) -> bytes | mmap.mmap:
+    """The file's bytes; a large file memory-mapped: pyarrow parses it in place, where reading it
+    copied it into a bytes object first (0.4-0.6 s and its size in memory at 1e7 rows)."""
+    with path.open("rb") as fh:
+        size = os.fstat(fh.fileno()).st_size
+        if size <= 2 * SMALL_BYTES:
+            return fh.read()
+        return mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
+
+
+def _last_byte(data: bytes | mmap.mmap, start: int) -> int:
+    """The end of the body without the spaces and blank lines that close it (a recorder's export
+    often ends in one or two blank lines), looked for from the file's end backwards."""
+    stop = len(data)
+    while stop > start:
+        piece = data[max(start, stop - 4096):stop]
+        kept = piece.rstrip(_SPACE)
+        if kept:
+            return stop - len(piece) + len(kept)
+        stop -= len(piece)
+    return start
+
+
+def _body(path: Path, data: bytes | mmap.mmap, start: int) -> str:
     """The text after the header line (classic Mac line ends made line feeds)."""
-    text = _decode(path, data, data)
+    raw = data[start:]
+    text = _decode(path, raw, start, raw)
     if "\n" not in text:
         text = text.replace("\r", "\n")
     return text.partition("\n")[2]
 
 
-def _decode(path: Path, data: bytes, part: bytes) -> str:
+def _decode(path: Path, data: bytes, offset: int, part: bytes) -> str:
+    """`part`, the start of `data` (at `offset` in the file), as text; not UTF-8 names its line."""
     try:
         return part.decode("utf-8")
     except UnicodeDecodeError as exc:
         line = data.count(b"\n", 0, exc.start) + 1
-        utf16 = " (it looks like UTF-16: save it as UTF-8)" if data[:2] in (b"\xff\xfe", b"\xfe\xff") else ""
+        utf16 = " (it looks like UTF-16: save it as UTF-8)" if offset == 0 and data[:2] in (b"\xff\xfe", b"\xfe\xff") else ""
         raise TraceError(f"{path}:{line}: error: byte 0x{part[exc.start]:02x} is not UTF-8 text; "
                          f"expected a text CSV file in UTF-8{utf16}") from None
 
@@ -126,17 +162,18 @@ def _col_of(names: list[str], i: int) -> int:
     return sum(len(n) + 1 for n in names[:i]) + 1
 
 
-Parsed = tuple[dict[str, np.ndarray], np.ndarray]
+# the columns, and the line of each row: a range when the rows are consecutive lines (80 MB fewer at 1e7 rows)
+Parsed = tuple[dict[str, np.ndarray], np.ndarray | range]
 
 
-def _arrow_rows(data: bytes, start: int, names: list[str]) -> Parsed | None:
-    """pyarrow's reader when every line is a row of numbers (then row i is line i + 2)."""
+def _arrow_rows(data: bytes | mmap.mmap, start: int, names: list[str], stop: int | None = None) -> Parsed | None:
+    """pyarrow's reader when every line of data[start:stop] is a row of numbers (then row i is line i + 2)."""
     import pyarrow as pa
     import pyarrow.csv as pcsv
 
-    body = pa.py_buffer(data)[start:]
+    body = pa.py_buffer(data)[start:stop]
     if body.size == 0:
-        return {name: np.empty(0) for name in names}, np.empty(0, dtype=np.int64)
+        return {name: np.empty(0) for name in names}, range(2, 2)
     try:
         table = pcsv.read_csv(
             pa.BufferReader(body),
@@ -150,16 +187,17 @@ def _arrow_rows(data: bytes, start: int, names: list[str]) -> Parsed | None:
         return None
     if any(table.column(i).null_count for i in range(len(names))):
         return None
+    table_rows = table.num_rows
     columns = {name: to_numpy(table.column(i)) for i, name in enumerate(names)}
-    del table
-    return columns, np.arange(2, next(iter(columns.values())).shape[0] + 2)
+    del table, body
+    return columns, range(2, table_rows + 2)
 
 
 def _fast_rows(body: str, names: list[str]) -> Parsed | None:
     """np.loadtxt when every line is a well-formed row that pyarrow refused (e.g. '1_0')."""
     width = len(names)
     if not body.strip():
-        return {name: np.empty(0) for name in names}, np.empty(0, dtype=np.int64)
+        return {name: np.empty(0) for name in names}, range(2, 2)
     expected = body.count("\n") + (0 if body.endswith("\n") or not body else 1)
     try:
         data = np.loadtxt(io.StringIO(body), delimiter=",", comments=None, ndmin=2, dtype=np.float64)
@@ -168,7 +206,7 @@ def _fast_rows(body: str, names: list[str]) -> Parsed | None:
     if data.shape[0] != expected or (data.size and data.shape[1] != width):
         return None
     data = data.reshape(-1, width)
-    return {name: np.ascontiguousarray(data[:, i]) for i, name in enumerate(names)}, np.arange(2, data.shape[0] + 2)
+    return {name: np.ascontiguousarray(data[:, i]) for i, name in enumerate(names)}, range(2, data.shape[0] + 2)
 
 
 def _slow_rows(path: Path, body: str, names: list[str]) -> Parsed:
