@@ -15,12 +15,13 @@ alike (tests/monitor/test_readers.py), and what loadtxt refuses still goes to py
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
-import mmap
 import os
-import re
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -33,7 +34,11 @@ SMALL_BYTES = 256 * 1024
 
 
 def read(path: Path, time_column: str) -> Columns:
-    data = _contents(path)
+    with _open(path) as data:
+        return _read(path, data, time_column)
+
+
+def _read(path: Path, data: bytes | _LargeFile, time_column: str) -> Columns:
     start = 3 if data[:3] == b"\xef\xbb\xbf" else 0
     # the header ends at the first line feed; a file without one has classic Mac line ends
     end = data.find(b"\n", start)
@@ -42,7 +47,7 @@ def read(path: Path, time_column: str) -> Columns:
     if end < 0:
         end = len(data)
     head = data[start:end]
-    if not head.strip() and _NOT_SPACE.search(data, start) is None:
+    if not head.strip() and _blank(data, start):
         raise TraceError(f"{path}: error: the file is empty; expected a header row such as 't,df'")
     header_line = _decode(path, data[:2], 0, head)
     if header_line.endswith("\r"):
@@ -76,21 +81,73 @@ def read(path: Path, time_column: str) -> Columns:
     return Columns(str(path), columns, t, lines=lines)
 
 
-_NOT_SPACE = re.compile(rb"\S")
 _SPACE = b" \t\r\n"
+_PIECE = 1 << 16
 
 
-def _contents(path: Path) -> bytes | mmap.mmap:
-    """The file's bytes; a large file memory-mapped: pyarrow parses it in place, where reading it
-    copied it into a bytes object first (0.4-0.6 s and its size in memory at 1e7 rows)."""
+class _LargeFile:
+    """A large file's bytes, read where they are asked for (os.pread), as far as `read` needs
+    them: the header, the last bytes, and for pyarrow a stream of the body (`span`). Reading the
+    whole file first cost its size in memory (230 MB at 1e7 rows, 0.4-0.6 s) and mapping it
+    counted its pages in the peak RSS; pyarrow reads a stream in blocks it reuses."""
+
+    def __init__(self, fd: int, size: int) -> None:
+        self.fd, self.size = fd, size
+
+    def __len__(self) -> int:
+        return self.size
+
+    def __getitem__(self, part: slice) -> bytes:
+        lo, hi, _ = part.indices(self.size)
+        return os.pread(self.fd, max(0, hi - lo), lo) if hi > lo else b""
+
+    def find(self, sub: bytes, start: int) -> int:
+        """The first `sub` (one byte) at or after `start`, -1 if none."""
+        at = start
+        while at < self.size:
+            hit = self[at:at + _PIECE].find(sub)
+            if hit >= 0:
+                return at + hit
+            at += _PIECE
+        return -1
+
+    def span(self, start: int, stop: int) -> io.RawIOBase:
+        return _Span(self.fd, start, stop)
+
+
+class _Span(io.RawIOBase):
+    """The bytes start..stop of a file, as a stream (what pyarrow's CSV reader reads from)."""
+
+    def __init__(self, fd: int, start: int, stop: int) -> None:
+        super().__init__()
+        self.fd, self.at, self.stop = fd, start, stop
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, buffer: Any) -> int:
+        view = memoryview(buffer).cast("B")
+        n = os.preadv(self.fd, [view[:max(0, min(len(view), self.stop - self.at))]], self.at)
+        self.at += n
+        return n
+
+
+@contextlib.contextmanager
+def _open(path: Path) -> Iterator[bytes | _LargeFile]:
     with path.open("rb") as fh:
         size = os.fstat(fh.fileno()).st_size
-        if size <= 2 * SMALL_BYTES:
-            return fh.read()
-        return mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
+        yield fh.read() if size <= 2 * SMALL_BYTES else _LargeFile(fh.fileno(), size)
 
 
-def _last_byte(data: bytes | mmap.mmap, start: int) -> int:
+def _blank(data: bytes | _LargeFile, start: int) -> bool:
+    """Whether data[start:] is only spaces and line ends, looked at piece by piece."""
+    for at in range(start, len(data), _PIECE):
+        if data[at:at + _PIECE].strip():
+            return False
+    return True
+
+
+def _last_byte(data: bytes | _LargeFile, start: int) -> int:
     """The end of the body without the spaces and blank lines that close it (a recorder's export
     often ends in one or two blank lines), looked for from the file's end backwards."""
     stop = len(data)
@@ -103,7 +160,7 @@ def _last_byte(data: bytes | mmap.mmap, start: int) -> int:
     return start
 
 
-def _body(path: Path, data: bytes | mmap.mmap, start: int) -> str:
+def _body(path: Path, data: bytes | _LargeFile, start: int) -> str:
     """The text after the header line (classic Mac line ends made line feeds)."""
     raw = data[start:]
     text = _decode(path, raw, start, raw)
@@ -166,17 +223,18 @@ def _col_of(names: list[str], i: int) -> int:
 Parsed = tuple[dict[str, np.ndarray], np.ndarray | range]
 
 
-def _arrow_rows(data: bytes | mmap.mmap, start: int, names: list[str], stop: int | None = None) -> Parsed | None:
+def _arrow_rows(data: bytes | _LargeFile, start: int, names: list[str], stop: int | None = None) -> Parsed | None:
     """pyarrow's reader when every line of data[start:stop] is a row of numbers (then row i is line i + 2)."""
     import pyarrow as pa
     import pyarrow.csv as pcsv
 
-    body = pa.py_buffer(data)[start:stop]
-    if body.size == 0:
+    stop = len(data) if stop is None else stop
+    if stop <= start:
         return {name: np.empty(0) for name in names}, range(2, 2)
+    body = data.span(start, stop) if isinstance(data, _LargeFile) else pa.BufferReader(pa.py_buffer(data)[start:stop])
     try:
         table = pcsv.read_csv(
-            pa.BufferReader(body),
+            body,
             read_options=pcsv.ReadOptions(column_names=names),
             # a blank line or a missing field fails here, so line numbers stay row + 2
             parse_options=pcsv.ParseOptions(ignore_empty_lines=False),
