@@ -22,7 +22,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from stlc.logic.formula import Always, And, CoreSpec, Eventually, Formula, Or, When, reads, subformulas, uses_time
+from stlc.errors import TraceError
+from stlc.logic.formula import (
+    Always,
+    And,
+    CoreSpec,
+    Eventually,
+    Formula,
+    Or,
+    Requirement,
+    When,
+    reads,
+    subformulas,
+    uses_time,
+)
 from stlc.logic.span import judged_end
 from stlc.monitor.rates import with_rates
 from stlc.monitor.semantics import Progress, check_signals, robustness_signals, triggers
@@ -203,6 +216,7 @@ def evaluate(
             rho = robustness_signals(req.formula, mine, keep=decisive_nodes(req.formula), progress=sub)
             results[req.name] = judge(req.formula, rho, stop + 1, step, t0)
         else:
+            _check_tail(req, stop - (n - 1), n, step, spec.path)
             results[req.name] = _judge_unknown(req.formula, signals, n, stop, step, t0, sub)
     return MonitorResult(requirements=results, ts=step, samples=n, t0=t0)
 
@@ -237,6 +251,26 @@ def _judge_unknown(phi: Formula, signals: Mapping[str, np.ndarray], n: int, stop
         bounds=(low, high),
         judged_until=t0 + stop * ts,
     )
+
+
+# The unknown samples after a trace a requirement is judged on at most. Each costs what a
+# sample of the trace costs, for the least and again for the greatest robustness; a window of
+# 1e6 s on a 2 s recording (5e7 samples) took 50 s and 400 MB per subformula before this limit,
+# and one of 1e300 s failed inside numpy. No shorter tail is exact: an operator whose window is
+# cut at the judged end is vacuous there, so the values near that end differ from the rest.
+_LONGEST_TAIL = 1_000_000
+
+
+def _check_tail(req: Requirement, pad: int, n: int, ts: float, path: str | None) -> None:
+    """A clear error for a requirement judged `pad` samples past a trace of n, more than the
+    larger of the trace and _LONGEST_TAIL."""
+    if pad > max(n, _LONGEST_TAIL):
+        span = req.span
+        where = f"{path or '<spec>'}:{span.line}:{span.col}: " if span is not None and span.line else ""
+        raise TraceError(
+            f"{where}error: requirement '{req.name}' is judged {pad * ts:.6g} s ({pad:.3g} samples) past the "
+            f"trace's end ({n} samples), where every sample is unknown; at most {max(n, _LONGEST_TAIL):.3g} "
+            "samples past it can be judged: shorten its windows or give a longer trace (docs/semantics.md section 7)")
 
 
 def _offset(progress: Progress, before: int, total: int) -> Progress:

@@ -14,7 +14,7 @@ import numpy.typing as npt
 
 from stlc.errors import TraceError
 from stlc.logic.formula import CoreSpec, Formula, Pred, children, inputs_of, reads
-from stlc.logic.transform import fold_bottom_up
+from stlc.logic.span import reach
 from stlc.monitor import MonitorResult, evaluate
 from stlc.monitor.trace import Trace, require_signals
 from stlc.pipeline.inputs import Spec
@@ -85,7 +85,7 @@ def _uniform(signals: dict[str, npt.NDArray[np.float64]], *, ts: float, t0: floa
 
 def trace_warnings(spec: Spec, data: Trace) -> tuple[Diagnostic, ...]:
     """What a trace too short for the spec does to its verdicts, as warnings with the spec's
-    positions: a requirement whose bounded windows, nested, span more than the trace (W202:
+    positions: a requirement that looks further ahead than the trace (W202, its reach:
     the samples past its end are unknown, docs/semantics.md section 7), and a shift that reaches past either end
     (W211: it reads the first or last sample at every step). The verdicts are computed all the
     same; these say what they judge."""
@@ -94,7 +94,7 @@ def trace_warnings(spec: Spec, data: Trace) -> tuple[Diagnostic, ...]:
     span_of = f"{data.samples} sample{'s' if data.samples != 1 else ''} from t = {data.t0:g} s"
     out: list[Diagnostic] = []
     for req in spec.core.requirements:
-        h = _window_reach(req.formula)
+        h = reach(req.formula)  # the future it is judged on, as judged_end counts it
         if h > last:
             out.append(Diagnostic(
                 Severity.WARNING, "W202", f"requirement '{req.name}' looks {h * data.ts:g} s ahead, past the trace's "
@@ -111,18 +111,6 @@ def trace_warnings(spec: Spec, data: Trace) -> tuple[Diagnostic, ...]:
                     notes=("note: before the first sample a signal holds its first value and after the last its last "
                            "(docs/semantics.md), so this term reads the same end sample at every step",)))
     return tuple(out)
-
-
-def _window_reach(phi: Formula) -> int:
-    """Steps the bounded windows of phi reach when nested (an unbounded one adds nothing of its
-    own: it ranges over the trace, whatever its length), shifts included."""
-    def reach(f: Formula, kids: tuple[int, ...]) -> int:
-        if isinstance(f, Pred):
-            return max((abs(d) for d in f.lags), default=0)
-        hi = getattr(f, "hi", None)
-        return (hi if isinstance(hi, int) else 0) + max(kids, default=0)
-
-    return fold_bottom_up(phi, reach)
 
 
 def _preds(phi: Formula) -> Iterator[Pred]:

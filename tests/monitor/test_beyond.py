@@ -10,9 +10,10 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from stlc.logic.formula import Always, CoreSpec, Eventually, Pred, Requirement
+from stlc.logic.formula import Always, And, Const, CoreSpec, Eventually, Once, Or, Pred, Release, Requirement, Until
 from stlc.logic.span import judged_end, reach
 from stlc.monitor import evaluate, reference
+from stlc.source import Span
 
 from .strategies import formulas, traces
 
@@ -71,3 +72,50 @@ def test_the_judged_span_counts_bounded_windows_in_full():
     assert reach(Pred((("x", 1.0),), 0.0, (4,))) == 4
     assert judged_end(Always(0, 3, X), 200) == 200  # fits: judged as before
     assert judged_end(Always(0, 300, X), 200) == 300
+
+
+# Windows far longer than the trace (up to 90x), nested: the fast monitor's tail against the
+# loop reference's.
+_wide = st.builds(lambda lo, w: (lo, None if w is None else lo + w), st.integers(0, 120),
+                  st.one_of(st.none(), st.integers(0, 3), st.integers(0, 240)))
+_future_leaves = st.one_of(
+    st.builds(lambda s, c, d: Pred(((s, 1.0),), c, (d,) if d else ()), st.sampled_from(["x", "y"]),
+              st.sampled_from([0.0, 0.5, -1.0]), st.one_of(st.just(0), st.integers(-5, 150))),
+    st.builds(Const, st.booleans()))
+
+
+def _wide_ops(children):
+    unary = st.builds(lambda op, iv, a: op(iv[0], iv[1], a), st.sampled_from([Always, Eventually, Once]), _wide,
+                      children)
+    binary = st.builds(lambda op, iv, a, b: op(iv[0], iv[1], a, b), st.sampled_from([Until, Release]), _wide,
+                       children, children)
+    nary = st.builds(lambda op, args: op(tuple(args)), st.sampled_from([And, Or]),
+                     st.lists(children, min_size=1, max_size=3))
+    return st.one_of(unary, binary, nary)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.recursive(_future_leaves, _wide_ops, max_leaves=4), traces(max_len=4))
+def test_wide_windows_on_a_short_trace_agree_with_the_loop_reference(phi, trace):
+    r = evaluate(_spec(phi), trace).requirements["r"]
+    verdict, low, high = reference.verdict(phi, trace)
+    assert r.verdict == verdict
+    if r.bounds is not None:
+        assert r.bounds == (low, high)
+
+
+def test_a_requirement_judged_absurdly_far_past_the_trace_is_refused_clearly():
+    import pytest
+
+    from stlc.errors import TraceError
+
+    x = {"x": np.array([1.0, 1.0, -1.0, 1.0])}
+    for far in (10**302, 50_000_000):  # was: a ValueError inside numpy; 50 s and 400 MB per subformula
+        spec = CoreSpec((Requirement("late", Always(0, far, X), span=Span(2, 1, 2, 5, 0, 4)),), ts=0.02, path="s.stl")
+        with pytest.raises(TraceError, match=r"^s\.stl:2:1: error: requirement 'late' is judged [0-9.e+]+ s "
+                                             r"\([0-9.e+]+ samples\) past the trace's end \(4 samples\)"):
+            evaluate(spec, x)
+    # up to the limit it is judged, on the whole tail
+    near = Always(0, 1_000_003, X)
+    r = evaluate(CoreSpec((Requirement("r", near),), ts=0.02), x).requirements["r"]
+    assert r.verdict == "fails" and r.bounds == (-np.inf, -1.0)

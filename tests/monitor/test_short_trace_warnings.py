@@ -41,6 +41,16 @@ def test_a_shift_past_the_trace_is_warned_with_a_caret(tmp_path: Path) -> None:
     assert r.exit_code == 0
     assert "warning: a shift of 1e+09 s reaches past the trace (2 samples from t = 0 s) [W211]" in r.stderr
     assert "^^^" in r.stderr
+    # a look into the past is no look ahead: judged on the trace alone, decided, no W202
+    assert "W202" not in r.stderr and "pass" in r.stdout
+
+
+def test_a_past_window_longer_than_the_trace_is_no_look_ahead(tmp_path: Path) -> None:
+    (tmp_path / "s.stl").write_text("requirement held: always once[0, 5 s] df >= -0.05\n")
+    (tmp_path / "t.csv").write_text("t,df\n0,0\n0.02,-0.1\n")
+    r = run("monitor", str(tmp_path / "s.stl"), str(tmp_path / "t.csv"))
+    assert r.exit_code == 0, r.output  # was: W202 'looks 5 s ahead' for a window that looks back
+    assert "W202" not in r.stderr and "pass" in r.stdout
 
 
 def test_compile_and_lint_warn_a_shift_past_the_horizon(tmp_path: Path) -> None:
