@@ -202,9 +202,20 @@ def check_schedulable(plant: LinearPlant, overrides: Mapping[str, str] | None = 
                      + (f" (from {', '.join(given)})" if given else ""), path=plant.path, key="schedule.horizon")
 
 
+# The largest objective weight: times every step of the largest schedule it stays finite, with
+# room for the solvers' arithmetic (1e15 still solves the paper's case 1 to the same schedule).
+MAX_WEIGHT = 1e15
+
+
 def parse_objective(root: Table) -> tuple[float, float]:
     """(effort, startup) weights from the optional ``[objective]`` (defaults 1 and 0)."""
     t = root.table("objective", optional=True)
     if t is None:
         return 1.0, 0.0
-    return t.float("effort", default=1.0, nonneg=True), t.float("startup", default=0.0, nonneg=True)
+    weights = []
+    for name, default in (("effort", 1.0), ("startup", 0.0)):
+        w = t.float(name, default=default, nonneg=True)
+        if w > MAX_WEIGHT:  # 1e308 made the objective inf: HiGHS failed with "model status Unknown", exit 3
+            raise t.error(name, f"must be at most {MAX_WEIGHT:g}, got {w!r} (only the ratio of the two weights matters)")
+        weights.append(w)
+    return weights[0], weights[1]

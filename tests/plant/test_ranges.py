@@ -61,3 +61,12 @@ def test_ordinary_values_far_from_one_still_load() -> None:
     # the range is about what the arithmetic can carry, not about plausibility
     p = load_plant(MICROGRID, overrides={"dg.H": "1e-6", "contingency.load_step": "1e-9", "dg.droop": "1e6"})
     assert p.A[0, 1] == pytest.approx(60 / 2e-6)
+
+
+@pytest.mark.parametrize("setting", ["objective.effort=1e308", "objective.startup=1e16"])
+def test_an_objective_weight_too_large_to_sum_is_named(setting: str) -> None:
+    # effort = 1e308 made the objective inf: HiGHS "model status Unknown", exit 3
+    r = run("compile", str(ROOT / "specs" / "paper_no_tls.stl"), "--plant", str(MICROGRID), "--set", setting)
+    assert r.exit_code == 2, r.output
+    assert f"{setting.split('=')[0]}: error: must be at most 1e+15" in r.output
+    assert load_plant(MICROGRID, overrides={"objective.startup": "1e15"}).startup_weight == 1e15
