@@ -43,7 +43,7 @@ class _Lowerer(FormulaLowering, WhenLowering, PatternsLowering, ExprLowering, Sh
     """The whole lowering: each construct's part (docs/architecture.md lists them), with one state."""
 
     def run(self) -> tuple[logic.Requirement, ...]:
-        defined = [s.name for s in self.spec.statements if isinstance(s, ast.ParamDef)]
+        defined = list(self.param_defs)
         for name in self.opts.params:
             if name not in defined:
                 self.error("E102", f"--set {name}: the spec has no param '{name}'", NO_SPAN, *self._suggest(name, defined))

@@ -60,6 +60,11 @@ class LowerContext(ABC):
         self.params: dict[str, Quantity] = {}
         self.param_spans: dict[str, Span] = {}
         self.used_params: set[str] = set()
+        # each param's first definition, asked of every name (a list scan made 3,000 statements 13 s)
+        self.param_defs: dict[str, ast.ParamDef] = {}
+        for stmt in spec.statements:
+            if isinstance(stmt, ast.ParamDef):
+                self.param_defs.setdefault(stmt.name, stmt)
         self.rounding = "strict"
         self._assumed_f = False  # W210 said once
         self._under_window = False  # lowering the operand of a temporal operator (W230)

@@ -99,11 +99,11 @@ class ExprLowering(LowerContext):
         if name in self.param_spans:  # defined, but its value failed to evaluate
             self.used_params.add(name)
             return None
-        later = [s for s in self.spec.statements if isinstance(s, ast.ParamDef) and s.name == name]
-        if later:
+        later = self.param_defs.get(name)
+        if later is not None:
             self.used_params.add(name)
             self.error("E109", f"param '{name}' is used before its definition", e.span,
-                       f"note: defined at line {later[0].name_span.line}")
+                       f"note: defined at line {later.name_span.line}")
             return None
         if name == TIME_NAME:
             return self._time_term(e, allow_signals)
@@ -140,7 +140,7 @@ class ExprLowering(LowerContext):
             self.error("E122", "the time term t cannot be shifted", e.span,
                        "help: t a second ago is t - 1 s")
             return None
-        if name in self.param_spans or any(isinstance(s, ast.ParamDef) and s.name == name for s in self.spec.statements):
+        if name in self.param_spans or name in self.param_defs:
             self.used_params.add(name)
             self.error("E113", f"'{name}' is a param, not a signal: only a signal can be shifted", e.span,
                        f"help: write {name} without the shift, or shift a signal: df(-500 ms)")

@@ -13,7 +13,7 @@ class PatternsLowering(LowerContext):
     def _input_name(self, name: str, span: Span, what: str) -> bool:
         """Whether `name` may stand as a Boolean input; E150/E101 when it cannot. Without a
         plant every name may (there is nothing to tell an input from a signal by)."""
-        if name in self.param_spans or any(isinstance(s, ast.ParamDef) and s.name == name for s in self.spec.statements):
+        if name in self.param_spans or name in self.param_defs:
             self.used_params.add(name)
             self.error("E150", f"'{name}' is a param, not a Boolean input: {what}", span)
             return False
