@@ -7,7 +7,8 @@ with a baseline commit (issue 19, item 2).
 The same synthetic event (bench/monitor.py's trace: a load-step swing every 20 s) as .npz of
 deviations, CSV of deviations (what the baseline reads too), and, this checkout only, CSV and
 Parquet of absolute frequency in Hz under a recorder's channel name, and binary COMTRADE, read
-with `--signal df=... --nominal df=60`. Both specs of bench/monitor.py, `--json`. Wall time and
+with `--signal df=... --nominal df=60`; up to 1e6 rows, also the CSV of deviations ending in two
+blank lines, as recorder exports often do. Both specs of bench/monitor.py, `--json`. Wall time and
 peak RSS of the process (ru_maxrss of the child), medians of --repeats (1e7: --large-repeats).
 Targets: 1e6-sample .npz < 0.08 s beyond the 1e3 run of the same command; 1e6-row CSV < 0.4 s
 beyond the 1e3 one (start-up); 1e7 rows < 3 s with peak RSS < 1.2 GB.
@@ -63,6 +64,11 @@ def files(tmp: Path, n: int, with_new: bool) -> dict[str, tuple[Path, list[str]]
     out["npz"] = (tmp / f"d{n}.npz", [])
     write_csv(tmp / f"d{n}.csv", "t,df", t, df)
     out["csv"] = (tmp / f"d{n}.csv", [])
+    if n <= 10**6:  # a recorder's export often ends in blank lines (the baseline reads it row by row)
+        shutil.copyfile(tmp / f"d{n}.csv", tmp / f"blank{n}.csv")
+        with (tmp / f"blank{n}.csv").open("a") as fh:
+            fh.write("\n\n")
+        out["csv, closing blank lines"] = (tmp / f"blank{n}.csv", [])
     if with_new:
         import pyarrow as pa
         import pyarrow.parquet as pq
@@ -149,7 +155,8 @@ def main() -> None:
                 if sibling.exists() and path.suffix == ".cfg":
                     sibling.unlink()
     print()
-    for label, target in (("npz", 0.08), ("csv", 0.4), ("csv, Hz, --signal", 0.4), ("parquet, Hz, --signal", None),
+    for label, target in (("npz", 0.08), ("csv", 0.4), ("csv, Hz, --signal", 0.4), ("csv, closing blank lines", 0.4),
+                          ("parquet, Hz, --signal", None),
                           ("COMTRADE BINARY32, Hz, --signal", None)):
         for name in trees:
             if (label, 10**6, name) in walls and (label, 10**3, name) in walls:
