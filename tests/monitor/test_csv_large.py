@@ -85,7 +85,7 @@ def test_the_mapped_file_reads_as_the_small_file_readers_read_it(tmp_path, monke
                                   "nan in the last row, blank lines after", "time going backwards near the end"])
 def test_closing_blank_lines_and_spaces_need_no_slow_reader(tmp_path, monkeypatch, case):
     """Before, a blank last line made pyarrow refuse the whole file, and loadtxt and then the
-    row-by-row reader (minutes at 1e7 rows) parsed it again."""
+    row-by-row reader (8.6 s of CPU at 1e6 rows) parsed it again."""
     path = write(tmp_path / "r.csv", case)
     expected = outcome(path)
     monkeypatch.setattr(csvfile, "SMALL_BYTES", -1)
