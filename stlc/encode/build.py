@@ -24,7 +24,7 @@ from stlc.encode.stl import GUARD, DeadlinePassed, StlEncoder, Target
 from stlc.encode.symmetry import aggregate_groups, exact_groups, without_named
 from stlc.errors import EncodeError
 from stlc.logic.formula import Always, CoreSpec, Formula, Pred, Requirement
-from stlc.logic.span import judged_end
+from stlc.logic.span import MAX_PREDICTED_REACH, judged_end
 from stlc.milp.ir import Hint, Model, Origin, VarKind
 from stlc.plant.model import LinearPlant
 
@@ -234,8 +234,15 @@ def build_model(
 
 
 def judged_span(spec: CoreSpec, T: int) -> int:
-    """The last step any requirement of `spec` is judged on (stlc.logic.span), for T steps."""
-    return max((judged_end(r.formula, T) for r in spec.requirements), default=T)
+    """The last step any requirement of `spec` is judged on (stlc.logic.span), for T steps;
+    EncodeError past MAX_PREDICTED_REACH (a spec lowered for a plant has said so with E123)."""
+    ends = {r.name: judged_end(r.formula, T) for r in spec.requirements}
+    far = {name: end for name, end in ends.items() if end > max(T, MAX_PREDICTED_REACH)}
+    if far:
+        name, end = max(far.items(), key=lambda kv: kv[1])
+        raise EncodeError(f"requirement '{name}' is judged to step {end:.3g}; a prediction is judged at most "
+                          f"{MAX_PREDICTED_REACH:,} steps ahead (shorten its windows)")
+    return max(ends.values(), default=T)
 
 
 def _end(end: int, T: int) -> int | None:

@@ -61,6 +61,12 @@ def _node(f: Formula, inner: tuple[int, ...]) -> int:
     raise TypeError(f"not a formula: {f!r}")
 
 
+# The furthest a prediction is judged (steps from 0): as far as a schedule may be long
+# (stlc.plant.load.MAX_STEPS). Every step of the span is simulated and bounded for every
+# predicate; a span of 950,000 steps took 77 s and 830 MB before the solver started.
+MAX_PREDICTED_REACH = 100_000
+
+
 def judged_end(phi: Formula, end: int) -> int:
     """The last sample requirement phi is judged on, for a trace that ends at `end`."""
     return max(end, reach(phi))

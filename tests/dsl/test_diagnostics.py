@@ -68,6 +68,8 @@ CASES = {
     "shift_unit_mismatch": ("always df - df(-500 ms) <= 0.1 pu", ["E105"]),
     "inf_lower_bound": ("always[inf, 2] df >= 0", ["E103"]),
     "open_window_past_horizon": ("eventually[5 s, inf) df >= 0", ["W202", "W203"]),
+    # judged further than a prediction can be (100,000 steps; here 100,050 at 20 ms)
+    "reach_too_far": ("requirement late: always eventually[0, 2001 s] df >= 0", ["E123", "W203"]),
     "edge_without_parens": ("always rise df <= -0.2", ["E001"]),
     "edge_at_top": ("rise(df <= -0.2)", ["W208"]),
     "cycles_without_nominal": ("always[0, 15 cycles] df >= 0", ["E120"]),

@@ -94,3 +94,16 @@ def test_a_compiled_long_requirement_holds_on_the_predicted_tail(microgrid):
     short = _spec("requirement sustain: always[0, 4 s] df >= -0.5 Hz\n", microgrid)
     assert replay(short, microgrid, b, Prediction(microgrid)).monitor.requirements["sustain"].robustness >= \
         v.monitor.requirements["sustain"].robustness
+
+
+def test_a_spec_judged_further_than_a_prediction_can_be_is_refused(microgrid):
+    # lowered without a plant (no E123), or built by hand: the encoder refuses it before any
+    # response is computed (was: numpy's ValueError for 1e300 s, 77 s and 830 MB for 19,000 s)
+    from stlc.errors import EncodeError
+
+    for window in ("1e300", "19000"):
+        spec = _spec(f"requirement late: eventually[0, {window} s] |df| <= 0.05", microgrid)
+        with pytest.raises(EncodeError, match=r"requirement 'late' is judged to step .*at most 100,000 steps"):
+            compile_schedule(spec, microgrid)
+    ok = _spec("requirement late: eventually[0, 1999 s] |df| <= 0.5", microgrid)  # 99,950 steps: built
+    assert predict_size(ok, microgrid).steps == microgrid.steps

@@ -34,7 +34,7 @@ from stlc.dsl.lower.units import UnitsLowering
 from stlc.dsl.lower.when import WhenLowering
 from stlc.dsl.printer import format_formula, format_number
 from stlc.errors import SpecError
-from stlc.logic.span import reach
+from stlc.logic.span import MAX_PREDICTED_REACH, reach
 from stlc.source import NO_SPAN, Diagnostic, Severity, Source, Span
 
 
@@ -84,7 +84,12 @@ class _Lowerer(FormulaLowering, WhenLowering, PatternsLowering, ExprLowering, Sh
         core = self._formula(f, unbounded_above=False, top=True)
         if core is not None and self.opts.horizon_steps is not None and self.opts.ts:
             h = reach(core)  # how far it is judged (docs/semantics.md section 7)
-            if h > self.opts.horizon_steps:
+            if h > MAX_PREDICTED_REACH:
+                self.error("E123", f"requirement '{name}' looks {format_number(h * self.opts.ts)} s ahead "
+                           f"({f'{h:,}' if h < 10**12 else f'{h:.3g}'} steps of {format_number(self.opts.ts)} s); a prediction is judged at most "
+                           f"{MAX_PREDICTED_REACH:,} steps ahead", span,
+                           "help: shorten its windows, or schedule with a larger ts (--set schedule.ts=...)")
+            elif h > self.opts.horizon_steps:
                 self.warn("W202", f"requirement '{name}' looks {format_number(h * self.opts.ts)} s ahead, "
                           f"past the plant's horizon of {format_number(self.opts.horizon_steps * self.opts.ts)} s", span,
                           f"note: it is judged on the predicted response up to {format_number(h * self.opts.ts)} s, "
