@@ -52,6 +52,10 @@ CASES = {
     "a header and blank lines only": ("t,df\n", "\n\n  \n"),
     "time going backwards near the end": ("t,df\n", "{rows}0,1\n\n"),
     "not UTF-8 near the end": ("t,df\n", "{rows}6,\xff\n"),
+    "empty lines inside": ("t,df\n", "{rows}"),
+    "empty lines inside, crlf": ("t,df\r\n", "{rows}"),
+    "a line of spaces inside": ("t,df\n", "{rows}"),
+    "a lone carriage return inside": ("t,df\n", "{rows}"),
 }
 
 
@@ -65,6 +69,16 @@ def write(path: Path, case: str) -> Path:
     if case == "a blank line inside, then a bad field":
         text = text.replace("\n", "\n\n", 7).replace("\n\n", "\n", 6)  # one blank line, after row 1
     data = (header + text).encode("utf-8")
+    if case.startswith("empty lines inside"):
+        nl = "\r\n" if "crlf" in case else "\n"
+        parts = text.split(nl)
+        for at in (150, 40, 3, 3):  # four empty lines, two of them together
+            parts.insert(at, "")
+        text = nl.join(parts)
+    if case == "a line of spaces inside":
+        text = text.replace("\n", "\n  \n", 1)
+    if case == "a lone carriage return inside":
+        text = text.replace("\n", "\r", 5).replace("\r", "\n", 4)
     if case == "not UTF-8 near the end":
         data = data.replace("\xff".encode(), b"\xff")
     path.write_bytes(data)
@@ -82,10 +96,12 @@ def test_the_mapped_file_reads_as_the_small_file_readers_read_it(tmp_path, monke
 
 @pytest.mark.parametrize("case", ["crlf and closing blank lines", "bom, quoted header with a unit, spaces",
                                   "scientific notation", "no line feed at the end",
-                                  "nan in the last row, blank lines after", "time going backwards near the end"])
+                                  "nan in the last row, blank lines after", "time going backwards near the end",
+                                  "empty lines inside", "empty lines inside, crlf"])
 def test_closing_blank_lines_and_spaces_need_no_slow_reader(tmp_path, monkeypatch, case):
     """Before, a blank last line made pyarrow refuse the whole file, and loadtxt and then the
-    row-by-row reader (8.6 s of CPU at 1e6 rows) parsed it again."""
+    row-by-row reader (8.6 s of CPU at 1e6 rows) parsed it again; empty lines inside the body
+    are pyarrow's too, their line numbers found from the line feeds."""
     path = write(tmp_path / "r.csv", case)
     expected = outcome(path)
     monkeypatch.setattr(csvfile, "SMALL_BYTES", -1)

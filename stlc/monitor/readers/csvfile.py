@@ -61,6 +61,8 @@ def _read(path: Path, data: bytes | _LargeFile, time_column: str) -> Columns:
     parsed = _fast_rows(_body(path, data, start).rstrip(" \t\r\n"), names) if small else None
     if parsed is None:
         parsed = _arrow_rows(data, end + 1, names, stop)
+    if parsed is None and not small:
+        parsed = _rows_around_empty_lines(data, end + 1, names, stop)
     if parsed is None:
         body = _body(path, data, start)
         parsed = None if small else _fast_rows(body, names)  # a small body's loadtxt has refused it already
@@ -83,6 +85,7 @@ def _read(path: Path, data: bytes | _LargeFile, time_column: str) -> Columns:
 
 _SPACE = b" \t\r\n"
 _PIECE = 1 << 16
+_SCAN = 1 << 24  # bytes per piece of the scan for empty lines
 
 
 class _LargeFile:
@@ -223,8 +226,10 @@ def _col_of(names: list[str], i: int) -> int:
 Parsed = tuple[dict[str, np.ndarray], np.ndarray | range]
 
 
-def _arrow_rows(data: bytes | _LargeFile, start: int, names: list[str], stop: int | None = None) -> Parsed | None:
-    """pyarrow's reader when every line of data[start:stop] is a row of numbers (then row i is line i + 2)."""
+def _arrow_rows(data: bytes | _LargeFile, start: int, names: list[str], stop: int | None = None,
+                skip_empty: bool = False) -> Parsed | None:
+    """pyarrow's reader when every line of data[start:stop] is a row of numbers (then row i is line i + 2);
+    with ``skip_empty``, empty lines may be among them too (the caller finds the rows' lines)."""
     import pyarrow as pa
     import pyarrow.csv as pcsv
 
@@ -237,7 +242,7 @@ def _arrow_rows(data: bytes | _LargeFile, start: int, names: list[str], stop: in
             body,
             read_options=pcsv.ReadOptions(column_names=names),
             # a blank line or a missing field fails here, so line numbers stay row + 2
-            parse_options=pcsv.ParseOptions(ignore_empty_lines=False),
+            parse_options=pcsv.ParseOptions(ignore_empty_lines=skip_empty),
             convert_options=pcsv.ConvertOptions(column_types=dict.fromkeys(names, pa.float64()), null_values=[],
                                                 strings_can_be_null=False, quoted_strings_can_be_null=False),
         )
@@ -249,6 +254,42 @@ def _arrow_rows(data: bytes | _LargeFile, start: int, names: list[str], stop: in
     columns = {name: to_numpy(table.column(i)) for i, name in enumerate(names)}
     del table, body
     return columns, range(2, table_rows + 2)
+
+
+def _rows_around_empty_lines(data: bytes | _LargeFile, start: int, names: list[str], stop: int) -> Parsed | None:
+    """pyarrow's reader skipping empty lines inside the body, each row's line found from the line
+    feeds: loadtxt and the row-by-row reader took 8.6-10.4 s of CPU for 1e6 rows (load 6-10). Only for line feed
+    (or CRLF) line ends with no other carriage return, so that pyarrow's lines are the file's; a
+    line of spaces, or anything else pyarrow refuses, is still for the exact readers."""
+    parsed = _arrow_rows(data, start, names, stop, skip_empty=True)
+    if parsed is None:
+        return None
+    columns, rows = parsed
+    ends: list[np.ndarray] = []  # the line feeds, from the body's start
+    before_cr: list[np.ndarray] = []  # whether a carriage return is just before each
+    returns = pairs = 0
+    last = b""
+    for at in range(start, stop, _SCAN):  # in pieces: the whole body's boolean temporaries would be GBs at 1e7
+        piece = data[at:min(at + _SCAN, stop)]
+        returns += piece.count(b"\r")
+        pairs += piece.count(b"\r\n") + (last == b"\r" and piece[:1] == b"\n")
+        raw = np.frombuffer(piece, dtype=np.uint8)
+        feeds = np.flatnonzero(raw == 10)
+        cr = raw[np.maximum(feeds - 1, 0)] == 13
+        if feeds.size and feeds[0] == 0:
+            cr[0] = last == b"\r"
+        ends.append(feeds + (at - start))
+        before_cr.append(cr)
+        last = piece[-1:]
+    if returns != pairs:  # a lone carriage return: pyarrow ends a line there, the exact readers decide
+        return None
+    end = np.concatenate([*ends, [stop - start]])
+    width = end - np.concatenate(([0], end[:-1] + 1))
+    width[:-1] -= np.concatenate(before_cr).astype(np.int64)
+    lines = np.flatnonzero(width > 0) + 2
+    if lines.shape[0] != len(rows):
+        return None
+    return columns, lines
 
 
 def _fast_rows(body: str, names: list[str]) -> Parsed | None:
