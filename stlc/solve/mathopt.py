@@ -112,6 +112,11 @@ def _num(text: str) -> float | None:
     return x if math.isfinite(x) else None
 
 
+# A time limit this long is no limit (a century; `--time-limit 1e308` overflowed the protobuf
+# Duration inside OR-Tools with a traceback): the solver is given none.
+NO_LIMIT_S = 100 * 365.25 * 86400
+
+
 class MathOptBackend:
     def __init__(self, name: str, solver_type: int):
         self.name = name
@@ -119,7 +124,7 @@ class MathOptBackend:
 
     def params(self, time_limit_s: float | None, threads: int, log: bool) -> parameters_pb2.SolveParametersProto:
         p = parameters_pb2.SolveParametersProto(enable_output=log, relative_gap_tolerance=1e-9, absolute_gap_tolerance=1e-7)
-        if time_limit_s is not None:
+        if time_limit_s is not None and time_limit_s < NO_LIMIT_S:
             p.time_limit.FromTimedelta(timedelta(seconds=float(time_limit_s)))
         if self.name == "highs":
             opts = p.highs

@@ -114,3 +114,17 @@ def test_an_explanation_stops_at_the_deadline():
     ex = explain_infeasible(spec, p, time_limit_s=10.0, deadline=time.perf_counter() - 1.0)
     assert ex.checks == 0  # every check undecided: both requirements kept
     assert ex.requirements == ["a", "b"]
+
+
+def test_a_time_limit_of_centuries_is_no_limit():
+    # `--time-limit 1e308` was an OverflowError traceback from the protobuf Duration (HiGHS, SCIP)
+    from stlc.solve.mathopt import NO_LIMIT_S
+
+    for name in ("highs", "scip"):
+        b = backend(name)
+        assert not b.params(1e308, 1, False).HasField("time_limit")
+        assert not b.params(NO_LIMIT_S, 1, False).HasField("time_limit")
+        assert b.params(30.0, 1, False).time_limit.seconds == 30
+    r = run(NO_TLS, "--plant", PLANT, "--time-limit", "1e308", "--json")
+    assert r.exit_code == 0, r.output
+    assert '"status": "optimal"' in r.output
