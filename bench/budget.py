@@ -1,16 +1,19 @@
-"""Case 3 and its neighbours within a budget: the budget search (stlc.solve.lns, the default)
-side by side with the plain exact search of the release before it (`--no-lns`, exactly the old
-code path: one backend solve).
+"""Case 3 and its neighbours within a budget: this tree's default (the exact search with the LNS
+worker beside it, stlc.solve.portfolio) against the release before it (BASELINE, a detached
+worktree), whose default was the plain exact search and whose `--lns` was the sequential
+budget search (a 5 s first search, LNS, the exact search again).
 
-    PYTHONPATH=. python bench/budget.py                 # 30 s and 120 s limits, ~13 min
-    PYTHONPATH=. python bench/budget.py --limits 30     # 30 s only, ~3 min
+    PYTHONPATH=. python bench/budget.py                 # 30 s and 120 s limits, ~30 min
+    PYTHONPATH=. python bench/budget.py --limits 30     # 30 s only, ~7 min
 
 Each run is a fresh process (`python bench/budget.py --one ...`) compiling through the pipeline
 API with a progress hook, so every improvement of the incumbent is seen with its time (the
-CLI's progress lines are throttled); the parent takes the child's wall and CPU time (os.wait4).
-The two methods of one instance run at the same time, one per core: on an idle 2-core machine
-each has a core; under load both meet the same load. The easy cases (paper cases 1 and 2) are
-timed the same way, without a limit.
+CLI's progress lines are throttled); the parent takes the child's wall and CPU time (os.wait4;
+the CPU includes the LNS worker process, which the child waits for). The methods of one
+instance run one after the other (the new one uses both cores, as it would for a user), in
+one run of this bench, and the load average is printed beside each. The easy cases (paper
+cases 1 and 2) are timed the same way without a limit, old and new alternating, `--repeat`
+times each (medians).
 
 Reported per instance and limit: the cost, bound and gap at the end, and when the incumbent
 first came within 1 % of the best known cost (`--best NAME=COST`; default: case 3's proven
@@ -22,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -30,7 +34,14 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "bench"))
-from sidebyside import machine  # noqa: E402
+from sidebyside import baseline_tree, compile_bytecode, machine  # noqa: E402
+
+BASELINE = "958d9af"  # main before the LNS worker (issue 19 item 4, second round)
+METHODS = {  # name: (tree, mode)
+    "old": ("old", "default"),  # the previous release's default: the plain exact search
+    "old --lns": ("old", "lns"),  # its opt-in sequential budget search
+    "new": ("new", "default"),  # this tree's default
+}
 
 PLANT = "plants/microgrid.toml"
 FAMILY = {  # name: (spec, --set values)
@@ -43,9 +54,8 @@ EASY = {"case1": ("specs/paper_no_tls.stl", []), "case2": ("specs/paper.stl", []
 PROVEN = {"case3": 185.0}  # bench/case3/README.md: settle-step enumeration, 86 min
 
 
-def one(spec: str, sets: list[str], limit: float | None, lns: bool) -> None:
+def one(spec: str, sets: list[str], limit: float | None, mode: str) -> None:
     """The child: one compile, its trajectory and result as JSON on stdout."""
-    sys.path.insert(0, str(ROOT))
     from stlc.cli.common import split_sets
     from stlc.pipeline import CompileOptions, Hooks, compile, load_plant, load_spec
     from stlc.pipeline.options import LnsOptions
@@ -61,19 +71,21 @@ def one(spec: str, sets: list[str], limit: float | None, lns: bool) -> None:
         if inc is not None and (not seen or inc < seen[-1][1] - 1e-9):
             seen.append((time.perf_counter() - t0, float(inc)))
 
-    out = compile(lowered, plant, CompileOptions(time_limit_s=limit, lns=LnsOptions(enabled=lns)),
-                  hooks=Hooks(progress=progress), started_at=t0)
+    opts = CompileOptions(time_limit_s=limit)  # the tree's default
+    if mode != "default":
+        opts = CompileOptions(time_limit_s=limit, lns=LnsOptions(enabled=mode == "lns"))
+    out = compile(lowered, plant, opts, hooks=Hooks(progress=progress), started_at=t0)
     rec = out.record
     print(json.dumps({"status": rec.status, "cost": rec.objective, "bound": rec.solver.get("bound"),
                       "gap": rec.solver.get("gap"), "trajectory": seen, "wall_in": time.perf_counter() - t0,
                       "detail": rec.solver.get("detail", "")}))
 
 
-def spawn(spec: str, sets: list[str], limit: float | None, lns: bool) -> subprocess.Popen[bytes]:
-    args = [sys.executable, __file__, "--one", spec, "--lns" if lns else "--no-lns",
+def spawn(tree: Path, spec: str, sets: list[str], limit: float | None, mode: str) -> subprocess.Popen[bytes]:
+    args = [sys.executable, __file__, "--one", spec, "--mode", mode,
             "--limit", "none" if limit is None else str(limit), *[f"--set={s}" for s in sets]]
     out = tempfile.TemporaryFile()
-    proc = subprocess.Popen(args, stdout=out, stderr=subprocess.DEVNULL, env=dict(os.environ, PYTHONPATH=str(ROOT)),
+    proc = subprocess.Popen(args, stdout=out, stderr=subprocess.DEVNULL, env=dict(os.environ, PYTHONPATH=str(tree)),
                             cwd=ROOT)
     proc.out = out  # type: ignore[attr-defined]
     proc.started = time.perf_counter()  # type: ignore[attr-defined]
@@ -90,13 +102,16 @@ def reap(proc: subprocess.Popen[bytes]) -> dict[str, object]:
     res: dict[str, object] = json.loads(text.strip().splitlines()[-1])
     res["wall"] = wall
     res["cpu"] = usage.ru_utime + usage.ru_stime
+    res["load"] = os.getloadavg()[0]
     return res
 
 
-def pair(spec: str, sets: list[str], limit: float | None) -> dict[str, dict[str, object]]:
-    """The old and the new method on one instance, at the same time."""
-    procs = {"old": spawn(spec, sets, limit, lns=False), "new": spawn(spec, sets, limit, lns=True)}
-    return {k: reap(p) for k, p in procs.items()}
+def each(trees: dict[str, Path], spec: str, sets: list[str], limit: float | None) -> dict[str, dict[str, object]]:
+    """Every method on one instance, one after the other."""
+    out: dict[str, dict[str, object]] = {}
+    for name, (tree, mode) in METHODS.items():
+        out[name] = reap(spawn(trees[tree], spec, sets, limit, mode))
+    return out
 
 
 def first_within(traj: list[list[float]], target: float) -> float | None:
@@ -113,54 +128,67 @@ def fmt(x: object, spec: str = "g") -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--one", metavar="SPEC", help=argparse.SUPPRESS)
-    ap.add_argument("--lns", action=argparse.BooleanOptionalAction, default=True, help=argparse.SUPPRESS)
+    ap.add_argument("--mode", default="default", help=argparse.SUPPRESS)
     ap.add_argument("--limit", default="none", help=argparse.SUPPRESS)
     ap.add_argument("--set", action="append", default=[], help=argparse.SUPPRESS)
     ap.add_argument("--limits", default="30,120", help="time limits in s, comma-separated (default 30,120)")
     ap.add_argument("--only", default=",".join(FAMILY), help="instances, comma-separated")
     ap.add_argument("--best", action="append", default=[], metavar="NAME=COST", help="a best known cost")
     ap.add_argument("--no-easy", action="store_true", help="skip timing paper cases 1 and 2")
+    ap.add_argument("--easy-only", action="store_true", help="time paper cases 1 and 2 only")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per method of each easy case (default 3)")
+    ap.add_argument("--baseline", default=BASELINE, help=f"the old tree's commit (default {BASELINE})")
     a = ap.parse_args()
     if a.one:
-        one(a.one, a.set, None if a.limit == "none" else float(a.limit), a.lns)
+        one(a.one, a.set, None if a.limit == "none" else float(a.limit), a.mode)
         return
-    print(f"# bench/budget.py, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; {machine()}")
+    trees = {"old": baseline_tree(a.baseline), "new": ROOT}
+    for tree in trees.values():
+        compile_bytecode(tree)
+    print(f"# bench/budget.py, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; {machine()}; "
+          f"old = {a.baseline}")
     best = dict(PROVEN) | {k: float(v) for k, v in (b.split("=", 1) for b in a.best)}
-    results: dict[tuple[str, float], dict[str, dict[str, object]]] = {}
     if not a.no_easy:
-        print("\n| easy case | old wall / CPU (s) | new wall / CPU (s) | old / new status, cost |")
-        print("|---|---|---|---|")
+        print("\n| easy case | old wall / CPU (s) | new wall / CPU (s) | load during (old / new) | old / new status, cost |")
+        print("|---|---|---|---|---|")
         for name, (spec, sets) in EASY.items():
-            r = {k: reap(spawn(spec, sets, None, lns=k == "new")) for k in ("old", "new")}  # one at a time
-            print(f"| {name} | {r['old']['wall']:.2f} / {r['old']['cpu']:.2f} | {r['new']['wall']:.2f} / "
-                  f"{r['new']['cpu']:.2f} | {r['old']['status']} {fmt(r['old']['cost'])} / "
-                  f"{r['new']['status']} {fmt(r['new']['cost'])} |", flush=True)
-    limits = [float(x) for x in a.limits.split(",")]
+            runs: dict[str, list[dict[str, object]]] = {"old": [], "new": []}
+            for _ in range(a.repeat):  # alternating, so that both meet the same load
+                for k in runs:
+                    runs[k].append(reap(spawn(trees[k], spec, sets, None, "default")))
+            med = {k: {q: statistics.median(float(r[q]) for r in v) for q in ("wall", "cpu", "load")}  # type: ignore[arg-type]
+                   for k, v in runs.items()}
+            o, n = runs["old"][-1], runs["new"][-1]
+            print(f"| {name} | {med['old']['wall']:.2f} / {med['old']['cpu']:.2f} | {med['new']['wall']:.2f} / "
+                  f"{med['new']['cpu']:.2f} | {med['old']['load']:.1f} / {med['new']['load']:.1f} | "
+                  f"{o['status']} {fmt(o['cost'])} / {n['status']} {fmt(n['cost'])} |", flush=True)
+        print(f"\n(medians of {a.repeat}, old and new alternating)")
+    results: dict[tuple[str, float], dict[str, dict[str, object]]] = {}
+    limits = [] if a.easy_only else [float(x) for x in a.limits.split(",")]
     names = a.only.split(",")
     for limit in limits:
         for name in names:
             spec, sets = FAMILY[name]
-            results[(name, limit)] = pair(spec, sets, limit)
-            print(f"  {name} at {limit:g} s: old {results[(name, limit)]['old']['cost']}, "
-                  f"new {results[(name, limit)]['new']['cost']} (load {os.getloadavg()[0]:.1f})", file=sys.stderr,
-                  flush=True)
+            results[(name, limit)] = each(trees, spec, sets, limit)
+            print(f"  {name} at {limit:g} s: " + ", ".join(f"{k} {r['cost']}" for k, r in results[(name, limit)].items())
+                  + f" (load {os.getloadavg()[0]:.1f})", file=sys.stderr, flush=True)
     for name in names:
         costs = [float(r[k]["cost"]) for (n, _), r in results.items() if n == name for k in r
                  if r[k]["cost"] is not None]
         best.setdefault(name, min(costs) if costs else float("nan"))
-    print("\n| instance | limit | method | status | cost | bound | gap | within 1 % of best at (s) | wall / CPU (s) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("\n| instance | limit | method | status | cost | bound | gap | within 1 % of best at (s) | wall / CPU (s) | load |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for (name, limit), r in results.items():
         target = best[name] * 1.01
-        for k in ("old", "new"):
-            x = r[k]
+        for k, x in r.items():
             gap = None if x["gap"] is None else f"{100 * float(x['gap']):.1f} %"  # type: ignore[arg-type]
             hit = first_within(x["trajectory"], target)  # type: ignore[arg-type]
             bound = None if x["bound"] is None else round(float(x["bound"]), 1)  # type: ignore[arg-type]
             print(f"| {name} (best {best[name]:g}) | {limit:g} | {k} | {x['status']} | {fmt(x['cost'])} | {fmt(bound)} "
-                  f"| {fmt(gap, 's')} | {fmt(hit, '.1f')} | {x['wall']:.1f} / {x['cpu']:.1f} |")
-    print(f"\nload average at the end: {os.getloadavg()[0]:.1f}; old = --no-lns (the plain exact search), "
-          "new = --lns, the budget search (off by default)")
+                  f"| {fmt(gap, 's')} | {fmt(hit, '.1f')} | {x['wall']:.1f} / {x['cpu']:.1f} | {x['load']:.1f} |")
+    print(f"\nload average at the end: {os.getloadavg()[0]:.1f}; old = {a.baseline}'s default (the plain exact "
+          "search), old --lns = its sequential budget search, new = this tree's default (the LNS worker beside "
+          "the exact search)")
 
 
 if __name__ == "__main__":

@@ -56,17 +56,18 @@ def _show_spec_warnings(spec: Spec) -> None:
               help="Build a model over the size budget (docs/compiler.md) after a warning, instead of refusing it.")
 @click.option("--report", type=click.Path(dir_okay=False), metavar="FILE.html",
               help="Write a self-contained HTML report (docs/report.md); also when there is no schedule.")
-@click.option("--lns/--no-lns", "lns", default=False, show_default=True,
-              help="Min-cost HiGHS: after a short exact search, search around its incumbent, then the "
-                   "exact search again from the best (docs/performance.md); --no-lns: one exact search.")
-@click.option("--lns-seconds", type=FiniteFloat(min=0), default=30.0, show_default=True, metavar="S",
-              help="The longest the neighbourhood search runs (with --time-limit: at most 80 % of what is left; it also ends after 10 s without a cheaper schedule).")
+@click.option("--lns/--no-lns", "lns", default=True, show_default=True,
+              help="Min-cost HiGHS: a neighbourhood search in a second process beside the exact search, "
+                   "the cheaper schedule wins (docs/performance.md); --no-lns: the exact search alone.")
+@click.option("--lns-seconds", type=FiniteFloat(min=0), default=None, metavar="S",
+              help="The longest the neighbourhood search runs [default: until --time-limit; without one, "
+                   "until it stalls].")
 @guarded
 def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time_limit: float | None,
             margin: tuple[str, ...], maximize_robustness: bool, cost_cap: float | None, output: str | None,
             as_json: bool, plot: str | None, emit: str | None, verify_model: str | None, auto_margin: bool,
             margin_tol: float, force: bool, report: str | None, rounding: str | None, lns: bool,
-            lns_seconds: float) -> None:
+            lns_seconds: float | None) -> None:
     """Compile SPEC into the cheapest Boolean support schedule for PLANT.
 
     Exit 0 with a schedule (optimal, or timeout with the best found), 1 when the spec cannot

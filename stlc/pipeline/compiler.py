@@ -35,7 +35,8 @@ from stlc.plant.model import LinearPlant
 from stlc.schedule import Schedule
 from stlc.solve import SolveResult, Status, backend
 from stlc.solve.base import ProgressFn, out_of_time
-from stlc.solve.lns import LnsOptions, solve_within_budget
+from stlc.solve.lns import LnsOptions
+from stlc.solve.portfolio import solve_within_budget
 
 DEFAULT_SOLVER = "highs"
 CHECK_TOL = 1e-9  # float noise allowed between the MILP's rows and the monitor's arithmetic
@@ -102,10 +103,10 @@ def compile_schedule(
     schedule, is handed to the backend as a solution hint (stlc.milp.Hint): where its search
     starts, never what it may return; the schedule is re-checked like any other.
 
-    `lns` (default off; `LnsOptions()` turns it on) spends a min-cost solve's budget on a short exact
-    search, neighbourhood search around its incumbent, and the exact search again from the best
-    (stlc.solve.lns); its bound and gap are the exact searches'. Only with HiGHS, the default:
-    CP-SAT runs its own neighbourhood search, and SCIP proves case 2 in 7.5 s, past the first
+    `lns` (default on; `LnsOptions(enabled=False)` turns it off) runs a neighbourhood search in a
+    worker process beside a min-cost HiGHS solve's exact search, which runs as it would alone
+    (stlc.solve.lns); the cheaper schedule is returned, the bound and gap are the exact
+    search's. Only with HiGHS, the default, and two threads: CP-SAT runs its own neighbourhood
     search; --maximize-robustness solves plainly.
     """
     prov = provenance or bare_provenance(spec, plant)
@@ -135,7 +136,7 @@ def compile_schedule(
         res = out_of_time(solver, 0.0)
     else:
         start = None if hint is None else enc.hint_from(hint)
-        opts = LnsOptions(enabled=False) if lns is None else lns  # opt-in: CompileOptions says why
+        opts = LnsOptions() if lns is None else lns
         if opts.enabled and solver == "highs" and not maximize_robustness:
             res = solve_within_budget(backend(solver), enc.model, schedule_steps(enc), time_limit_s=left,
                                       threads=threads, progress=progress, hint=start, options=opts)

@@ -86,13 +86,11 @@ class CompileOptions:
     the solver. Which schedules are feasible, and so a proven optimum's cost, never depends
     on it; under a time limit it may change which incumbent is returned.
 
-    `lns` is how a min-cost HiGHS solve spends its budget: a short exact search, a
-    neighbourhood search around its incumbent, the exact search again from the best schedule
-    (stlc.solve.lns). It is off by default (`LnsOptions(enabled=False)`, the plain exact
-    search); `LnsOptions()` turns it on (`stlc compile --lns`). It finds cheaper schedules on
-    hard problems within a budget (case 3 at 30 s: 189 against 205), but an easy problem that
-    the 5 s first search does not prove pays for the search and the restart (case 2: 24.9 s
-    against 7.4 s, idle machine); bound and gap are the exact searches'.
+    `lns` is how a min-cost HiGHS solve spends its budget: the exact search as alone, and a
+    neighbourhood search in a worker process beside it on the second thread (stlc.solve.lns);
+    the cheaper schedule is returned, bound and gap are the exact search's. On by default;
+    `LnsOptions(enabled=False)` (`stlc compile --no-lns`) or `threads=1` is the plain exact
+    search alone.
     """
 
     solver: str = "highs"
@@ -108,8 +106,7 @@ class CompileOptions:
     verify: str | None = None
     force: bool = False  # build a model over the size budget (stlc.encode.size) instead of refusing it
     hint: Mapping[str, Sequence[int]] | None = None  # a schedule to warm-start from (docs above)
-    # off by default: idle, it made case 2 3.4x slower (7.4 s -> 24.9 s; docs/performance.md)
-    lns: LnsOptions = field(default_factory=lambda: LnsOptions(enabled=False))
+    lns: LnsOptions = field(default_factory=LnsOptions)
 
     def __post_init__(self) -> None:
         if self.solver not in SOLVERS:

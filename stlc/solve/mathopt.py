@@ -122,10 +122,13 @@ class MathOptBackend:
         self.name = name
         self.solver_type = solver_type
 
-    def params(self, time_limit_s: float | None, threads: int, log: bool) -> parameters_pb2.SolveParametersProto:
+    def params(self, time_limit_s: float | None, threads: int, log: bool,
+               solution_limit: int | None = None) -> parameters_pb2.SolveParametersProto:
         p = parameters_pb2.SolveParametersProto(enable_output=log, relative_gap_tolerance=1e-9, absolute_gap_tolerance=1e-7)
         if time_limit_s is not None and time_limit_s < NO_LIMIT_S:
             p.time_limit.FromTimedelta(timedelta(seconds=float(time_limit_s)))
+        if solution_limit is not None:
+            p.solution_limit = solution_limit
         if self.name == "highs":
             opts = p.highs
             opts.double_options["mip_feasibility_tolerance"] = FEAS_TOL
@@ -141,7 +144,10 @@ class MathOptBackend:
         return p
 
     def solve(self, model: Model, *, time_limit_s: float | None = None, threads: int = 2,
-              progress: ProgressFn | None = None, hint: Hint | None = None) -> SolveResult:
+              progress: ProgressFn | None = None, hint: Hint | None = None,
+              solution_limit: int | None = None) -> SolveResult:
+        """As Backend.solve; `solution_limit` ends the search at that many improving schedules
+        (a count, not a clock: the budget search's first schedule, the same at any load)."""
         t0 = time.perf_counter()
         proto = to_proto(model)
         model_params = hint_parameters(None if hint is None else hint.valid_for(model))
@@ -150,7 +156,8 @@ class MathOptBackend:
             return out_of_time(self.name, handed)
         limit = None if time_limit_s is None else time_limit_s - handed
         try:
-            res = self._solve(proto, len(model.vars), limit, threads, progress, model_params, presolve=True)
+            res = self._solve(proto, len(model.vars), limit, threads, progress, model_params, presolve=True,
+                              solution_limit=solution_limit)
         except SolverError as first:
             if self.name != "highs":
                 raise
@@ -158,7 +165,8 @@ class MathOptBackend:
             # brute force, on a near-tie model it solved when run again): once more without
             # presolve, and the first error is what is reported when that fails too
             try:
-                res = self._solve(proto, len(model.vars), limit, threads, progress, model_params, presolve=False)
+                res = self._solve(proto, len(model.vars), limit, threads, progress, model_params, presolve=False,
+                                  solution_limit=solution_limit)
             except SolverError:
                 raise first from None
             res = replace(res, detail=f"presolve failed ({first}); solved without presolve. {res.detail}".strip())
@@ -171,7 +179,8 @@ class MathOptBackend:
         # solves it). Without presolve HiGHS is right, and its infeasibility proofs on our
         # models take tens of ms, so every infeasibility claim is confirmed that way.
         left = None if time_limit_s is None else max(0.0, time_limit_s - res.time_s)
-        again = self._solve(proto, len(model.vars), left, threads, progress, model_params, presolve=False)
+        again = self._solve(proto, len(model.vars), left, threads, progress, model_params, presolve=False,
+                            solution_limit=solution_limit)
         if again.status is Status.INFEASIBLE:
             return replace(again, time_s=res.time_s + again.time_s)
         note = f"presolve claimed infeasible; without presolve: {again.status.value}"
@@ -180,7 +189,7 @@ class MathOptBackend:
 
     def _solve(self, proto: model_pb2.ModelProto, n: int, time_limit_s: float | None, threads: int,
                progress: ProgressFn | None, model_params: model_parameters_pb2.ModelSolveParametersProto, *,
-               presolve: bool) -> SolveResult:
+               presolve: bool, solution_limit: int | None = None) -> SolveResult:
         t0 = time.perf_counter()
 
         def on_log(lines: list[str]) -> None:
@@ -189,7 +198,7 @@ class MathOptBackend:
                 if row is not None:
                     progress(row)  # type: ignore[misc]
 
-        params = self.params(time_limit_s, threads, log=progress is not None)
+        params = self.params(time_limit_s, threads, log=progress is not None, solution_limit=solution_limit)
         if not presolve:
             params.highs.string_options["presolve"] = "off"
         try:

@@ -1,4 +1,5 @@
-"""The budget search (stlc.solve.lns): short exact search, neighbourhood search, exact search again.
+"""The budget search (stlc.solve.lns, .portfolio, .lns_worker): the exact search beside a
+neighbourhood search in a worker process.
 
 Tested on case 3's family at a 1.6 s horizon (T = 80, each proven optimal in seconds): case 3
 itself (eps = -0.015), a tighter band (eps = -0.02), a shorter recovery window (ta = 0.8 s)
@@ -21,19 +22,10 @@ from stlc.encode import build_model, schedule_cost
 from stlc.milp.ir import Model
 from stlc.pipeline.compiler import check_schedule, compile_schedule, schedule_steps
 from stlc.plant.load import load_plant
-from stlc.solve import Status, backend
+from stlc.solve import Status, backend, lns_worker
 from stlc.solve.base import SolveResult
-from stlc.solve.lns import (
-    PACE_MAX,
-    LnsOptions,
-    load_pace,
-    neighbourhood,
-    objective_step,
-    pick_windows,
-    polish,
-    solve_within_budget,
-    stretched,
-)
+from stlc.solve.lns import LnsOptions, neighbourhood, objective_step, pick_windows, polish
+from stlc.solve.portfolio import solve_within_budget, start_worker
 
 ROOT = Path(__file__).resolve().parents[2]
 PLANT = str(ROOT / "plants" / "microgrid.toml")
@@ -81,16 +73,44 @@ def all_on(model: Model, enc, steps) -> np.ndarray:
 
 
 @pytest.mark.parametrize("name", list(FAMILY))
-def test_the_budget_search_reaches_the_optimum(name, optima):
-    """The whole method, its neighbourhood search made to run (a first exact search too short
-    to prove anything, with every unit on as its hint so that it has an incumbent at any
-    load), ends at the optimum the plain search proved, proven again."""
+def test_the_default_compile_is_proven_on_the_family(name, optima):
+    """The default (the worker beside the exact search) ends where the plain search does on
+    problems the exact search proves: optimal, the same cost, bound = cost."""
     spec, plant = setting(name)
-    on = np.ones((len(plant.inputs), plant.steps), dtype=int)
-    r = compile_schedule(spec, plant, hint=on, lns=LnsOptions(first_s=0.2, lns_s=2.0, sub_s=0.5, pace=1.0))
-    assert r.solve.extra.get("lns_rounds", 0) >= 1
+    r = compile_schedule(spec, plant)
     assert r.status is Status.OPTIMAL and r.schedule.objective == pytest.approx(optima[name])
-    assert r.solve.bound == pytest.approx(optima[name], abs=1e-6)
+    assert r.solve.bound == pytest.approx(optima[name], abs=1e-6) and r.solve.gap == 0.0
+
+
+def worker_result(name, tmp_path, stall_rounds):
+    """The worker's whole search (its first schedule, then rounds), run here without a
+    deadline so that it ends when it stalls (no clock: the same rounds at any load): the
+    first schedule's cost, and the plant, spec and schedule it wrote (re-checked here)."""
+    spec, plant = setting(name)
+    enc = build_model(spec, plant)
+    out = tmp_path / "best.npy"
+    first = backend("highs").solve(enc.model, time_limit_s=None, threads=1, progress=None, solution_limit=1)
+    lns_worker.run(enc.model, schedule_steps(enc), None, LnsOptions(stall_rounds=stall_rounds), None, out)
+    b = enc.schedule_from(np.load(out))
+    _, rob = check_schedule(spec, plant, b)
+    assert min(rob.values()) >= 0.0
+    return first.objective, schedule_cost(plant, b)[0]
+
+
+@pytest.mark.parametrize("name", list(FAMILY))
+def test_the_worker_gets_near_the_optimum(name, optima, tmp_path):
+    """Within 10 % of the optimum the plain search proved, never dearer than its first
+    schedule, never below the optimum."""
+    first, cost = worker_result(name, tmp_path, stall_rounds=12)
+    assert optima[name] - 1e-6 <= cost <= min(first, 1.1 * optima[name])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(FAMILY))
+def test_the_worker_reaches_the_optimum(name, optima, tmp_path):
+    """Given 30 rounds without a cheaper schedule before it stops, the worker ends at the optimum."""
+    _, cost = worker_result(name, tmp_path, stall_rounds=30)
+    assert cost == pytest.approx(optima[name])
 
 
 @pytest.mark.parametrize("name", list(FAMILY))
@@ -103,8 +123,8 @@ def test_rounds_from_the_dearest_schedule_only_get_cheaper(name, optima):
     x = all_on(enc.model, enc, steps)
     start = float(np.dot(enc.model.obj_coef, x[enc.model.obj_index]))
     costs: list[float] = []
-    done = polish(backend("highs"), enc.model, steps, x, start, end=time.perf_counter() + 60.0,
-                  options=LnsOptions(sub_s=0.5), max_rounds=8, on_improve=costs.append)
+    done = polish(backend("highs"), enc.model, steps, x, start, end=time.monotonic() + 60.0,
+                  options=LnsOptions(sub_s=0.5), max_rounds=8, on_improve=lambda c, _: costs.append(c))
     b = enc.schedule_from(done.values)
     cost = schedule_cost(plant, b)[0]
     assert done.improvements >= 1 and costs == sorted(costs, reverse=True) and costs[0] < start
@@ -122,65 +142,88 @@ class Recording:
         self.calls: list[tuple[float, float | None, SolveResult, Model]] = []
         self.inner = backend("highs")
 
-    def solve(self, model, *, time_limit_s, threads, progress, hint=None):
-        t = time.perf_counter()
-        res = self.inner.solve(model, time_limit_s=time_limit_s, threads=threads, progress=progress, hint=hint)
+    def solve(self, model, *, time_limit_s, threads, progress, hint=None, solution_limit=None):
+        t = time.monotonic()
+        res = self.inner.solve(model, time_limit_s=time_limit_s, threads=threads, progress=progress, hint=hint,
+                               solution_limit=solution_limit)
         self.calls.append((t, time_limit_s, res, model))
         return res
 
 
-def test_never_dearer_than_the_exact_search_it_starts_from():
-    """The first call is the plain exact search with the caller's hint; the answer is a
-    schedule of the whole model, re-checked, and no dearer than that search's incumbent."""
-    spec, plant = setting("case3", horizon=4.0)
+class Stuck:
+    """An exact search that finds nothing: it waits out its time limit, then reports a bound."""
+
+    name = "highs"
+
+    def __init__(self, bound: float) -> None:
+        self.bound = bound
+
+    def solve(self, model, *, time_limit_s, threads, progress, hint=None):
+        time.sleep(time_limit_s)
+        return SolveResult(Status.TIMEOUT, "highs", None, None, self.bound, time_limit_s, "stuck")
+
+
+def test_the_workers_schedule_is_returned_with_the_exact_searchs_bound(optima):
+    """When the exact search has nothing, the worker process's schedule is the answer: a
+    schedule of the whole model, re-checked, with the exact search's status and bound (a
+    sub-MILP's bound is not the problem's)."""
+    spec, plant = setting("tighter")
     enc = build_model(spec, plant)
-    steps = schedule_steps(enc)
-    hint = enc.hint_from(np.ones((enc.m, enc.T), dtype=int))
-    rec = Recording()
-    opts = LnsOptions(first_s=1.0, lns_s=3.0, sub_s=1.0, pace=1.0)
-    res = solve_within_budget(rec, enc.model, steps, time_limit_s=6.0, threads=1, progress=None, hint=hint,
-                              options=opts)
-    first = rec.calls[0][2]
-    assert first.values is not None and res.values is not None
-    assert res.objective <= first.objective + 1e-9
+    seen: list[float] = []
+    res = solve_within_budget(Stuck(bound=3.0), enc.model, schedule_steps(enc), time_limit_s=12.0, threads=2,
+                              progress=lambda p: seen.append(p.incumbent), hint=None, options=LnsOptions())
+    assert res.status is Status.TIMEOUT and res.bound == 3.0 and res.values is not None
+    assert res.extra["lns_better"] is True and res.extra["lns_found"] >= 1
     b = enc.schedule_from(res.values)
-    assert schedule_cost(plant, b)[0] <= first.objective + 1e-6
+    assert schedule_cost(plant, b)[0] == pytest.approx(res.objective) and res.objective >= optima["tighter"] - 1e-6
     _, rob = check_schedule(spec, plant, b)
     assert min(rob.values()) >= 0.0
-    # the bound is the exact searches' (the whole model's), never a sub-MILP's
-    exact = [r.bound for _, _, r, m in rec.calls if m is enc.model and r.bound is not None]
-    assert len(rec.calls) > 2 and res.bound == max(exact) and res.bound <= res.objective + 1e-6
+    assert seen and seen[-1] == pytest.approx(res.objective)  # the worker's schedule was reported
 
 
-def test_every_solve_it_asks_for_ends_by_the_deadline():
+def test_a_stopped_worker_leaves_nothing_behind():
+    spec, plant = setting("case3", horizon=4.0)
+    enc = build_model(spec, plant)
+    w = start_worker(enc.model, schedule_steps(enc), None, LnsOptions(), time.monotonic() + 60.0)
+    time.sleep(0.5)
+    w.stop()
+    assert w.proc.returncode is not None and not w.folder.exists()
+
+
+def test_every_solve_the_worker_asks_for_ends_by_the_deadline(tmp_path, monkeypatch):
     spec, plant = setting("case3", horizon=4.0)
     enc = build_model(spec, plant)
     rec = Recording()
-    limit = 4.0
-    t0 = time.perf_counter()
-    solve_within_budget(rec, enc.model, schedule_steps(enc), time_limit_s=limit, threads=1, progress=None, hint=None,
-                        options=LnsOptions(first_s=1.0, sub_s=0.5, pace=1.0))
-    assert len(rec.calls) >= 2  # the first exact search, then rounds
+    monkeypatch.setattr(lns_worker, "backend", lambda name: rec)
+    monkeypatch.setattr(lns_worker, "MathOptBackend", Recording)
+    deadline = time.monotonic() + 4.0
+    lns_worker.run(enc.model, schedule_steps(enc), None, LnsOptions(sub_s=0.5), deadline, tmp_path / "b.npy")
+    assert len(rec.calls) >= 2  # the first schedule, then rounds
     for t, lim, _, _ in rec.calls:
-        assert lim is not None and lim > 0 and t + lim <= t0 + limit + 1e-3
+        assert lim is not None and lim > 0 and t + lim <= deadline + 1e-3
 
 
 def test_an_easy_problem_is_the_plain_search():
-    """Case 1's spec shape (no recovery) is proven in the first search: one call, as before."""
+    """Case 1's spec shape (no recovery) is proven by the exact search: its result as it is."""
     spec, plant = setting("case3")
     easy = type(spec)(tuple(r for r in spec.requirements if r.name != "recovery"), spec.ts, spec.path)
     enc = build_model(easy, plant)
     rec = Recording()
-    res = solve_within_budget(rec, enc.model, schedule_steps(enc), time_limit_s=None, threads=1, progress=None,
+    res = solve_within_budget(rec, enc.model, schedule_steps(enc), time_limit_s=None, threads=2, progress=None,
                               hint=None, options=LnsOptions())
-    assert res.status is Status.OPTIMAL and len(rec.calls) == 1
+    assert res.status is Status.OPTIMAL and len(rec.calls) == 1 and rec.calls[0][1] is None
+    assert res.values is rec.calls[0][2].values
 
 
-def test_without_a_time_limit_it_ends_proven(optima):
-    spec, plant = setting("startups")
-    r = compile_schedule(spec, plant, lns=LnsOptions(first_s=0.2, lns_s=1.0, sub_s=0.5, pace=1.0))
-    assert r.status is Status.OPTIMAL and r.schedule.objective == pytest.approx(optima["startups"])
-    assert r.solve.bound == pytest.approx(optima["startups"], abs=1e-6) and r.solve.gap == 0.0
+def test_one_thread_or_off_is_the_plain_search(monkeypatch):
+    spec, plant = setting("case3")
+    enc = build_model(spec, plant)
+    monkeypatch.setattr("stlc.solve.portfolio.start_worker", lambda *a, **k: pytest.fail("a worker was started"))
+    for threads, opts in ((1, LnsOptions()), (2, OFF)):
+        rec = Recording()
+        solve_within_budget(rec, enc.model, schedule_steps(enc), time_limit_s=None, threads=threads, progress=None,
+                            hint=None, options=opts)
+        assert len(rec.calls) == 1
 
 
 def test_objective_step_and_windows():
@@ -194,27 +237,24 @@ def test_objective_step_and_windows():
     assert 15 <= len(free) <= 30 and free <= set(range(100))
 
 
-def test_durations_stretch_with_the_load():
-    o = stretched(LnsOptions(first_s=5.0, sub_s=2.0, stall_s=10.0, lns_s=30.0, pace=2.0))
-    assert (o.first_s, o.sub_s, o.stall_s, o.lns_s) == (10.0, 4.0, 20.0, 30.0)  # the LNS's whole budget stays
-    assert 1.0 <= load_pace() <= PACE_MAX
-
-
 def test_options_are_checked():
-    with pytest.raises(ValueError, match="share"):
-        LnsOptions(share=0)
+    with pytest.raises(ValueError, match="stall_rounds"):
+        LnsOptions(stall_rounds=0)
     with pytest.raises(ValueError, match="sub_s"):
         LnsOptions(sub_s=math.inf)
+    with pytest.raises(ValueError, match="lns_s"):
+        LnsOptions(lns_s=-1.0)
 
 
-def test_the_budget_search_is_opt_in():
-    """Off unless asked for: on an idle machine it made case 2 3.4x slower (docs/performance.md)."""
+def test_the_budget_search_is_the_default():
+    """On by default (the exact search is the same as alone, so the paper's easy cases are
+    not slower; docs/performance.md), off with --no-lns."""
     from click.testing import CliRunner
 
     from stlc.cli.compile import compile as compile_cmd
     from stlc.pipeline.options import CompileOptions
 
-    assert CompileOptions().lns.enabled is False
-    assert LnsOptions().enabled is True  # what `--lns` and `CompileOptions(lns=LnsOptions())` ask for
-    assert "--lns / --no-lns" in CliRunner().invoke(compile_cmd, ["--help"]).output
-    assert "[default: no-lns]" in " ".join(CliRunner().invoke(compile_cmd, ["--help"]).output.split())
+    assert CompileOptions().lns.enabled is True and CompileOptions().threads >= 2
+    assert LnsOptions().enabled is True and LnsOptions().lns_s is None
+    help_text = " ".join(CliRunner().invoke(compile_cmd, ["--help"]).output.split())
+    assert "--lns / --no-lns" in help_text and "[default: lns]" in help_text

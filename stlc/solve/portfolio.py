@@ -1,0 +1,153 @@
+"""The budget search's two processes: the exact search here, the LNS worker beside it
+(stlc.solve.lns says why and how; stlc.solve.lns_worker is the worker)."""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import fcntl
+import os
+import pickle
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from stlc.milp.ir import Hint, Model
+from stlc.solve.base import Backend, Progress, ProgressFn, SolveResult, Status
+from stlc.solve.lns import LnsOptions
+
+
+@dataclass
+class Worker:
+    """A running LNS worker: its process, the file its best schedule is written to, and the
+    objectives it has reported so far."""
+
+    proc: subprocess.Popen[bytes]
+    folder: Path
+    found: list[float] = field(default_factory=list)
+    _buffer: bytes = b""
+
+    @property
+    def best_path(self) -> Path:
+        return self.folder / "best.npy"
+
+    def poll(self) -> list[float]:
+        """The objectives reported since the last poll (never blocks)."""
+        assert self.proc.stdout is not None
+        try:
+            chunk = os.read(self.proc.stdout.fileno(), 1 << 16)
+        except BlockingIOError:
+            return []
+        self._buffer += chunk
+        *lines, self._buffer = self._buffer.split(b"\n")
+        new = [float(x) for x in lines if x.strip()]
+        self.found.extend(new)
+        return new
+
+    def stop(self) -> tuple[np.ndarray | None, float | None]:
+        """Ends the worker and returns the best schedule it wrote (values, objective).
+
+        It is killed, not waited for: at the lowest priority on a loaded machine it may take
+        a few tenths of a second to be scheduled and exit, which an easy problem would pay.
+        Its file is whole at any moment (written by rename), so it is read at once; the
+        process is reaped later (`reap`)."""
+        if self.proc.poll() is None:
+            self.proc.kill()
+        with contextlib.suppress(OSError, ValueError):
+            while self.poll():
+                pass
+        values = None
+        with contextlib.suppress(OSError, ValueError):
+            values = np.load(self.best_path)
+        if self.proc.stdout is not None:
+            self.proc.stdout.close()
+        shutil.rmtree(self.folder, ignore_errors=True)
+        if self.proc.poll() is None:
+            _DYING.append(self.proc)
+        return values, (min(self.found) if self.found and values is not None else None)
+
+
+_DYING: list[subprocess.Popen[bytes]] = []
+
+
+@atexit.register
+def reap() -> None:
+    """Waits for the killed workers (they are dead or dying), so that no zombie outlives this
+    process and their CPU time is counted with it."""
+    while _DYING:
+        proc = _DYING.pop()
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            proc.wait(timeout=5)
+
+
+def start_worker(model: Model, steps: Sequence[Sequence[int]], hint: Hint | None, options: LnsOptions,
+                 deadline: float | None) -> Worker:
+    """Starts the LNS worker on `model`; `deadline` is a time.monotonic() value or None."""
+    folder = Path(tempfile.mkdtemp(prefix="stlc-lns-"))
+    job = folder / "job.pickle"
+    job.write_bytes(pickle.dumps({"model": model, "steps": [tuple(s) for s in steps], "hint": hint,
+                                  "options": options, "deadline": deadline, "out": str(folder / "best.npy")},
+                                 protocol=pickle.HIGHEST_PROTOCOL))
+    root = str(Path(__file__).resolve().parents[2])  # this stlc, whichever sys.path found it
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])]))
+    proc = subprocess.Popen([sys.executable, "-m", "stlc.solve.lns_worker", str(job)], stdin=subprocess.DEVNULL,
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=env)
+    assert proc.stdout is not None
+    fd = proc.stdout.fileno()
+    fcntl.fcntl(fd, fcntl.F_SETFL, fcntl.fcntl(fd, fcntl.F_GETFL) | os.O_NONBLOCK)
+    return Worker(proc, folder)
+
+
+def objective_of(model: Model, values: np.ndarray) -> float:
+    return float(model.obj_const + np.dot(np.asarray(model.obj_coef), values[np.asarray(model.obj_index, dtype=int)]))
+
+
+def solve_within_budget(solver: Backend, model: Model, steps: Sequence[Sequence[int]], *,
+                        time_limit_s: float | None, threads: int, progress: ProgressFn | None,
+                        hint: Hint | None, options: LnsOptions) -> SolveResult:
+    """Minimise `model` as `solver.solve` does, with the LNS worker beside the exact search.
+
+    `steps[j]` are the variables of the schedule at step j (the binaries and counts), the
+    unit a neighbourhood frees or fixes. The result's status, bound and gap are the exact
+    search's; its schedule is the cheaper of the two searches'. With one thread, a
+    maximisation or no steps, it is the plain exact search."""
+    if not options.enabled or model.maximize or not steps or threads < 2:
+        return solver.solve(model, time_limit_s=time_limit_s, threads=threads, progress=progress, hint=hint)
+    t0 = time.perf_counter()
+    deadline = None if time_limit_s is None else time.monotonic() + time_limit_s
+    worker = start_worker(model, steps, hint, options, deadline)
+    seen: list[float | None] = [None, None]  # the best incumbent and bound reported so far
+
+    def report(p: Progress) -> None:
+        assert progress is not None
+        for c in worker.poll():
+            seen[0] = c if seen[0] is None else min(seen[0], c)
+        if p.incumbent is not None:
+            seen[0] = p.incumbent if seen[0] is None else min(seen[0], p.incumbent)
+        if p.bound is not None:
+            seen[1] = p.bound if seen[1] is None else max(seen[1], p.bound)
+        progress(Progress(p.time_s, seen[0], seen[1]))
+
+    try:
+        exact = solver.solve(model, time_limit_s=time_limit_s, threads=1, progress=None if progress is None else report,
+                             hint=hint)
+    finally:
+        values, _ = worker.stop()
+    if exact.status in (Status.OPTIMAL, Status.INFEASIBLE) or values is None or len(values) != len(model.vars):
+        return replace(exact, extra={**exact.extra, "lns_found": len(worker.found)})
+    objective = objective_of(model, values)  # recomputed here: the file is the worker's word only
+    note = f"LNS worker: {len(worker.found)} schedules, best {objective:g}"
+    extra: dict[str, object] = {**exact.extra, "lns_found": len(worker.found), "lns_best": objective}
+    if exact.objective is not None and exact.values is not None and exact.objective <= objective + 1e-9:
+        return replace(exact, detail=f"{exact.detail}; {note}".strip("; "), extra=extra)
+    if progress is not None:
+        progress(Progress(time.perf_counter() - t0, objective, seen[1]))
+    return SolveResult(exact.status, exact.solver, values, objective, exact.bound, time.perf_counter() - t0,
+                       f"{exact.detail}; {note}".strip("; "), {**extra, "lns_better": True})
