@@ -138,13 +138,13 @@ class Polished:
 def polish(solver: Backend, model: Model, steps: Sequence[Sequence[int]], values: np.ndarray, objective: float, *,
            end: float | None, options: LnsOptions, threads: int = 1, max_rounds: int | None = None,
            on_improve: Callable[[float, np.ndarray], None] | None = None, target: float | None = None,
-           seed: int | None = None) -> Polished:
+           seed: int | None = None, alive: Callable[[], bool] | None = None) -> Polished:
     """Neighbourhood search from the feasible assignment `values` (of cost `objective`) until
     time.monotonic() passes `end`, `max_rounds` rounds are done, or `options.stall_rounds`
     rounds in a row found nothing cheaper. Every round's schedule is feasible for `model`;
     the result is never dearer than the start. With `end` None each sub-MILP runs to its end
     (`options.sub_s` is a limit only under a clock). It stops early at an objective <=
-    `target` (a proven bound: nothing cheaper exists)."""
+    `target` (a proven bound: nothing cheaper exists), or when `alive()` says False."""
     rng = np.random.default_rng(options.seed if seed is None else seed)
     T = len(steps)
     fraction = options.free
@@ -152,7 +152,7 @@ def polish(solver: Backend, model: Model, steps: Sequence[Sequence[int]], values
     step = objective_step(model)
     while ((max_rounds is None or rounds < max_rounds) and (end is None or time.monotonic() < end - 0.05)
            and (target is None or objective > target + 1e-6 * max(1.0, abs(target)))
-           and stalled < options.stall_rounds):
+           and stalled < options.stall_rounds and (alive is None or alive())):
         rounds += 1
         # every other round moves the edges of the on-periods instead of re-planning windows:
         # a cheaper schedule often has the same periods at another phase (bench/case3/README.md)

@@ -13,8 +13,10 @@ when its parent is gone.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import pickle
+import signal
 import sys
 import time
 from pathlib import Path
@@ -33,8 +35,15 @@ NICE = 19
 
 
 def run(model: Model, steps: list[tuple[int, ...]], hint: Hint | None, options: LnsOptions, deadline: float | None,
-        out: Path, solver_name: str = "highs") -> None:
-    parent = os.getppid()
+        out: Path, solver_name: str = "highs", parent: int | None = None) -> None:
+    """The search; `parent` is the pid whose end ends it (default: this process's parent)."""
+    parent = os.getppid() if parent is None else parent
+
+    def alive() -> bool:
+        return os.getppid() == parent
+
+    if not alive():
+        return
     solver = backend(solver_name)
     t0 = time.monotonic()
     end = deadline
@@ -60,27 +69,35 @@ def run(model: Model, steps: list[tuple[int, ...]], hint: Hint | None, options: 
         np.save(tmp, values)
         os.replace(tmp, out)
         print(f"{objective!r}", flush=True)
-        if os.getppid() != parent:  # the parent is gone: nobody reads this
-            raise SystemExit(0)
 
     keep(first.objective, first.values)  # the parent has a schedule even if its own search has none
     seed = options.seed
     while True:
         polish(solver, model, steps, first.values, first.objective, end=end, options=options,
-               on_improve=keep, seed=seed)
-        if end is None or time.monotonic() >= end - 0.1 or os.getppid() != parent:
+               on_improve=keep, seed=seed, alive=alive)
+        if end is None or time.monotonic() >= end - 0.1 or not alive():
             return
         seed += 1  # stalled with time left: again from the first schedule, another random path
 
 
+def die_with_parent() -> None:
+    """On Linux, SIGKILL when the parent exits, however it exits (killed too): no worker
+    outlives its command. A parent gone before this ran, and other systems, are caught by
+    run()'s check of os.getppid() before each round."""
+    with contextlib.suppress(OSError, AttributeError):
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+
+
 def main(argv: list[str]) -> int:
-    try:
+    with contextlib.suppress(AttributeError, OSError):
         os.nice(NICE)
-    except (AttributeError, OSError):
-        pass
+    die_with_parent()
     job = pickle.loads(Path(argv[1]).read_bytes())
     run(job["model"], job["steps"], job["hint"], job["options"], job["deadline"], Path(job["out"]),
-        job.get("solver", "highs"))
+        job.get("solver", "highs"), job.get("parent"))
     return 0
 
 

@@ -93,7 +93,8 @@ def start_worker(model: Model, steps: Sequence[Sequence[int]], hint: Hint | None
     folder = Path(tempfile.mkdtemp(prefix="stlc-lns-"))
     job = folder / "job.pickle"
     job.write_bytes(pickle.dumps({"model": model, "steps": [tuple(s) for s in steps], "hint": hint,
-                                  "options": options, "deadline": deadline, "out": str(folder / "best.npy")},
+                                  "options": options, "deadline": deadline, "out": str(folder / "best.npy"),
+                                  "parent": os.getpid()},
                                  protocol=pickle.HIGHEST_PROTOCOL))
     root = str(Path(__file__).resolve().parents[2])  # this stlc, whichever sys.path found it
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])]))

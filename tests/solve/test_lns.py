@@ -258,3 +258,46 @@ def test_the_budget_search_is_the_default():
     assert LnsOptions().enabled is True and LnsOptions().lns_s is None
     help_text = " ".join(CliRunner().invoke(compile_cmd, ["--help"]).output.split())
     assert "--lns / --no-lns" in help_text and "[default: lns]" in help_text
+
+
+def test_a_worker_does_not_outlive_its_parent(tmp_path):
+    """The parent killed outright (no cleanup runs): the worker goes with it."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import textwrap
+
+    code = textwrap.dedent(f"""
+        import sys, time
+        sys.path.insert(0, {str(ROOT / "tests" / "solve")!r})
+        from test_lns import setting
+        from stlc.encode import build_model
+        from stlc.pipeline.compiler import schedule_steps
+        from stlc.solve.lns import LnsOptions
+        from stlc.solve.portfolio import start_worker
+        spec, plant = setting("case3", horizon=4.0)
+        enc = build_model(spec, plant)
+        w = start_worker(enc.model, schedule_steps(enc), None, LnsOptions(), time.monotonic() + 120.0)
+        print(w.proc.pid, flush=True)
+        time.sleep(120)
+    """)
+    parent = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True,
+                              env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    pid = int(parent.stdout.readline())
+    parent.send_signal(signal.SIGKILL)
+    parent.wait()
+    for _ in range(300):  # it is at nice 19: on a loaded machine its end may take a moment
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                if f.read().split(") ")[1].startswith("Z"):  # a zombie: dead, not yet reaped by init
+                    return
+        except FileNotFoundError:
+            return
+        time.sleep(0.1)
+    os.kill(pid, signal.SIGKILL)
+    pytest.fail("the worker outlived its parent")
