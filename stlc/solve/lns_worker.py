@@ -2,7 +2,7 @@
 
     python -m stlc.solve.lns_worker JOB.pickle
 
-The job (written by stlc.solve.portfolio) holds the model, its steps, the hint, the options,
+The job (written by stlc.solve.portfolio) holds the model (packed), its steps, the hint, the options,
 the deadline (a time.monotonic() value, which is system-wide, or None) and where to put the
 best schedule. Each cheaper schedule is written there atomically (numpy .npy, every IR
 variable's value) before its objective is printed on stdout, one line each, so the parent
@@ -27,6 +27,7 @@ from stlc.milp.ir import Hint, Model
 from stlc.solve import backend
 from stlc.solve.lns import LnsOptions, polish
 from stlc.solve.mathopt import MathOptBackend
+from stlc.solve.portfolio import unpack
 
 # the lowest priority: the worker runs on a core nobody else wants (an idle machine's second
 # core) and yields it to any other process, so that the exact search beside it, which proves
@@ -96,7 +97,7 @@ def main(argv: list[str]) -> int:
         os.nice(NICE)
     die_with_parent()
     job = pickle.loads(Path(argv[1]).read_bytes())
-    run(job["model"], job["steps"], job["hint"], job["options"], job["deadline"], Path(job["out"]),
+    run(unpack(job["model"]), job["steps"], job["hint"], job["options"], job["deadline"], Path(job["out"]),
         job.get("solver", "highs"), job.get("parent"))
     return 0
 

@@ -155,9 +155,10 @@ class MathOptBackend:
         if time_limit_s is not None and time_limit_s - handed <= 0:
             return out_of_time(self.name, handed)
         limit = None if time_limit_s is None else time_limit_s - handed
+        # only when asked for, so that _solve's signature is the plain one otherwise
+        extra: dict[str, int] = {} if solution_limit is None else {"solution_limit": solution_limit}
         try:
-            res = self._solve(proto, len(model.vars), limit, threads, progress, model_params, presolve=True,
-                              solution_limit=solution_limit)
+            res = self._solve(proto, len(model.vars), limit, threads, progress, model_params, presolve=True, **extra)
         except SolverError as first:
             if self.name != "highs":
                 raise
@@ -166,7 +167,7 @@ class MathOptBackend:
             # presolve, and the first error is what is reported when that fails too
             try:
                 res = self._solve(proto, len(model.vars), limit, threads, progress, model_params, presolve=False,
-                                  solution_limit=solution_limit)
+                                  **extra)
             except SolverError:
                 raise first from None
             res = replace(res, detail=f"presolve failed ({first}); solved without presolve. {res.detail}".strip())
@@ -179,8 +180,7 @@ class MathOptBackend:
         # solves it). Without presolve HiGHS is right, and its infeasibility proofs on our
         # models take tens of ms, so every infeasibility claim is confirmed that way.
         left = None if time_limit_s is None else max(0.0, time_limit_s - res.time_s)
-        again = self._solve(proto, len(model.vars), left, threads, progress, model_params, presolve=False,
-                            solution_limit=solution_limit)
+        again = self._solve(proto, len(model.vars), left, threads, progress, model_params, presolve=False, **extra)
         if again.status is Status.INFEASIBLE:
             return replace(again, time_s=res.time_s + again.time_s)
         note = f"presolve claimed infeasible; without presolve: {again.status.value}"

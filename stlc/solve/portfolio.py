@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from stlc.milp.ir import Hint, Model
+from stlc.milp.ir import Hint, Model, Origin, Row, Var, VarKind
 from stlc.solve.base import Backend, Progress, ProgressFn, SolveResult, Status
 from stlc.solve.lns import LnsOptions
 
@@ -87,12 +87,35 @@ def reap() -> None:
             proc.wait(timeout=5)
 
 
+Packed = tuple[list[tuple[str, float, float, bool]], list[tuple[tuple[int, ...], tuple[float, ...], float, float,
+                                                             tuple[tuple[int, bool], ...], float]],
+               list[int], list[float], float, bool]
+
+
+def pack(model: Model) -> Packed:
+    """`model` as plain tuples, without names and origins (a worker needs neither): pickled in
+    a fifth of the time the dataclasses take (case 2: ~10 ms against ~50), on the exact
+    search's path before it starts."""
+    return ([(v.kind.value, v.lo, v.hi, v.implied_int) for v in model.vars],
+            [(r.index, r.coef, r.lo, r.hi, r.enforce, r.big_m) for r in model.rows],
+            list(model.obj_index), list(model.obj_coef), model.obj_const, model.maximize)
+
+
+def unpack(packed: Packed) -> Model:
+    """The model `pack` was given, with empty names and one origin (the same MILP)."""
+    variables, rows, obj_index, obj_coef, obj_const, maximize = packed
+    origin = Origin("lns-worker")
+    return Model(vars=[Var("", VarKind(k), lo, hi, implied) for k, lo, hi, implied in variables],
+                 rows=[Row("", idx, coef, lo, hi, origin, enforce, big_m) for idx, coef, lo, hi, enforce, big_m in rows],
+                 obj_index=obj_index, obj_coef=obj_coef, obj_const=obj_const, maximize=maximize)
+
+
 def start_worker(model: Model, steps: Sequence[Sequence[int]], hint: Hint | None, options: LnsOptions,
                  deadline: float | None) -> Worker:
     """Starts the LNS worker on `model`; `deadline` is a time.monotonic() value or None."""
     folder = Path(tempfile.mkdtemp(prefix="stlc-lns-"))
     job = folder / "job.pickle"
-    job.write_bytes(pickle.dumps({"model": model, "steps": [tuple(s) for s in steps], "hint": hint,
+    job.write_bytes(pickle.dumps({"model": pack(model), "steps": [tuple(s) for s in steps], "hint": hint,
                                   "options": options, "deadline": deadline, "out": str(folder / "best.npy"),
                                   "parent": os.getpid()},
                                  protocol=pickle.HIGHEST_PROTOCOL))

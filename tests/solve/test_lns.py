@@ -301,3 +301,16 @@ def test_a_worker_does_not_outlive_its_parent(tmp_path):
         time.sleep(0.1)
     os.kill(pid, signal.SIGKILL)
     pytest.fail("the worker outlived its parent")
+
+
+def test_the_model_the_worker_gets_is_the_same_milp():
+    from stlc.solve.mathopt import to_proto
+    from stlc.solve.portfolio import pack, unpack
+
+    spec, plant = setting("window")
+    model = build_model(spec, plant).model
+    a, b = to_proto(model), to_proto(unpack(pack(model)))
+    for proto in (a, b):
+        proto.variables.ClearField("names")
+        proto.ClearField("name")
+    assert a == b and len(a.linear_constraint_matrix.coefficients) > 0
