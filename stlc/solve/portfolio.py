@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import atexit
 import contextlib
-import fcntl
 import os
 import pickle
 import shutil
@@ -123,6 +122,8 @@ def start_worker(model: Model, steps: Sequence[Sequence[int]], hint: Hint | None
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])]))
     proc = subprocess.Popen([sys.executable, "-m", "stlc.solve.lns_worker", str(job)], stdin=subprocess.DEVNULL,
                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=env)
+    import fcntl  # POSIX only, as the whole worker is (solve_within_budget checks)
+
     assert proc.stdout is not None
     fd = proc.stdout.fileno()
     fcntl.fcntl(fd, fcntl.F_SETFL, fcntl.fcntl(fd, fcntl.F_GETFL) | os.O_NONBLOCK)
@@ -141,8 +142,8 @@ def solve_within_budget(solver: Backend, model: Model, steps: Sequence[Sequence[
     `steps[j]` are the variables of the schedule at step j (the binaries and counts), the
     unit a neighbourhood frees or fixes. The result's status, bound and gap are the exact
     search's; its schedule is the cheaper of the two searches'. With one thread, a
-    maximisation or no steps, it is the plain exact search."""
-    if not options.enabled or model.maximize or not steps or threads < 2:
+    maximisation, no steps or off POSIX, it is the plain exact search."""
+    if not options.enabled or model.maximize or not steps or threads < 2 or os.name != "posix":
         return solver.solve(model, time_limit_s=time_limit_s, threads=threads, progress=progress, hint=hint)
     t0 = time.perf_counter()
     deadline = None if time_limit_s is None else time.monotonic() + time_limit_s
