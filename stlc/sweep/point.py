@@ -215,25 +215,38 @@ def requirement_names(sweep: SweepFile) -> tuple[str, ...]:
 def check_axes(sweep: SweepFile) -> None:
     """Load the plant and lower the spec once for every value of every axis (the other axes at
     their first value), so a bad key or value is a SweepError at its key path before any work.
-    A combination that fails while each value passes alone is that point's error row."""
+    A value that fails there is tried alone on the base, so that another axis's bad first value
+    is not blamed on it. A combination that fails while each value passes alone is that point's
+    error row."""
     first = next(sweep.points())
+
+    def failure(point: tuple[tuple[str, Any], ...], lower: bool) -> str | None:
+        """What is wrong at this point (the plant, and the spec when `lower`), or None."""
+        task = PointTask(Base.of(sweep), "", point)
+        params, keys = overrides(sweep.fixed, point)
+        try:
+            plant = _plant(task, keys)
+            if lower:
+                _spec(task, plant, params)
+                if sweep.options.verify_params:
+                    _spec(task, plant, {**params, **{k: set_text(v) for k, v in sweep.options.verify_params}})
+        except PlantError as exc:
+            return exc.detail.replace(f" (from --set {exc.key}={keys.get(exc.key)})", "")
+        except SpecError as exc:
+            return exc.render()
+        return None
+
     for i, axis in enumerate(sweep.axes):
         values = axis.values or tuple(dict.fromkeys(row[i] for row in sweep.listed or ()))
         for j, v in enumerate(values):
-            point = tuple((k, v if k == axis.key else w) for k, w in first)
             where = f"axis[{i}].values[{j}]" if axis.values else f"points (axis[{i}] {axis.key} = {v!r})"
-            task = PointTask(Base.of(sweep), "", point)
-            params, keys = overrides(sweep.fixed, point)
-            try:
-                plant = _plant(task, keys)
-                if axis.is_param or j == 0:
-                    _spec(task, plant, params)
-                    if sweep.options.verify_params:
-                        _spec(task, plant, {**params, **{k: set_text(v) for k, v in sweep.options.verify_params}})
-            except (PlantError, SpecError) as exc:
-                detail = exc.detail.replace(f" (from --set {exc.key}={keys.get(exc.key)})", "") \
-                    if isinstance(exc, PlantError) else exc.render()
-                raise SweepError(f"{sweep.path}: {where}: error: {axis.key} = {v!r}: {detail}") from None
+            lower = axis.is_param or j == 0
+            detail = failure(tuple((k, v if k == axis.key else w) for k, w in first), lower)
+            if detail is not None and len(sweep.axes) > 1:
+                # alone on the base: if it passes there, another axis's first value is to blame
+                detail = failure(((axis.key, v),), lower)
+            if detail is not None:
+                raise SweepError(f"{sweep.path}: {where}: error: {axis.key} = {v!r}: {detail}")
 
 
 def _in_file(sweep: SweepFile, what: str, fn: Any) -> Any:

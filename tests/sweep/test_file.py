@@ -112,6 +112,11 @@ def test_bad_sweep_files_get_key_path_errors(write_sweep, body, where, what):
     ("[[axis]]\nkey = \"schedule.ts\"\nvalues = [0.02, 0.03]\n", "axis[0].values[1]", "whole number of steps"),
     ("[[axis]]\nkey = \"epz\"\nvalues = [0.5]\n", "axis[0].values[0]", "epz"),
     ("[[axis]]\nkey = \"wtg[2].support\"\nvalues = [0.5]\n", "axis[0].values[0]", "out of range"),
+    # the bad value is a later axis's first: it is named, not the first axis (was axis[0].values[0])
+    ("[[axis]]\nkey = \"contingency.load_step\"\nvalues = [0.5, 0.6]\n[[axis]]\nkey = \"eps\"\nvalues = [\"a\"]\n",
+     "axis[1].values[0]", "eps=a"),
+    ("[[axis]]\nkey = \"eps\"\nvalues = [0, -0.01]\n[[axis]]\nkey = \"contingency.lod_step\"\nvalues = [0.5]\n",
+     "axis[1].values[0]", "did you mean 'load_step'"),
 ])
 def test_every_axis_value_is_checked_before_any_work(write_sweep, body, where, what):
     path = write_sweep(body)
