@@ -204,3 +204,17 @@ def check_events_in_day(events: list[Event], start: float, end: float) -> None:
         if not start - 1e-9 <= ev.time <= end + 1e-9:
             raise ev.origin.error(f"event {ev.name} at {clock(ev.time)} is outside the day ({clock(start)} to "
                                   f"{clock(end)}: from the first row of conditions to the day's end)")
+
+
+def check_event_sizes(events: list[Event], dg_base: float) -> None:
+    """ReplayError at the event for a load step the models cannot compute with (as the plant's
+    own contingency.load_step is checked, stlc.plant.ranges): 1e300 MW made every policy's
+    row of that event an error, found only once the day ran."""
+    from stlc.plant.ranges import HIGHEST, LOWEST
+
+    for ev in events:
+        pu = ev.load_step / dg_base
+        if not LOWEST <= pu <= HIGHEST:
+            raise ev.origin.error(f"event {ev.name}: a load step of {ev.load_step:g} MW is {pu:.3g} pu of the DG "
+                                  f"base ({dg_base:g} MVA), too large to compute with (stlc needs magnitudes from "
+                                  f"{LOWEST:g} to {HIGHEST:g})")

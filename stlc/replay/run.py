@@ -21,7 +21,15 @@ from pathlib import Path
 from typing import Any
 
 from stlc.errors import StlcError
-from stlc.replay.conditions import Conditions, Event, State, check_events_in_day, parse_conditions, parse_events
+from stlc.replay.conditions import (
+    Conditions,
+    Event,
+    State,
+    check_event_sizes,
+    check_events_in_day,
+    parse_conditions,
+    parse_events,
+)
 from stlc.replay.day import DayFile, load_day, overrides
 from stlc.replay.errors import ReplayError
 from stlc.replay.policy import Attempt, Policy, attempts, in_force
@@ -109,6 +117,7 @@ def prepare(path: str | os.PathLike[str]) -> Inputs:
         raise ReplayError(f"the day ends before its last row of conditions (line {conditions.lines[-1]})",
                           path=day.path, key="end")
     check_events_in_day(list(events), start, end)
+    check_event_sizes(list(events), lp.data.microgrid.dg.base)
     return Inputs(day, spec, plant, conditions, events, start, end)
 
 

@@ -157,6 +157,9 @@ BAD_CASES = [
     ("tiny.csv", "dg_p,", "dgp,", "tiny.csv:1:38: error: unknown column 'dgp'; did you mean 'dg_p'?"),
     ("tiny.csv", "11.0,11.0,0.9", "11.0,11.0,-0.9", "tiny.csv:5:17: error: dg_p: must not be negative, got -0.9"),
     ("tiny_events.csv", "00:35,0.05", "00:45,0.05", "tiny_events.csv:4:1: error: event small at 00:45 is outside the day"),
+    # was: every policy's row of the event an error, once the day had run (exit 0)
+    ("tiny_events.csv", "00:35,0.05", "00:35,1e300", "tiny_events.csv:4:1: error: event small: a load step of 1e+300 MW "
+                                                     "is 2e+299 pu of the DG base (5 MVA), too large to compute with"),
     ("tiny.toml", "every = 20", "every = 0", "tiny.toml: policy[1].every: error: must be positive, got 0"),
     ("tiny.toml", '"schedule.horizon" = 2.0', '"schedule.horizn" = 2.0', "schedule.horizn"),
 ]
