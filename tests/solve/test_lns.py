@@ -186,8 +186,9 @@ def test_a_stopped_worker_leaves_nothing_behind():
     enc = build_model(spec, plant)
     w = start_worker(enc.model, schedule_steps(enc), None, LnsOptions(), time.monotonic() + 60.0)
     time.sleep(0.5)
-    w.stop()
-    assert w.proc.returncode is not None and not w.folder.exists()
+    w.stop()  # kills it and returns at once (the process is reaped at exit, or here)
+    assert not w.folder.exists()
+    assert w.proc.wait(timeout=60) == -9
 
 
 def test_every_solve_the_worker_asks_for_ends_by_the_deadline(tmp_path, monkeypatch):
