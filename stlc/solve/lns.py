@@ -125,6 +125,14 @@ def pick_windows(rng: np.random.Generator, T: int, fraction: float, windows: int
     return out
 
 
+def suffix(rng: np.random.Generator, T: int) -> set[int]:
+    """The steps from a random one in the later 60 % of 0..T-1 to the end (at least one step
+    before the end, and never the whole horizon)."""
+    lo = max(1, int(0.4 * T))
+    hi = max(lo + 1, T - max(1, T // 20))
+    return set(range(int(rng.integers(lo, hi)), T))
+
+
 @dataclass(frozen=True)
 class Polished:
     """What the neighbourhood search ended with: the best full assignment and its objective."""
@@ -154,10 +162,15 @@ def polish(solver: Backend, model: Model, steps: Sequence[Sequence[int]], values
            and (target is None or objective > target + 1e-6 * max(1.0, abs(target)))
            and stalled < options.stall_rounds and (alive is None or alive())):
         rounds += 1
-        # every other round moves the edges of the on-periods instead of re-planning windows:
-        # a cheaper schedule often has the same periods at another phase (bench/case3/README.md)
-        edges = around_switches(steps, values, int(rng.integers(2, 7))) if rounds % 2 == 0 else set()
-        free = edges if 0 < len(edges) < T else pick_windows(rng, T, fraction, options.windows)
+        # rounds in turn: random windows; the edges of the on-periods (a cheaper schedule often
+        # has the same periods at another phase, bench/case3/README.md); a suffix re-planned
+        # whole (the response runs forward: a change early must be answered by all after it)
+        kind = rounds % 3
+        edges = around_switches(steps, values, int(rng.integers(2, 7))) if kind == 1 else set()
+        if kind == 2:
+            free = suffix(rng, T)
+        else:
+            free = edges if 0 < len(edges) < T else pick_windows(rng, T, fraction, options.windows)
         cut = objective - (step or 1e-6 * max(1.0, abs(objective)))
         sub = neighbourhood(model, steps, values, free, cut + 1e-6 * max(1.0, abs(cut)))
         limit = None if end is None else min(options.sub_s, end - time.monotonic())
