@@ -56,7 +56,7 @@ class Worker:
         It is killed, not waited for: at the lowest priority on a loaded machine it may take
         a few tenths of a second to be scheduled and exit, which an easy problem would pay.
         Its file is whole at any moment (written by rename), so it is read at once; the
-        process is reaped later (`reap`)."""
+        process is reaped later if it has ended by then (`reap`)."""
         if self.proc.poll() is None:
             self.proc.kill()
         with contextlib.suppress(OSError, ValueError):
@@ -78,12 +78,13 @@ _DYING: list[subprocess.Popen[bytes]] = []
 
 @atexit.register
 def reap() -> None:
-    """Waits for the killed workers (they are dead or dying), so that no zombie outlives this
-    process and their CPU time is counted with it."""
-    while _DYING:
-        proc = _DYING.pop()
-        with contextlib.suppress(subprocess.TimeoutExpired):
-            proc.wait(timeout=5)
+    """Reaps the killed workers that have ended, without waiting for the others: at nice 19
+    on a loaded machine a killed worker can take 1-2 s to be scheduled and exit, which case 1
+    paid at its exit (6.5 s against 8.1 s wall at load 7); one not yet ended is reaped by
+    init when this process exits. Its CPU time is then not counted with this process's."""
+    for proc in list(_DYING):
+        if proc.poll() is not None:
+            _DYING.remove(proc)
 
 
 Packed = tuple[list[tuple[str, float, float, bool]], list[tuple[tuple[int, ...], tuple[float, ...], float, float,
