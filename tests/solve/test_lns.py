@@ -264,6 +264,7 @@ def test_the_budget_search_is_the_default():
 def test_a_worker_does_not_outlive_its_parent(tmp_path):
     """The parent killed outright (no cleanup runs): the worker goes with it."""
     import os
+    import shutil
     import signal
     import subprocess
     import sys
@@ -280,14 +281,16 @@ def test_a_worker_does_not_outlive_its_parent(tmp_path):
         spec, plant = setting("case3", horizon=4.0)
         enc = build_model(spec, plant)
         w = start_worker(enc.model, schedule_steps(enc), None, LnsOptions(), time.monotonic() + 120.0)
-        print(w.proc.pid, flush=True)
+        print(w.proc.pid, w.folder, flush=True)
         time.sleep(120)
     """)
     parent = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True,
                               env=dict(os.environ, PYTHONPATH=str(ROOT)))
-    pid = int(parent.stdout.readline())
+    pid_text, folder = parent.stdout.readline().split()
+    pid = int(pid_text)
     parent.send_signal(signal.SIGKILL)
     parent.wait()
+    shutil.rmtree(folder, ignore_errors=True)  # a parent killed outright cannot remove its own
     for _ in range(300):  # it is at nice 19: on a loaded machine its end may take a moment
         try:
             os.kill(pid, 0)
