@@ -98,7 +98,22 @@ def electrical_steady_state(p: DfigParams, P_g: float) -> Electrical | None:
 
 
 def equilibrium(p: DfigParams) -> Equilibrium:
-    """Solve the steady state at the operating point exactly and calibrate the turbine."""
+    """Solve the steady state at the operating point exactly and calibrate the turbine; a
+    PlantError naming the DFIG when its values leave what floats can compute with (v_qs = 0,
+    v_wind = 1e300 and beta = 1e300 were ZeroDivisionError and OverflowError tracebacks)."""
+    try:
+        return _equilibrium(p)
+    except PlantError:
+        raise
+    except (ArithmeticError, ValueError) as exc:  # ValueError: math domain errors
+        what = ("a division by zero" if isinstance(exc, ZeroDivisionError) else
+                "a number too large for a float" if isinstance(exc, OverflowError) else f"{exc}")
+        raise PlantError(f"the DFIG's steady state cannot be computed with these values ({what}): a machine, "
+                         "operating-point or turbine value too large, too small or zero?", path=p.path,
+                         key=p.key) from None
+
+
+def _equilibrium(p: DfigParams) -> Equilibrium:
     el = electrical_steady_state(p, p.P_g)
     if el is None:
         raise PlantError("no DFIG steady state at this operating point (P_g, Q_g, v_ds, v_qs)",

@@ -43,7 +43,11 @@ def test_compile_refuses_before_the_solver_sees_nan() -> None:
 
 
 @pytest.mark.parametrize("setting", ["wtg[0].dfig.H_T=1e-300", "wtg[0].dfig.H_T=1e300",
-                                     "wtg[0].dfig.control.KI_T=1e-300", "wtg[0].dfig.L_m=1e300"])
+                                     "wtg[0].dfig.control.KI_T=1e-300", "wtg[0].dfig.L_m=1e300",
+                                     # were ZeroDivisionError and OverflowError tracebacks (exit 1)
+                                     "wtg[0].dfig.turbine.beta=1e300", "wtg[0].dfig.operating_point.v_wind=1e300",
+                                     "wtg[0].dfig.operating_point.v_wind=1e-300", "wtg[0].dfig.operating_point.v_qs=0",
+                                     "wtg[0].dfig.operating_point.v_ds=1e300"])
 def test_extreme_dfig_values_name_the_dfig(setting: str) -> None:
     r = run("plant", "show", str(DFIG), "--set", setting)
     assert r.exit_code == 2, r.output
