@@ -16,7 +16,13 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+from stlc import methodcache
+
 __version__ = "0.1.0"
+
+# Before any of stlc's dataclasses is made: their generated methods' code comes from a cache
+# (stlc.methodcache; 0.05-0.1 s of every start otherwise goes to compiling the same texts).
+methodcache.install()
 
 if TYPE_CHECKING:
     from stlc.monitor.trace import Trace, read_trace

@@ -5,8 +5,8 @@ lark takes 0.2-0.3 s to analyse the grammar and about 0.02 s to load the result.
 place and unpickled from there: another user of the machine could plant the file, and a reader
 racing a writer sees half a file. This cache is the user's own instead:
 
-* in `$STLC_CACHE_DIR`, else `$XDG_CACHE_HOME/stlc`, else `~/.cache/stlc` (created 0700);
-  `STLC_CACHE_DIR=` (empty) turns it off;
+* in the user's cache folder (stlc.diskcache.folder: `$STLC_CACHE_DIR`, else
+  `$XDG_CACHE_HOME/stlc`, else `~/.cache/stlc`, created 0700); `STLC_CACHE_DIR=` (empty) turns it off;
 * one file per key: the sha256 of the grammar's text, the options the parser is built with, and
   the lark and Python versions; the key is also the file's first line, checked on load;
 * written to a temporary file in the same folder and renamed over the name (atomic on POSIX);
@@ -26,6 +26,8 @@ from pathlib import Path
 from lark import Lark
 from lark import __version__ as LARK_VERSION
 
+from stlc.diskcache import folder
+
 MAGIC = b"stlc-parser-cache 1 "
 
 
@@ -33,15 +35,6 @@ def key(grammar: str, options: str) -> str:
     """What the tables depend on: the grammar, the options, lark's and Python's versions."""
     text = "\0".join((grammar, options, LARK_VERSION, "{}.{}".format(*sys.version_info[:2])))
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
-
-
-def folder() -> Path | None:
-    """Where the cache lives; None when STLC_CACHE_DIR is set empty (no disk cache)."""
-    given = os.environ.get("STLC_CACHE_DIR")
-    if given is not None:
-        return Path(given) if given else None
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "stlc"
 
 
 def path_for(k: str) -> Path | None:
