@@ -9,16 +9,19 @@ a reader sees the old file or the whole new one. Reading it fails quietly (None:
 truncated, corrupt, another key's) and so does writing it (False: read-only home, no space, a
 file where the folder should be): the caller rebuilds what it wanted, at the uncached cost.
 
-stlc.dsl.parser_cache keeps lark's tables here; stlc.methodcache the dataclasses' generated
-methods; stlc.dsl.lexer_cache the lexer's compiled patterns.
+stlc.dsl.parser_cache keeps lark's tables here; `Table` (a dict in one marshal file) holds the
+dataclasses' generated methods for stlc.methodcache and the lexer's compiled patterns for
+stlc.dsl.lexer_cache.
 """
 
 from __future__ import annotations
 
 import contextlib
+import marshal
 import os
 import zlib
 from pathlib import Path
+from typing import Any
 
 MAGIC = b"stlc-cache 1 "
 
@@ -80,3 +83,58 @@ def write(name: str, key: str, payload: bytes) -> bool:
 
 def _check(payload: bytes) -> bytes:
     return b"%08x %d" % (zlib.crc32(payload), len(payload))
+
+
+class Table:
+    """A dict (of what marshal can write: str, int, tuples, code) in one file of the cache folder.
+
+    Read on the first `get`; what `put` adds is written back at exit, merged with what another
+    process wrote meanwhile. Past `max_entries` (entries of old versions that nobody asks for
+    any more) it is cut to those this process used. An unreadable file is an empty table.
+    """
+
+    def __init__(self, name: str, key: str, max_entries: int) -> None:
+        self.name, self.key, self.max_entries = name, key, max_entries
+        self._entries: dict[Any, Any] | None = None
+        self._used: set[Any] = set()
+        self._pending = False
+
+    def get(self, k: Any) -> Any:
+        if self._entries is None:
+            self._entries = self._read()
+        self._used.add(k)
+        return self._entries.get(k)
+
+    def put(self, k: Any, value: Any) -> None:
+        if self._entries is None:
+            self._entries = self._read()
+        self._used.add(k)
+        self._entries[k] = value
+        if not self._pending:
+            self._pending = True
+            import atexit
+
+            atexit.register(self.save)
+
+    def _read(self) -> dict[Any, Any]:
+        payload = read(self.name, self.key)
+        if payload is None:
+            return {}
+        try:
+            table = marshal.loads(payload)
+        except Exception:  # noqa: BLE001 - a payload marshal cannot read: start empty
+            return {}
+        return table if type(table) is dict else {}
+
+    def save(self) -> bool:
+        """Write the table back; whether it could be (never raises)."""
+        if self._entries is None:
+            return False
+        merged = {**self._read(), **self._entries}
+        if len(merged) > self.max_entries:
+            merged = {k: v for k, v in merged.items() if k in self._used}
+        try:
+            payload = marshal.dumps(merged)
+        except Exception:  # noqa: BLE001 - a value marshal cannot write: keep nothing rather than fail
+            return False
+        return write(self.name, self.key, payload)

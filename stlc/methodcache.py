@@ -30,18 +30,18 @@ import sys
 from types import CodeType
 from typing import Any
 
-MAX_ENTRIES = 4000
-_NAME = f"methods-{sys.implementation.cache_tag}.marshal"
+from stlc import diskcache
 
-_table: dict[str, CodeType] | None = None  # read on the first stlc class
-_used: set[str] = set()
-_added = False
-_flags = 0  # the future flags `exec` would inherit from the dataclasses module: none
+MAX_ENTRIES = 4000
+_flags = 0  # the future flags `exec` would inherit from the dataclasses module: none (install checks)
 stats = {"hits": 0, "misses": 0}
 
 
 def key() -> str:
     return repr((sys.version, sys.implementation.cache_tag, marshal.version, sys.flags.optimize, _flags))
+
+
+table = diskcache.Table(f"methods-{sys.implementation.cache_tag}.marshal", key(), MAX_ENTRIES)
 
 
 def install() -> None:
@@ -66,49 +66,11 @@ def _exec(source: Any, globals: dict[str, Any] | None = None, locals: dict[str, 
 
 
 def _code(source: str) -> CodeType:
-    global _table, _added
-    if _table is None:
-        _table = _read()
-    _used.add(source)
-    hit = _table.get(source)
+    hit = table.get(source)
     if type(hit) is CodeType:
         stats["hits"] += 1
         return hit
     stats["misses"] += 1
     code: CodeType = compile(source, "<string>", "exec", _flags, True)
-    _table[source] = code
-    if not _added:
-        _added = True
-        import atexit
-
-        atexit.register(save)
+    table.put(source, code)
     return code
-
-
-def _read() -> dict[str, CodeType]:
-    from stlc import diskcache
-
-    payload = diskcache.read(_NAME, key())
-    if payload is None:
-        return {}
-    try:
-        table = marshal.loads(payload)
-    except Exception:  # noqa: BLE001 - a payload marshal cannot read: start empty
-        return {}
-    return table if type(table) is dict else {}
-
-
-def save() -> bool:
-    """Write the table back, merged with what another process may have written meanwhile."""
-    from stlc import diskcache
-
-    if _table is None:
-        return False
-    merged = {**_read(), **_table}
-    if len(merged) > MAX_ENTRIES:
-        merged = {text: code for text, code in merged.items() if text in _used}
-    try:
-        payload = marshal.dumps(merged)
-    except Exception:  # noqa: BLE001 - cannot happen for code objects and str; never fail an exit
-        return False
-    return diskcache.write(_NAME, key(), payload)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import marshal
 import os
 import subprocess
 import sys
@@ -51,7 +52,7 @@ def probe(cache: Path | str, plain: bool = False) -> dict:
 
 
 def cache_file(where: Path) -> Path:
-    return where / methodcache._NAME
+    return where / methodcache.table.name
 
 
 def test_a_second_start_compiles_nothing_and_makes_the_same_methods(tmp_path):
@@ -90,10 +91,14 @@ def test_a_damaged_file_means_compiling_again(tmp_path, damage):
 
 def test_a_valid_checksum_over_a_bad_payload_is_ignored(tmp_path, monkeypatch):
     monkeypatch.setenv("STLC_CACHE_DIR", str(tmp_path))
-    assert diskcache.write(methodcache._NAME, methodcache.key(), b"not marshal data")
-    assert methodcache._read() == {}
-    assert diskcache.write(methodcache._NAME, methodcache.key(), __import__("marshal").dumps([1, 2]))
-    assert methodcache._read() == {}
+    table = diskcache.Table("t.marshal", "k", 10)
+    assert diskcache.write("t.marshal", "k", b"not marshal data")
+    assert table.get("a") is None
+    assert diskcache.write("t.marshal", "k", marshal.dumps([1, 2]))
+    assert diskcache.Table("t.marshal", "k", 10).get("a") is None
+    assert diskcache.write("t.marshal", "k", marshal.dumps({"a": 1}))
+    assert diskcache.Table("t.marshal", "k", 10).get("a") == 1
+    assert diskcache.Table("t.marshal", "other key", 10).get("a") is None
 
 
 def test_an_unwritable_folder_only_means_no_cache(tmp_path):
@@ -137,10 +142,17 @@ def test_other_packages_dataclasses_are_made_as_before_and_not_stored(tmp_path, 
     assert list(tmp_path.iterdir()) == []
 
 
-def test_the_table_is_cut_to_what_was_used_past_its_bound(tmp_path, monkeypatch):
+def test_the_table_is_cut_to_what_was_used_past_its_bound_and_merged_with_other_writers(tmp_path, monkeypatch):
     monkeypatch.setenv("STLC_CACHE_DIR", str(tmp_path))
-    monkeypatch.setattr(methodcache, "MAX_ENTRIES", 3)
-    monkeypatch.setattr(methodcache, "_table", {f"x = {i}": compile(f"x = {i}", "<string>", "exec") for i in range(5)})
-    monkeypatch.setattr(methodcache, "_used", {"x = 1", "x = 4"})
-    assert methodcache.save()
-    assert sorted(methodcache._read()) == ["x = 1", "x = 4"]
+    other = diskcache.Table("t.marshal", "k", 3)
+    other.put("theirs", 0)
+    assert other.save()
+    table = diskcache.Table("t.marshal", "k", 3)
+    table.put("mine", 1)
+    assert table.save()
+    assert diskcache.Table("t.marshal", "k", 3)._read() == {"theirs": 0, "mine": 1}  # both kept
+    for i in range(3):
+        table.put(f"new {i}", i)
+    assert table.get("mine") == 1
+    assert table.save()  # five entries past a bound of 3: only what this process used stays
+    assert diskcache.Table("t.marshal", "k", 3)._read() == {"mine": 1, "new 0": 0, "new 1": 1, "new 2": 2}

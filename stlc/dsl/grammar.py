@@ -36,16 +36,16 @@ _OPTIONS = {"parser": "lalr", "propagate_positions": True, "maybe_placeholders":
 
 @functools.lru_cache(maxsize=1)
 def parser() -> Lark:
-    from stlc.dsl import parser_cache
+    from stlc.dsl import lexer_cache, parser_cache
 
     text = grammar_text()
     k = parser_cache.key(text, repr(sorted(_OPTIONS.items())) + " lexer_callbacks=COMMENT")
-    cached = parser_cache.load(k)
-    if cached is not None:
-        return cached
-    # Building the LALR tables takes 0.2-0.3 s; every later start loads them (stlc.dsl.parser_cache).
-    built = Lark(text, lexer_callbacks={"COMMENT": _on_comment}, **_OPTIONS)
-    parser_cache.store(k, built)
+    built = parser_cache.load(k)
+    if built is None:
+        # Building the LALR tables takes 0.2-0.3 s; every later start loads them (stlc.dsl.parser_cache).
+        built = Lark(text, lexer_callbacks={"COMMENT": _on_comment}, **_OPTIONS)
+        parser_cache.store(k, built)
+    lexer_cache.attach(built)  # the lexer's patterns compiled once, not at every start
     return built
 
 
