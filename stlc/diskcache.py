@@ -88,13 +88,14 @@ def _check(payload: bytes) -> bytes:
 class Table:
     """A dict (of what marshal can write: str, int, tuples, code) in one file of the cache folder.
 
-    Read on the first `get`; what `put` adds is written back at exit, merged with what another
-    process wrote meanwhile. Past `max_entries` (entries of old versions that nobody asks for
-    any more) it is cut to those this process used. An unreadable file is an empty table.
+    Read on the first `get`; what `put` adds is written back at exit (by `save`; with
+    autosave=False the owner calls it), merged with what another process wrote meanwhile. Past
+    `max_entries` (entries of old versions that nobody asks for any more) it is cut to those this
+    process used. An unreadable file is an empty table.
     """
 
-    def __init__(self, name: str, key: str, max_entries: int) -> None:
-        self.name, self.key, self.max_entries = name, key, max_entries
+    def __init__(self, name: str, key: str, max_entries: int, autosave: bool = True) -> None:
+        self.name, self.key, self.max_entries, self.autosave = name, key, max_entries, autosave
         self._entries: dict[Any, Any] | None = None
         self._used: set[Any] = set()
         self._pending = False
@@ -110,7 +111,7 @@ class Table:
             self._entries = self._read()
         self._used.add(k)
         self._entries[k] = value
-        if not self._pending:
+        if self.autosave and not self._pending:
             self._pending = True
             import atexit
 

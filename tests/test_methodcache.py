@@ -156,3 +156,18 @@ def test_the_table_is_cut_to_what_was_used_past_its_bound_and_merged_with_other_
     assert table.get("mine") == 1
     assert table.save()  # five entries past a bound of 3: only what this process used stays
     assert diskcache.Table("t.marshal", "k", 3)._read() == {"mine": 1, "new 0": 0, "new 1": 1, "new 2": 2}
+
+
+def test_a_module_s_part_keeps_the_texts_of_its_classes_as_last_imported(tmp_path, monkeypatch):
+    monkeypatch.setenv("STLC_CACHE_DIR", str(tmp_path))
+    table = diskcache.Table("m.marshal", "k", 10, autosave=False)
+    code = compile("x = 1", "<string>", "exec")
+    monkeypatch.setattr(methodcache, "table", table)
+    monkeypatch.setattr(methodcache, "_modules", {"stlc.a": {"old field": code, "new field": code},
+                                                  "stlc.b": {"untouched": code}})
+    monkeypatch.setattr(methodcache, "_used", {"stlc.a": {"new field"}, "stlc.b": {"untouched"}})
+    monkeypatch.setattr(methodcache, "_changed", {"stlc.a"})
+    assert methodcache.save()
+    stored = diskcache.Table("m.marshal", "k", 10)
+    assert sorted(methodcache._unpack(stored.get("stlc.a"))) == ["new field"]
+    assert stored.get("stlc.b") is None  # a module without misses is not rewritten

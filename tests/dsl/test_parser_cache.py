@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from stlc.dsl import grammar, parser_cache
+from stlc.dsl import grammar, lexer_cache, parser_cache
 from stlc.dsl.parse import parse_spec
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -46,7 +46,7 @@ def test_the_key_is_the_grammar_the_options_and_the_versions(monkeypatch):
 def test_a_start_writes_the_tables_and_the_next_loads_them(cache_dir):
     p = fresh_parser()
     files = list(cache_dir.iterdir())
-    assert [f.name for f in files] == [f"parser-{the_key()[:40]}.lark.pickle"]
+    assert [f.name for f in files] == [f"parser-{the_key()[:40]}.graph.pickle"]
     assert files[0].read_bytes().startswith(parser_cache.MAGIC + the_key().encode() + b"\n")
     assert oct(cache_dir.stat().st_mode & 0o777) == oct(0o700)
     loaded = parser_cache.load(the_key())
@@ -88,15 +88,62 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(cache_dir, monkeypa
     fresh_parser()
     (path,) = cache_dir.iterdir()
     good = path.read_bytes()
+    real_fdopen = os.fdopen
 
-    def half_written(self, fh, exclude_options=()):
-        fh.write(b"half of the tables")
-        raise OSError(28, "No space left on device")
+    class HalfWritten:
+        def __init__(self, fh):
+            self.fh = fh
 
-    monkeypatch.setattr(type(fresh_parser()), "save", half_written)
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            self.fh.close()
+
+        def write(self, data):
+            self.fh.write(data[: len(data) // 2])
+            raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "fdopen", lambda fd, mode: HalfWritten(real_fdopen(fd, mode)))
     assert parser_cache.store(the_key(), fresh_parser()) is None
     assert list(cache_dir.iterdir()) == [path]  # the temporary file is gone
     assert path.read_bytes() == good  # readers never saw half a file
+
+
+def test_the_stored_parser_parses_and_fails_as_lark_s_loaded_parser(cache_dir):
+    """What a start unpickles is the parser Lark.load gives, object for object where it matters:
+    the parse table's actions are lark's own Shift and Reduce (tested by identity), the lexers
+    hold the `re` module, and every spec and every syntax error comes out the same."""
+    import io
+    import re
+
+    from lark import Lark
+    from lark.parsers.lalr_analysis import Reduce, Shift
+
+    built = fresh_parser()
+    saved = io.BytesIO()
+    built.save(saved)
+    saved.seek(0)
+    lark_loaded = Lark.load(saved)
+    ours = parser_cache.load(the_key())
+    assert ours is not None and ours is not built
+    table = ours.parser.parser.parser.parse_table
+    actions = [action for state in table.states.values() for action, _ in state.values()]
+    assert len(actions) > 1000 and all(a is Shift or a is Reduce for a in actions)
+    lexers = [*ours.parser.lexer.lexers.values(), ours.parser.lexer.root_lexer]
+    assert all(lx.re is re or lx.re is lexer_cache.PATTERNS for lx in lexers)
+    texts = [p.read_text(encoding="utf-8") for p in sorted((ROOT / "specs").glob("*.stl"))]
+    texts += [SPEC, "requirement r: always[0, 1 s] df <= 0.5 Hz  # kept\n"]
+    for text in texts:
+        assert ours.parse(text) == lark_loaded.parse(text)
+    for bad in ("requirement r: always |df| <= 0.5 Hz )\n", "requirement : x\n", "param = 3\n",
+                "requirement r: \u00a7\n", "requirement r: always df <=\n", "requirement r: eventually[0, 1 s df\n"):
+        got = []
+        for p in (lark_loaded, ours):
+            with pytest.raises(Exception) as exc:  # noqa: PT011 - lark's own exception, compared below
+                p.parse(bad)
+            got.append((type(exc.value).__name__, str(exc.value), sorted(getattr(exc.value, "expected", ()) or ())))
+        assert got[0] == got[1], bad
 
 
 def test_an_empty_cache_dir_setting_turns_the_cache_off(tmp_path, monkeypatch):
@@ -124,7 +171,7 @@ def test_the_cli_works_whatever_the_cache(tmp_path, state):
     if state == "corrupt":
         where = tmp_path / "cache"
         where.mkdir()
-        (where / f"parser-{the_key()[:40]}.lark.pickle").write_bytes(b"junk")
+        (where / f"parser-{the_key()[:40]}.graph.pickle").write_bytes(b"junk")
     else:
         (tmp_path / "file").write_text("")
         where = tmp_path / "file" / "cache"
