@@ -25,7 +25,7 @@ try:
 except SystemExit as exc:
     code = exc.code
 print(json.dumps({"code": code, "loaded": sorted({m.split(".")[0] for m in sys.modules} & heavy),
-                  "stlc": sorted(m for m in sys.modules if m.startswith("stlc."))}))
+                  "stlc": sorted(m for m in sys.modules if m.startswith("stlc.")), "modules": sorted(sys.modules)}))
 """
 
 
@@ -120,11 +120,15 @@ def test_lark_is_imported_without_regex():
 
 
 def test_compile_with_highs_and_no_plot_loads_neither_pandas_nor_matplotlib(tmp_path):
-    got = loaded("compile", ROOT / "specs" / "paper_no_tls.stl", "--plant", ROOT / "plants" / "microgrid.toml",
-                 "-o", tmp_path / "s.json")
+    modules = loaded("compile", ROOT / "specs" / "paper_no_tls.stl", "--plant", ROOT / "plants" / "microgrid.toml",
+                     "-o", tmp_path / "s.json", key="modules")
+    got = {m.split(".")[0] for m in modules} & set(HEAVY)
     assert "ortools" in got  # the solve did happen
     # nor scipy: the plant's exponential is stlc.plant.discretize.expm
     assert not got & {"pandas", "matplotlib", "pyarrow", "scipy"}, got
+    # MathOpt's core and protos only, not its Python modelling layer (stlc.solve.mathopt builds
+    # the proto itself; the initialiser it would take from there is an empty proto)
+    assert not {m for m in modules if m.startswith("ortools.math_opt.python")}, modules
 
 
 def test_a_feasible_compile_imports_neither_explain_nor_margin(tmp_path):

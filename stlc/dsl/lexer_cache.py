@@ -28,6 +28,7 @@ from typing import Any
 from stlc import diskcache
 
 MAX_ENTRIES = 2000
+_DEBUG = int(re.DEBUG)  # a plain int: `flags & re.DEBUG` is an enum operation in Python, per call
 stats = {"hits": 0, "misses": 0}
 
 
@@ -50,11 +51,11 @@ class _Patterns:
         self._memo: dict[tuple[str, int], re.Pattern[Any]] = {}
 
     def compile(self, pattern: Any, flags: int = 0) -> re.Pattern[Any]:
-        if type(pattern) is not str or type(flags) is not int or flags & re.DEBUG:
-            return re.compile(pattern, flags)
         k = (pattern, flags)
         found = self._memo.get(k)
         if found is None:
+            if type(pattern) is not str or type(flags) is not int or flags & _DEBUG:
+                return re.compile(pattern, flags)
             found = self._memo[k] = self._build(pattern, flags)
         return found
 

@@ -24,7 +24,6 @@ from ortools.math_opt import (
     sparse_containers_pb2,
 )
 from ortools.math_opt.core.python import solver as core_solver
-from ortools.math_opt.python import init_arguments
 
 from stlc.errors import SolverError
 from stlc.milp.ir import Hint, Model, VarKind
@@ -202,8 +201,11 @@ class MathOptBackend:
         if not presolve:
             params.highs.string_options["presolve"] = "off"
         try:
+            # no solver-specific initialiser: the empty proto that ortools.math_opt.python's
+            # StreamableSolverInitArguments().to_proto() gives, without importing that module's
+            # 11 dataclasses (0.01-0.02 s at every compile; tests/solve/test_mathopt_init.py)
             res = core_solver.solve(
-                proto, self.solver_type, init_arguments.StreamableSolverInitArguments().to_proto(), params,
+                proto, self.solver_type, parameters_pb2.SolverInitializerProto(), params,
                 model_params, on_log if progress is not None else None,
                 callback_pb2.CallbackRegistrationProto(), None, None,
             )
