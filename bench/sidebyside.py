@@ -106,6 +106,21 @@ def interleaved(trees: dict[str, Path], args: list[str], repeats: int, ok: tuple
     return runs
 
 
+def instructions(tree: Path, args: list[str]) -> float:
+    """Instructions (millions) one `python -m stlc ARGS` executes, counted by valgrind's
+    cachegrind after a warm-up run: a figure the machine's load does not move (about 1.2 G
+    per second of CPU on this VM, idle), for comparing two trees on a loaded machine."""
+    run(tree, args)  # warm: byte-code and stlc's caches written, as for every run after the first
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    cmd = [sys.executable, *args] if args[:1] == ["-c"] else [sys.executable, "-m", "stlc", *args]
+    res = subprocess.run(["valgrind", "--tool=cachegrind", "--cache-sim=no", "--cachegrind-out-file=/dev/null", *cmd],
+                         capture_output=True, text=True, env=env, cwd=tree, timeout=1200)
+    for line in res.stderr.splitlines():
+        if "I   refs:" in line or "I refs:" in line:
+            return int(line.split(":")[1].replace(",", "").strip()) / 1e6
+    raise SystemExit(f"no instruction count from valgrind:\n{res.stderr[-2000:]}")
+
+
 def median(values: list[float]) -> float:
     return statistics.median(values)
 

@@ -2,6 +2,7 @@
 
     python bench/startup.py                    # against the commit before issue 19 (bench/sidebyside.py)
     python bench/startup.py --baseline main --repeats 9
+    python bench/startup.py --instructions     # also instructions per command (valgrind), which the load does not move
 
 Each command runs as a fresh `python -m stlc` process, alternating between this checkout and a
 detached worktree of the baseline, medians of --repeats. Targets: `stlc --help` < 0.25 s,
@@ -25,7 +26,17 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from sidebyside import BASELINE, ROOT, baseline_tree, interleaved, machine, median, prepare, remove_tree  # noqa: E402
+from sidebyside import (  # noqa: E402
+    BASELINE,
+    ROOT,
+    baseline_tree,
+    instructions,
+    interleaved,
+    machine,
+    median,
+    prepare,
+    remove_tree,
+)
 
 SPEC = "requirement nadir: always |df| <= 0.5 Hz\nrequirement recovery: always (|df| >= 0.45 Hz -> eventually[0, 1 s] always |df| <= 0.45 Hz)\n"
 
@@ -38,6 +49,8 @@ def main() -> None:
     ap.add_argument("--no-bytecode", action="store_true",
                     help="measure without stlc's .pyc files (every run compiles from source; bench/sidebyside.py)")
     ap.add_argument("--only", default="", help="run the rows whose label holds this text")
+    ap.add_argument("--instructions", action="store_true",
+                    help="also count each command's instructions under valgrind (one run per tree after a warm one)")
     args = ap.parse_args()
     trees = {"baseline": baseline_tree(args.baseline), "this": ROOT}
     tmp = Path(tempfile.mkdtemp(prefix="stlc-startup-"))
@@ -69,6 +82,10 @@ def main() -> None:
         met = "-" if target is None else f"{'yes' if wall[1] < target else 'no'} / {'yes' if cpu[1] < target else 'no'}"
         print(f"| {label} | {'-' if target is None else f'< {target:g}'} | {wall[0]:.3f} | {wall[1]:.3f} | "
               f"{cpu[0]:.3f} | {cpu[1]:.3f} | {cpu[0] / cpu[1]:.2f}x | {met} |", flush=True)
+        if args.instructions and not over_solve:  # a solve's instructions are not subtracted: whole rows only
+            counted.append((label, [instructions(tree, cmd) for tree in trees.values()]))
+
+    counted: list[tuple[str, list[float]]] = []
 
     # what no stlc change can lower: the interpreter, site (and its .pth files) and numpy
     row("`python -c pass` (interpreter floor)", ["-c", "pass"], None)
@@ -82,6 +99,10 @@ def main() -> None:
     row("`stlc compile` case 1, beyond its solve", ["-c", TIMED, json.dumps(compile_cmd)], 0.5, over_solve=True)
     row("`stlc compile` case 1, whole", compile_cmd, None)
     print(f"# load average at the end {os.getloadavg()[0]:.1f}")
+    if counted:
+        print("\n| command | baseline instructions (M) | this instructions (M) | ratio |\n|---|---|---|---|")
+        for label, (old, new) in counted:
+            print(f"| {label} | {old:,.1f} | {new:,.1f} | {old / new:.2f}x |")
     if not args.keep:
         remove_tree(trees["baseline"])
 
