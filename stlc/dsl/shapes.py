@@ -7,7 +7,7 @@ has the robustness of e itself. Addition and positive scaling distribute over mi
 as a tree of `min`/`max` nodes over affine leaves, exactly; then `e >= 0` is the same tree of
 And (min) and Or (max) over the leaves' predicates, with identical robustness. The encoder
 spends no binary on an And and (n - 1) on an Or of n arguments in positive position
-(encode/stl.py), so the tree's Or nodes are its cost.
+(encode/stl/), so the tree's Or nodes are its cost.
 
 A continuous piecewise-linear function of one argument (`pwl`) is a max of mins of its pieces
 (Ovchinnikov's lattice form, exact for any continuous pwl of a scalar; its dual, a min of

@@ -1,6 +1,6 @@
 """A `when`'s unsupported trigger, bound before solving (docs/compiler.md, "Event triggers").
 
-The rows of a trigger are the encoder's (`StlEncoder._imply_when`, encode/stl.py); here the
+The rows of a trigger are the encoder's (`StlEncoder._imply_when`, encode/stl/when.py); here the
 trigger of `when unsupported` (and the fallback of the default mode) is read off the plant's
 free response and written into each When as ``ref``, so that the compiler and the monitor
 see one trigger.
