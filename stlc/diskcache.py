@@ -42,7 +42,10 @@ def path_for(name: str) -> Path | None:
 
 def read(name: str, key: str) -> bytes | None:
     """The payload stored as `name` under `key`, or None if there is none that is whole."""
-    path = path_for(name)
+    return read_at(path_for(name), key)
+
+
+def read_at(path: Path | None, key: str) -> bytes | None:
     if path is None:
         return None
     try:
@@ -61,9 +64,13 @@ def read(name: str, key: str) -> bytes | None:
 
 def write(name: str, key: str, payload: bytes) -> bool:
     """Store `payload` as `name` under `key`; whether it could be (never raises)."""
-    path = path_for(name)
+    return write_at(path_for(name), key, payload)
+
+
+def write_at(path: Path | None, key: str, payload: bytes) -> bool:
     if path is None:
         return False
+    name = path.name
     tmp: str | None = None
     try:
         path.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
@@ -96,6 +103,9 @@ class Table:
 
     def __init__(self, name: str, key: str, max_entries: int, autosave: bool = True) -> None:
         self.name, self.key, self.max_entries, self.autosave = name, key, max_entries, autosave
+        # the file is the one of the folder in force when the table is made: a save at exit
+        # writes back where it read, whatever STLC_CACHE_DIR says by then (a test's tmp folder)
+        self.path = path_for(name)
         self._entries: dict[Any, Any] | None = None
         self._used: set[Any] = set()
         self._pending = False
@@ -118,7 +128,7 @@ class Table:
             atexit.register(self.save)
 
     def _read(self) -> dict[Any, Any]:
-        payload = read(self.name, self.key)
+        payload = read_at(self.path, self.key)
         if payload is None:
             return {}
         try:
@@ -138,4 +148,4 @@ class Table:
             payload = marshal.dumps(merged)
         except Exception:  # noqa: BLE001 - a value marshal cannot write: keep nothing rather than fail
             return False
-        return write(self.name, self.key, payload)
+        return write_at(self.path, self.key, payload)

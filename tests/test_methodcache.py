@@ -171,3 +171,14 @@ def test_a_module_s_part_keeps_the_texts_of_its_classes_as_last_imported(tmp_pat
     stored = diskcache.Table("m.marshal", "k", 10)
     assert sorted(methodcache._unpack(stored.get("stlc.a"))) == ["new field"]
     assert stored.get("stlc.b") is None  # a module without misses is not rewritten
+
+
+def test_a_table_writes_back_where_it_read_whatever_the_folder_is_by_then(tmp_path, monkeypatch):
+    # a test's table saved at exit, after its STLC_CACHE_DIR was undone, wrote t.marshal into the
+    # user's real cache folder
+    monkeypatch.setenv("STLC_CACHE_DIR", str(tmp_path / "first"))
+    table = diskcache.Table("t.marshal", "k", 10)
+    table.put("a", 1)
+    monkeypatch.setenv("STLC_CACHE_DIR", str(tmp_path / "later"))
+    assert table.save()
+    assert (tmp_path / "first" / "t.marshal").exists() and not (tmp_path / "later").exists()
