@@ -25,6 +25,8 @@ import numpy as np
 from stlc.errors import TraceError
 from stlc.monitor.readers.arrowfile import to_numpy
 from stlc.monitor.readers.columns import Columns, where
+from stlc.monitor.readers.numbers import number as plain_number
+from stlc.monitor.readers.numbers import whole
 
 FORMATS = ("ASCII", "BINARY", "BINARY32", "FLOAT32")
 _ANALOG = {"BINARY": "<i2", "BINARY32": "<i4", "FLOAT32": "<f4"}
@@ -131,7 +133,7 @@ def parse_cfg(text: str, name: str) -> Config:
     def number(no: int, fields: list[str], i: int, what: str, *, integer: bool = False) -> float:
         text = fields[i] if i < len(fields) else ""
         try:
-            value = float(int(text)) if integer else float(text)
+            value = float(whole(text)) if integer else plain_number(text)
         except ValueError:
             col = sum(len(f) + 1 for f in lines[no - 1].split(",")[:i]) + 1
             raise TraceError(f"{name}:{no}:{col}: error: {what} is {text!r}; expected "
@@ -282,9 +284,10 @@ def _ascii(cfg: Config, data: bytes, name: str) -> tuple[np.ndarray, np.ndarray,
             convert_options=pcsv.ConvertOptions(column_types=dict.fromkeys(names, pa.float64()), null_values=[""],
                                                 strings_can_be_null=False, quoted_strings_can_be_null=False),
         )
-    except (pa.ArrowInvalid, pa.ArrowTypeError):
+    except (pa.ArrowInvalid, pa.ArrowTypeError) as e:
         _locate(data, name, width, cfg)
-        raise  # _locate raises; a failure it cannot place is pyarrow's own
+        # a refusal no line explains is still bad input, never a traceback
+        raise TraceError(f"{name}: error: the data file cannot be read: {e}") from None
     # an empty field is null: a missing time stamp, or a missing sample (NaN, like the 99999 marker)
     cols = [to_numpy(table.column(i).fill_null(np.nan)) for i in range(width)]
     n = table.num_rows
@@ -314,7 +317,7 @@ def _locate(data: bytes, name: str, width: int, cfg: Config) -> None:
         for i, field in enumerate(fields):
             if field.strip() or i != 1:
                 try:
-                    float(field)
+                    plain_number(field)
                 except ValueError:
                     raise TraceError(f"{name}:{no}:{col}: error: {field.strip()!r} in {channels[i]} is not a number"
                                      ) from None

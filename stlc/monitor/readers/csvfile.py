@@ -28,6 +28,7 @@ import numpy as np
 from stlc.errors import TraceError
 from stlc.monitor.readers.arrowfile import to_numpy
 from stlc.monitor.readers.columns import Columns, did_you_mean
+from stlc.monitor.readers.numbers import number
 
 # Bytes of body up to which loadtxt parses first (about 6,000 rows of a time and a value).
 SMALL_BYTES = 256 * 1024
@@ -323,7 +324,7 @@ def _slow_rows(path: Path, body: str, names: list[str]) -> Parsed:
         col = 1
         for name, field in zip(names, fields, strict=True):
             try:
-                row.append(float(field))
+                row.append(number(field))
             except ValueError:
                 raise TraceError(f"{path}:{lineno}:{col}: error: {field.strip()!r} in column {name!r} is not a number"
                                  + _separator_hint(field)) from None
