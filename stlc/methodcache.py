@@ -41,8 +41,15 @@ def key() -> str:
     return repr((sys.version, sys.implementation.cache_tag, marshal.version, sys.flags.optimize, _flags))
 
 
+# The table's layout, in its file's name: one layout never reads (nor keeps, nor rewrites) the
+# entries of another. Layout 1 (stlc before the split by module) kept {text: code} for every
+# module at the top level, which layout 2 would have loaded at every start and written back at
+# every exit (712 stale code objects: 13 ms of CPU per start, against 0.1 ms for the 66 modules,
+# on this project's own development machine).
+LAYOUT = 2
 # module name -> the marshalled {text: code} of its classes: a start reads the modules it imports
-table = diskcache.Table(f"methods-{sys.implementation.cache_tag}.marshal", key(), MAX_ENTRIES, autosave=False)
+table = diskcache.Table(f"methods-{LAYOUT}-{sys.implementation.cache_tag}.marshal", key(), MAX_ENTRIES,
+                        autosave=False)
 _modules: dict[str, dict[str, CodeType]] = {}
 _changed: set[str] = set()
 _used: dict[str, set[str]] = {}

@@ -182,3 +182,24 @@ def test_a_table_writes_back_where_it_read_whatever_the_folder_is_by_then(tmp_pa
     monkeypatch.setenv("STLC_CACHE_DIR", str(tmp_path / "later"))
     assert table.save()
     assert (tmp_path / "first" / "t.marshal").exists() and not (tmp_path / "later").exists()
+
+
+def test_a_table_of_the_flat_layout_is_neither_read_nor_kept(tmp_path):
+    """stlc before the split by module kept every class's {text: code} at the top level of the
+    same file, under the same key: those entries were loaded at every start and written back at
+    every exit, forever (712 of them, most of a start's cost of the cache). The layout is in the
+    file's name now, so the old file is left alone and the table holds modules only."""
+    where = tmp_path / "cache"
+    where.mkdir()
+    flat = {f"def __create_fn__():\n def f{i}(self):\n  return {i}\n return f{i}":
+            compile(f"x = {i}", "<string>", "exec") for i in range(200)}
+    old = where / f"methods-{sys.implementation.cache_tag}.marshal"
+    assert diskcache.write_at(old, methodcache.key(), marshal.dumps(flat))
+    before = old.read_bytes()
+    probe(where)
+    assert old.read_bytes() == before  # another layout's file: not rewritten
+    stored = diskcache.Table(methodcache.table.name, methodcache.key(), 10, autosave=False)
+    stored.path = where / methodcache.table.name
+    entries = stored._read()
+    assert entries and all(k.startswith("stlc") and type(v) is bytes for k, v in entries.items()), \
+        sorted(entries)[:3]
