@@ -98,6 +98,12 @@ def main() -> None:
                    "-o", str(tmp / "case1.json")]
     row("`stlc compile` case 1, beyond its solve", ["-c", TIMED, json.dumps(compile_cmd)], 0.5, over_solve=True)
     row("`stlc compile` case 1, whole", compile_cmd, None)
+    replayed = "`stlc compile` case 1, its solve replayed (beyond its solve)"
+    if args.instructions and args.only in replayed:
+        # beyond its solve, in instructions: the compile with HiGHS's search replayed (REPLAYED)
+        counted.append((replayed,
+                        [instructions(tree, ["-c", REPLAYED, json.dumps(compile_cmd), str(tmp / f"solve-{name}.pb")])
+                         for name, tree in trees.items()]))
     print(f"# load average at the end {os.getloadavg()[0]:.1f}")
     if counted:
         print("\n| command | baseline instructions (M) | this instructions (M) | ratio |\n|---|---|---|---|")
@@ -106,6 +112,17 @@ def main() -> None:
     if not args.keep:
         remove_tree(trees["baseline"])
 
+
+# The command as `python -m stlc` runs it: stlc.__main__.run where the tree has one (the quick
+# exit), else the click group itself (an older tree's __main__ runs it at import).
+RUN = """
+import importlib.util, pathlib
+if "def run(" in pathlib.Path(importlib.util.find_spec("stlc.__main__").origin).read_text():
+    from stlc.__main__ import run
+else:
+    from stlc.cli import main as run
+run()
+"""
 
 # `stlc ARGS` with the backend's solve timed in the process (wall and CPU, all threads), so
 # that "beyond its solve" is the process's time minus the solve's in both measures.
@@ -127,9 +144,30 @@ class Timed:
             print(f"@@solve {time.perf_counter() - w} {time.process_time() - c}", file=sys.stderr)
 compiler.backend = lambda name: Timed(real(name))
 sys.argv = ["stlc", *json.loads(sys.argv[1])]
-from stlc.cli import main
-main()
-"""
+""" + RUN
+
+# `stlc ARGS` with MathOpt's C++ solve recorded at the first run (the warm one) into the file
+# sys.argv[2] and replayed from it afterwards: the process runs everything a compile does but
+# HiGHS's search (the proto is built, handed over and parsed back), so its instructions are the
+# compile's cost beyond its solve, a figure the load does not move. Each tree records its own.
+REPLAYED = """
+import json, os, sys
+from ortools.math_opt import result_pb2
+from ortools.math_opt.core.python import solver as core
+record, real = sys.argv[2], core.solve
+def solve(*args, **kwargs):
+    if os.path.exists(record):
+        res = result_pb2.SolveResultProto()
+        with open(record, "rb") as fh:
+            res.ParseFromString(fh.read())
+        return res
+    res = real(*args, **kwargs)
+    with open(record, "wb") as fh:
+        fh.write(res.SerializeToString())
+    return res
+core.solve = solve
+sys.argv = ["stlc", *json.loads(sys.argv[1])]
+""" + RUN
 
 
 def _solve_time(stderr: str, stdout: str, cpu: bool = False) -> float:
