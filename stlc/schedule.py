@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -74,7 +74,9 @@ def _json_num(x: float | None) -> float | str | None:
 
 
 def to_json(s: Schedule) -> str:
-    data = asdict(s)
+    # the fields as they are, not asdict's deep copy of every list of samples (half of the time
+    # this takes): nothing here is changed, and json.dumps reads them the same
+    data = {f.name: getattr(s, f.name) for f in fields(s)}
     data["robustness"] = {k: _json_num(v) for k, v in s.robustness.items()}
     data["solver"] = {k: (_json_num(v) if isinstance(v, float) else v) for k, v in s.solver.items()}
     data["objective"] = _json_num(s.objective)

@@ -395,10 +395,12 @@ def _solve(spec: Any, plant: Any, options: Any, *, auto_margin: bool, verify_mod
         elif s is Stage.EXPLAIN:
             err.print("infeasible: looking for the requirements that clash ...", markup=False)
         elif s is Stage.VERIFY:
-            status.update(f"simulating the {detail} model ...")
-            status.start()
+            if not spinner:  # made here: a compile without --verify imports none of rich's live display
+                spinner.append(err.status("simulating ..."))
+            spinner[0].update(f"simulating the {detail} model ...")
+            spinner[0].start()
 
-    status = err.status("simulating ...")
+    spinner: list[Any] = []
     hooks = Hooks(progress=progress, stage=stage, on_build=on_build, build_progress=building)
     try:
         if not auto_margin:
@@ -419,4 +421,5 @@ def _solve(spec: Any, plant: Any, options: Any, *, auto_margin: bool, verify_mod
         return search.best, margin_options.time_limit_s, search
     finally:
         building.close()
-        status.stop()
+        for status in spinner:
+            status.stop()
