@@ -126,3 +126,66 @@ def test_sigterm_during_a_real_solve_exits_143(tmp_path: Path) -> None:
     assert proc.returncode == 143, seen + rest
     assert "terminated after" in rest and "Traceback" not in rest
     assert list(tmp_path.iterdir()) == []
+
+
+def _signal_during(monkeypatch, owner: object, name: str, sig: int) -> None:
+    """`sig` to this process 2 s into the native call owner.name, the solver's search."""
+    import threading
+
+    real = getattr(owner, name)
+
+    def call_then_signal(*args: object, **kwargs: object):  # type: ignore[no-untyped-def]
+        threading.Timer(2.0, os.kill, (os.getpid(), sig)).start()
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(owner, name, call_then_signal)
+
+
+def _case3(solver: str):  # type: ignore[no-untyped-def]
+    from stlc.pipeline import CompileOptions, compile, load_plant, load_spec
+    from stlc.pipeline.options import LnsOptions
+
+    plant = load_plant(ROOT / "plants" / "microgrid.toml")
+    spec = load_spec(ROOT / "specs" / "paper.stl", plant, params={"eps": -0.015})
+    return lambda: compile(spec, plant, CompileOptions(time_limit_s=600, solver=solver, lns=LnsOptions(enabled=False)))
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+def test_ctrl_c_reaches_a_highs_solve_the_api_shows_no_progress_of(monkeypatch) -> None:
+    """Without a progress callback HiGHS had no log callback, the one place Python runs a signal's
+    handler during its search, so Ctrl-C in a notebook waited for the time limit (600 s here)."""
+    import time
+
+    from ortools.math_opt.core.python import solver as core_solver
+
+    _signal_during(monkeypatch, core_solver, "solve", signal.SIGINT)
+    t0 = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        _case3("highs")()
+    assert time.monotonic() - t0 < 120
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_stops_a_cpsat_search(monkeypatch, sig: int) -> None:
+    """CP-SAT took SIGINT for the end of its time (a schedule of status timeout, exit 1), and in
+    C++ it never ran Python's SIGTERM handler before its time limit (600 s here)."""
+    import time
+
+    from ortools.sat.python import cp_model
+
+    class Terminated(KeyboardInterrupt):
+        pass
+
+    def on_term(*_args: object) -> None:
+        raise Terminated
+
+    previous = signal.signal(signal.SIGTERM, on_term)  # as stlc.cli.signals does for a command
+    try:
+        _signal_during(monkeypatch, cp_model.CpSolver, "Solve", sig)
+        t0 = time.monotonic()
+        with pytest.raises(Terminated if sig == signal.SIGTERM else KeyboardInterrupt):
+            _case3("cpsat")()
+        assert time.monotonic() - t0 < 120
+    finally:
+        signal.signal(signal.SIGTERM, previous)

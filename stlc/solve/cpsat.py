@@ -19,6 +19,7 @@ from ortools.sat.python import cp_model
 from stlc.errors import SolverError
 from stlc.milp.ir import Hint, Model, VarKind
 from stlc.solve.base import Progress, ProgressFn, SolveResult, Status, out_of_time, register
+from stlc.solve.interrupt import run_stoppable
 from stlc.solve.scaling import scale_row
 
 R_QUANTUM = 2.0**-20  # resolution of the robustness variable (about 1e-6)
@@ -111,7 +112,10 @@ class CpSatBackend:
         if left is not None:
             solver.parameters.max_time_in_seconds = float(left)
         solver.parameters.relative_gap_limit = 0.0
-        code = solver.Solve(cp, _Watcher(progress))
+        # CP-SAT's own SIGINT handler ends the search as if out of time (a schedule file, exit 1);
+        # Ctrl-C and SIGTERM stop it as they stop HiGHS instead (stlc.solve.interrupt)
+        solver.parameters.catch_sigint_signal = False
+        code = run_stoppable(lambda: solver.Solve(cp, _Watcher(progress)), solver.StopSearch)
         elapsed = time.perf_counter() - t0
         values = None
         objective = bound = None

@@ -192,12 +192,17 @@ class MathOptBackend:
         t0 = time.perf_counter()
 
         def on_log(lines: list[str]) -> None:
+            if progress is None:
+                return
             for line in lines:
                 row = parse_log_row(self.name, line)
                 if row is not None:
-                    progress(row)  # type: ignore[misc]
+                    progress(row)
 
-        params = self.params(time_limit_s, threads, log=progress is not None, solution_limit=solution_limit)
+        # The log is asked for even when no progress is shown: the solve stays in C++ on the main
+        # thread, where Python runs a signal's handler only at a callback, and HiGHS ignores
+        # MathOpt's interrupter. Without it, Ctrl-C in a notebook waited for the time limit.
+        params = self.params(time_limit_s, threads, log=True, solution_limit=solution_limit)
         if not presolve:
             params.highs.string_options["presolve"] = "off"
         try:
@@ -206,7 +211,7 @@ class MathOptBackend:
             # 11 dataclasses (0.01-0.02 s at every compile; tests/solve/test_mathopt_init.py)
             res = core_solver.solve(
                 proto, self.solver_type, parameters_pb2.SolverInitializerProto(), params,
-                model_params, on_log if progress is not None else None,
+                model_params, on_log,
                 callback_pb2.CallbackRegistrationProto(), None, None,
             )
         except Exception as exc:  # the pybind layer raises its own status type
