@@ -94,6 +94,40 @@ def test_the_mapped_file_reads_as_the_small_file_readers_read_it(tmp_path, monke
     assert outcome(path, column) == small
 
 
+@pytest.mark.parametrize("case", list(CASES))
+@pytest.mark.parametrize("parts", [2, 3, 7])
+def test_a_body_parsed_in_parts_reads_as_one_part(tmp_path, monkeypatch, case, parts):
+    """A large body is split at line feeds into parts parsed side by side (csvfile.PART_BYTES):
+    the arrays, lines and errors of the whole body read as one part, wherever the cuts fall
+    (inside a run of empty lines, next to a bad field or a carriage return)."""
+    path = write(tmp_path / "r.csv", case)
+    monkeypatch.setattr(csvfile, "SMALL_BYTES", -1)
+    whole = outcome(path)
+    cuts: list[list[int]] = []
+    real = csvfile._cuts
+
+    def counted(*args):  # type: ignore[no-untyped-def]
+        cuts.append(real(*args))
+        return cuts[-1]
+
+    monkeypatch.setattr(csvfile, "_cpus", lambda: parts)
+    monkeypatch.setattr(csvfile, "PART_BYTES", 1)
+    monkeypatch.setattr(csvfile, "_cuts", counted)
+    assert outcome(path) == whole
+    if case not in ("classic Mac line ends", "a header and blank lines only"):  # no line feed to cut at / no body
+        assert max(len(c) for c in cuts) == parts + 1
+
+
+def test_parts_of_a_body_start_at_lines(monkeypatch):
+    monkeypatch.setattr(csvfile, "_cpus", lambda: 4)
+    monkeypatch.setattr(csvfile, "PART_BYTES", 100)
+    data = b"t,df\n" + b"".join(b"%d,%d\n" % (i, i * i) for i in range(1000))
+    cuts = csvfile._cuts(data, 5, len(data))
+    assert len(cuts) == 5
+    assert cuts[0] == 5 and cuts[-1] == len(data) and cuts == sorted(set(cuts))
+    assert all(data[c - 1:c] == b"\n" for c in cuts[1:-1])
+
+
 @pytest.mark.parametrize("case", ["crlf and closing blank lines", "bom, quoted header with a unit, spaces",
                                   "scientific notation", "no line feed at the end",
                                   "nan in the last row, blank lines after", "time going backwards near the end",

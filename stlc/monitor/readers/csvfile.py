@@ -19,6 +19,7 @@ import contextlib
 import csv
 import io
 import os
+import threading
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -26,7 +27,6 @@ from typing import Any
 import numpy as np
 
 from stlc.errors import TraceError
-from stlc.monitor.readers.arrowfile import to_numpy
 from stlc.monitor.readers.columns import Columns, did_you_mean
 from stlc.monitor.readers.numbers import number
 
@@ -227,34 +227,120 @@ def _col_of(names: list[str], i: int) -> int:
 Parsed = tuple[dict[str, np.ndarray], np.ndarray | range]
 
 
+# Bytes of body per part that a thread of its own parses (os.sched_getaffinity's CPUs, at most
+# _MAX_PARTS): a part's rows follow the previous part's, so the split is at a line feed.
+PART_BYTES = 8 << 20
+_MAX_PARTS = 8
+
+
 def _arrow_rows(data: bytes | _LargeFile, start: int, names: list[str], stop: int | None = None,
                 skip_empty: bool = False) -> Parsed | None:
     """pyarrow's reader when every line of data[start:stop] is a row of numbers (then row i is line i + 2);
-    with ``skip_empty``, empty lines may be among them too (the caller finds the rows' lines)."""
+    with ``skip_empty``, empty lines may be among them too (the caller finds the rows' lines).
+
+    The body is read by pyarrow's streaming reader, batch by batch into numpy arrays, in parts
+    of the body parsed side by side in threads (pyarrow lets go of the GIL while it parses).
+    read_csv, which parses the whole file on its own threads, took twice the CPU for the same
+    rows (4.1 against 2.2 s at 1e7 rows, load 11), held every batch at once (plus 170 MB at
+    1e7 rows) and then needed a copy of them all into one array."""
     import pyarrow as pa
-    import pyarrow.csv as pcsv
 
     stop = len(data) if stop is None else stop
     if stop <= start:
         return {name: np.empty(0) for name in names}, range(2, 2)
-    body = data.span(start, stop) if isinstance(data, _LargeFile) else pa.BufferReader(pa.py_buffer(data)[start:stop])
+    cuts = _cuts(data, start, stop)
+    capacity = (stop - start) // (2 * len(names)) + 1  # a row is at least one byte and a separator per field
+    heads = [np.empty(capacity) for _ in names]  # pages are touched only as rows arrive
+    parts: list[tuple[list[np.ndarray], int] | None] = [None] * (len(cuts) - 1)
+    failed: list[BaseException] = []
+
+    def part(j: int) -> None:
+        lo, hi = cuts[j], cuts[j + 1]
+        try:
+            source = data.span(lo, hi) if isinstance(data, _LargeFile) else pa.BufferReader(pa.py_buffer(data)[lo:hi])
+            own = heads if j == 0 else [np.empty((hi - lo) // (2 * len(names)) + 1) for _ in names]
+            parts[j] = _stream(source, names, own, skip_empty)
+        except BaseException as exc:  # raised again below, in the caller's thread
+            failed.append(exc)
+
+    threads = [threading.Thread(target=part, args=(j,), daemon=True) for j in range(1, len(parts))]
+    for th in threads:
+        th.start()
+    part(0)
+    for th in threads:
+        th.join()
+    if failed:
+        raise failed[0]
+    if any(p is None for p in parts):
+        return None
+    first = parts[0]
+    assert first is not None
+    heads, rows = first
+    total = sum(p[1] for p in parts if p is not None)
+    if total > heads[0].shape[0]:
+        heads = [np.resize(head, total) for head in heads]
+    for p in parts[1:]:
+        assert p is not None
+        own, count = p
+        for head, col in zip(heads, own, strict=True):
+            head[rows:rows + count] = col[:count]
+        rows += count
+    for head in heads:
+        head.resize(rows, refcheck=False)  # in place: the pages never touched are never read
+    return dict(zip(names, heads, strict=True)), range(2, rows + 2)
+
+
+def _cuts(data: bytes | _LargeFile, start: int, stop: int) -> list[int]:
+    """start, the first byte of a line near each part's end, stop."""
+    count = max(1, min(_cpus(), _MAX_PARTS, (stop - start) // PART_BYTES))
+    cuts = [start]
+    for j in range(1, count):
+        feed = data.find(b"\n", start + (stop - start) * j // count)
+        if feed < 0 or feed + 1 >= stop:
+            break
+        if feed + 1 > cuts[-1]:
+            cuts.append(feed + 1)
+    return [*cuts, stop]
+
+
+def _cpus() -> int:
+    """The CPUs this process may run on."""
     try:
-        table = pcsv.read_csv(
-            body,
-            read_options=pcsv.ReadOptions(column_names=names),
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _stream(source: Any, names: list[str], out: list[np.ndarray], skip_empty: bool) -> tuple[list[np.ndarray], int] | None:
+    """The rows of `source` into the arrays `out` (grown if they are short); None if pyarrow refuses a line."""
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+
+    rows = 0
+    try:
+        reader = pcsv.open_csv(
+            source,
+            read_options=pcsv.ReadOptions(column_names=names, use_threads=False),
             # a blank line or a missing field fails here, so line numbers stay row + 2
             parse_options=pcsv.ParseOptions(ignore_empty_lines=skip_empty),
             convert_options=pcsv.ConvertOptions(column_types=dict.fromkeys(names, pa.float64()), null_values=[],
                                                 strings_can_be_null=False, quoted_strings_can_be_null=False),
+            memory_pool=pa.system_memory_pool(),  # a batch's memory is malloc's again for the next one
         )
+        for batch in reader:
+            count = batch.num_rows
+            if rows + count > out[0].shape[0]:
+                out = [np.resize(col, 2 * (rows + count)) for col in out]
+            for i, col in enumerate(out):
+                values = batch.column(i)
+                if values.null_count:
+                    return None
+                col[rows:rows + count] = np.frombuffer(values.buffers()[1], dtype=np.float64, count=count,
+                                                       offset=values.offset * 8)
+            rows += count
     except (pa.ArrowInvalid, pa.ArrowTypeError):
         return None
-    if any(table.column(i).null_count for i in range(len(names))):
-        return None
-    table_rows = table.num_rows
-    columns = {name: to_numpy(table.column(i)) for i, name in enumerate(names)}
-    del table, body
-    return columns, range(2, table_rows + 2)
+    return out, rows
 
 
 def _rows_around_empty_lines(data: bytes | _LargeFile, start: int, names: list[str], stop: int) -> Parsed | None:
