@@ -17,7 +17,8 @@ is the first maximal run of samples in that window where the driving signal is <
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import threading
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -37,6 +38,7 @@ from stlc.logic.formula import (
     uses_time,
 )
 from stlc.logic.span import judged_end
+from stlc.monitor import parallel
 from stlc.monitor.rates import with_rates
 from stlc.monitor.semantics import Progress, check_signals, robustness_signals, triggers
 
@@ -207,17 +209,24 @@ def evaluate(
     last = n - 1 if end is None else min(int(end), n - 1)
     sizes = [sum(1 for _ in subformulas(r.formula)) for r in spec.requirements]
     total = sum(sizes)
-    results: dict[str, RequirementResult] = {}
-    for i, req in enumerate(spec.requirements):
-        sub = None if progress is None else _offset(progress, sum(sizes[:i]), total)
-        stop = judged_end(req.formula, last)
-        if stop <= n - 1:  # every sample it is judged on is in the trace
-            mine = signals if stop == n - 1 else {k: np.asarray(v)[: stop + 1] for k, v in signals.items()}
-            rho = robustness_signals(req.formula, mine, keep=decisive_nodes(req.formula), progress=sub)
-            results[req.name] = judge(req.formula, rho, stop + 1, step, t0)
-        else:
+    shared = _Shared(progress, total) if progress is not None else None
+
+    def job(i: int, req: Requirement) -> Callable[[], RequirementResult]:
+        def judged() -> RequirementResult:
+            sub = None if shared is None else shared.part(i)
+            stop = judged_end(req.formula, last)
+            if stop <= n - 1:  # every sample it is judged on is in the trace
+                mine = signals if stop == n - 1 else {k: np.asarray(v)[: stop + 1] for k, v in signals.items()}
+                rho = robustness_signals(req.formula, mine, keep=decisive_nodes(req.formula), progress=sub)
+                return judge(req.formula, rho, stop + 1, step, t0)
             _check_tail(req, stop - (n - 1), n, step, spec.path)
-            results[req.name] = _judge_unknown(req.formula, signals, n, stop, step, t0, sub)
+            return _judge_unknown(req.formula, signals, n, stop, step, t0, sub)
+        return judged
+
+    # a long trace's requirements side by side on the CPUs (numpy's loops let go of the GIL)
+    workers = parallel.cpus() if n >= PARALLEL_SAMPLES else 1
+    verdicts = parallel.run_all([job(i, req) for i, req in enumerate(spec.requirements)], workers)
+    results = {req.name: v for req, v in zip(spec.requirements, verdicts, strict=True)}
     return MonitorResult(requirements=results, ts=step, samples=n, t0=t0)
 
 
@@ -260,6 +269,10 @@ def _judge_unknown(phi: Formula, signals: Mapping[str, np.ndarray], n: int, stop
 # cut at the judged end is vacuous there, so the values near that end differ from the rest.
 _LONGEST_TAIL = 1_000_000
 
+# Samples from which the requirements are judged side by side, one thread per CPU (stlc.monitor.parallel):
+# below it a thread's start costs more than it saves.
+PARALLEL_SAMPLES = 200_000
+
 
 def _check_tail(req: Requirement, pad: int, n: int, ts: float, path: str | None) -> None:
     """A clear error for a requirement judged `pad` samples past a trace of n, more than the
@@ -273,13 +286,21 @@ def _check_tail(req: Requirement, pad: int, n: int, ts: float, path: str | None)
             "samples past it can be judged: shorten its windows or give a longer trace (docs/semantics.md section 7)")
 
 
-def _offset(progress: Progress, before: int, total: int) -> Progress:
-    """Progress of one requirement's subformulas as part of the whole spec's."""
+class _Shared:
+    """Progress of the requirements' subformulas as part of the whole spec's, from any thread."""
 
-    def report(done: int, count: int) -> None:
-        progress(before + done, total)
+    def __init__(self, progress: Progress, total: int) -> None:
+        self.progress, self.total = progress, total
+        self.done: dict[int, int] = {}
+        self.lock = threading.Lock()
 
-    return report
+    def part(self, i: int) -> Progress:
+        def report(done: int, _count: int) -> None:
+            with self.lock:
+                self.done[i] = done
+                self.progress(sum(self.done.values()), self.total)
+
+        return report
 
 
 def decisive_nodes(phi: Formula) -> set[Formula]:

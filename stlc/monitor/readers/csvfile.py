@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from stlc.errors import TraceError
+from stlc.monitor import parallel
 from stlc.monitor.readers.columns import Columns, did_you_mean
 from stlc.monitor.readers.numbers import number
 
@@ -292,7 +293,7 @@ def _arrow_rows(data: bytes | _LargeFile, start: int, names: list[str], stop: in
 
 def _cuts(data: bytes | _LargeFile, start: int, stop: int) -> list[int]:
     """start, the first byte of a line near each part's end, stop."""
-    count = max(1, min(_cpus(), _MAX_PARTS, (stop - start) // PART_BYTES))
+    count = max(1, min(parallel.cpus(), _MAX_PARTS, (stop - start) // PART_BYTES))
     cuts = [start]
     for j in range(1, count):
         feed = data.find(b"\n", start + (stop - start) * j // count)
@@ -301,14 +302,6 @@ def _cuts(data: bytes | _LargeFile, start: int, stop: int) -> list[int]:
         if feed + 1 > cuts[-1]:
             cuts.append(feed + 1)
     return [*cuts, stop]
-
-
-def _cpus() -> int:
-    """The CPUs this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):  # not on Linux
-        return os.cpu_count() or 1
 
 
 def _stream(source: Any, names: list[str], out: list[np.ndarray], skip_empty: bool) -> tuple[list[np.ndarray], int] | None:
