@@ -52,6 +52,10 @@ class SolverError(StlcError, RuntimeError):
     exit_code = 3
 
 
+class ClusterError(StlcError, RuntimeError):
+    """The Dask cluster asked for cannot be reached (an address that is not a scheduler's)."""
+
+
 class SimulationError(StlcError, RuntimeError):
     """Numerical integration failed; says when and why."""
 

@@ -29,7 +29,7 @@ class cluster:
         from distributed import Client, LocalCluster
 
         if self.address is not None:
-            self.client = Client(self.address, timeout="20s")  # type: ignore[no-untyped-call]
+            self.client = connect(Client, self.address)
         else:
             # With the dashboard off the scheduler still serves its HTTP routes, on 8787 or, when a
             # cluster already holds that port, on another one, with a warning that is not the user's news.
@@ -49,6 +49,22 @@ class cluster:
         finally:
             if self.cluster is not None:
                 self.cluster.close()
+
+
+def connect(client_type: Any, address: str) -> Any:
+    """A Client of the scheduler at `address`; a ClusterError, never Dask's traceback, when there
+    is none: a malformed address, nothing listening, or something that is not a Dask scheduler
+    (whose first bytes Dask reads as a message length: an exabyte array, a MemoryError)."""
+    from stlc.errors import ClusterError
+
+    try:
+        return client_type(address, timeout="20s")
+    except MemoryError:
+        why = "what answers there does not speak Dask's protocol"
+    except (OSError, ValueError, TypeError) as exc:  # TimeoutError and refused connections are OSErrors
+        why = str(exc) or type(exc).__name__
+    raise ClusterError(f"error: cannot connect to the Dask scheduler at {address!r}: {why} "
+                       "(expected tcp://HOST:PORT of a running `dask scheduler`)")
 
 
 def worker_count(client: Any, asked: int | None) -> int:

@@ -48,3 +48,57 @@ def test_replay_runs_on_the_executor(opened):
     with pytest.raises(Opened):
         run_replay(prepare(ROOT / "tests" / "replay" / "data" / "tiny.toml"), workers=None)
     assert opened == [(None, None)]
+
+
+def _garbage_server():  # type: ignore[no-untyped-def]
+    """A listening socket that answers every connection with bytes that are not Dask's."""
+    import socket
+    import threading
+
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen()
+
+    def serve() -> None:
+        while True:
+            try:
+                conn, _ = srv.accept()
+            except OSError:
+                return
+            with conn:
+                conn.sendall(b"HTTP/1.1 400 Bad Request\r\n\r\n" + b"\xff" * 64)
+
+    threading.Thread(target=serve, daemon=True).start()
+    return srv
+
+
+@pytest.mark.parametrize("address, why", [
+    ("nonsense", "missing port number"),
+    ("tcp://[::1", "invalid address"),
+    ("garbage", "does not speak Dask's protocol"),
+])
+def test_an_address_with_no_scheduler_is_a_clean_error(address, why):
+    """Dask's own traceback before; and a server that is not a scheduler made Dask allocate an
+    exabyte for its 'message length', which the CLI reported as out of memory (exit 3)."""
+    from stlc.errors import ClusterError
+
+    srv = _garbage_server() if address == "garbage" else None
+    try:
+        if srv is not None:
+            address = f"tcp://127.0.0.1:{srv.getsockname()[1]}"
+        with pytest.raises(ClusterError, match=why) as info, executor.cluster(address=address):
+            pass
+        assert info.value.exit_code == 2 and repr(address) in str(info.value)
+    finally:
+        if srv is not None:
+            srv.close()
+
+
+def test_the_cli_says_so_with_exit_2(tmp_path):
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "stlc", "sweep", "run", "sweeps/paper.toml", "-o", str(tmp_path / "r"),
+                        "--scheduler", "nonsense"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2, r.stderr
+    assert "cannot connect to the Dask scheduler at 'nonsense'" in r.stderr and "Traceback" not in r.stderr
