@@ -91,11 +91,17 @@ def write_row(results: str | os.PathLike[str], row: dict[str, Any], sch: pa.Sche
 
 def done_keys(results: str | os.PathLike[str]) -> set[str]:
     """The keys of the points in the folder (the part files present; no file is read)."""
+    return {n[len(PART_PREFIX):-len(PART_SUFFIX)] for n in _part_names(results)}
+
+
+def _part_names(results: str | os.PathLike[str]) -> list[str]:
+    """The part files' names, sorted: regular files only (a folder of that name is no row)."""
     p = Path(results)
     if not p.is_dir():
-        return set()
-    return {n[len(PART_PREFIX):-len(PART_SUFFIX)] for n in os.listdir(p)
-            if n.startswith(PART_PREFIX) and n.endswith(PART_SUFFIX)}
+        return []
+    with os.scandir(p) as it:
+        return sorted(e.name for e in it
+                      if e.name.startswith(PART_PREFIX) and e.name.endswith(PART_SUFFIX) and e.is_file())
 
 
 def failed_keys(results: str | os.PathLike[str]) -> set[str]:
@@ -113,9 +119,28 @@ def read_table(results: str | os.PathLike[str], columns: list[str] | None = None
     p = Path(results)
     if not p.is_dir():
         raise SweepError(f"{results}: error: no such results folder")
-    if not done_keys(p):
+    names = _part_names(p)
+    if not names:
         raise SweepError(f"{results}: error: no results in this folder (no {PART_PREFIX}*{PART_SUFFIX} files)")
-    return ds.dataset(str(p), format="parquet").to_table(columns=columns)
+    # The part files by name, not the folder: pyarrow would read any other file there too (notes,
+    # a copy's leftovers) and fail on the first that is not Parquet.
+    try:
+        return ds.dataset([str(p / n) for n in names], format="parquet").to_table(columns=columns)
+    except (OSError, ValueError) as exc:  # pyarrow's ArrowInvalid is a ValueError, its IO errors OSErrors
+        raise _unreadable_part(p, names, exc) from None
+
+
+def _unreadable_part(p: Path, names: list[str], exc: Exception) -> SweepError:
+    """The first part file pyarrow cannot read, named, with what to do about it."""
+    import pyarrow.parquet as pq
+
+    for n in names:
+        try:
+            pq.read_metadata(p / n)
+        except (OSError, ValueError) as bad:
+            return SweepError(f"{p / n}: error: not a readable Parquet part ({bad}); delete it and run the "
+                              "sweep again: that point is computed anew")
+    return SweepError(f"{p}: error: cannot read the results: {exc}")
 
 
 def manifest(sweep: SweepFile, requirements: tuple[str, ...], sch: pa.Schema) -> dict[str, Any]:

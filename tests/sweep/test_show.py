@@ -102,3 +102,21 @@ def test_a_folder_of_another_sweep_is_refused(results: Path, write_sweep):
     assert len(read_table(results)) == 42
     r = CliRunner().invoke(main, ["sweep", "show", str(results.parent)])
     assert r.exit_code == 2 and "not a sweep results folder" in r.output
+
+
+def test_other_files_and_folders_in_the_results_are_not_rows(results: Path):
+    """pyarrow read every file of the folder: a notes.txt beside the parts was a traceback."""
+    (results / "notes.txt").write_text("run on the lab cluster\n")
+    (results / "part-0000.parquet").mkdir()  # a folder of a part's name is no point either
+    r = CliRunner().invoke(main, ["sweep", "show", str(results)])
+    assert r.exit_code == 0, r.output
+    assert len(read_table(results)) == 42 and len(done_keys(results)) == 42
+
+
+@pytest.mark.parametrize("damage", ["truncated", "empty"])
+def test_a_damaged_part_is_named(results: Path, damage: str):
+    part = sorted(results.glob("part-*.parquet"))[3]
+    part.write_bytes(part.read_bytes()[:200] if damage == "truncated" else b"")
+    r = CliRunner().invoke(main, ["sweep", "show", str(results)])
+    assert r.exit_code == 2 and "Traceback" not in r.output, r.output
+    assert f"{part}: error: not a readable Parquet part" in r.output and "delete it" in r.output
