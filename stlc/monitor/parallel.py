@@ -4,6 +4,8 @@ numpy lets go of the GIL inside its loops over large arrays, so the window kerne
 requirements run on two cores at once. Each job is what it would be alone (the same
 operations on the same arrays: results are bit-identical); the results come back in the
 jobs' order, and the first job's error (in that order) is raised, as a loop would raise it.
+A Ctrl-C (in the caller's thread, where Python delivers it) is raised at once: the threads
+are daemons, so the process does not wait for their jobs to exit.
 """
 
 from __future__ import annotations
@@ -41,7 +43,7 @@ def run_all(jobs: Sequence[Callable[[], T]], workers: int) -> list[T]:
                 return
             try:
                 results[i] = jobs[i]()
-            except BaseException as exc:  # raised in the caller's thread below
+            except Exception as exc:  # raised in the caller's thread below; Ctrl-C there at once
                 errors[i] = exc
 
     threads = [threading.Thread(target=work, daemon=True) for _ in range(min(workers, len(jobs)) - 1)]

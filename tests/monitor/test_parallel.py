@@ -4,6 +4,7 @@ same verdicts, signals, times and errors as one after the other, the progress co
 from __future__ import annotations
 
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -76,3 +77,22 @@ def test_progress_counts_every_subformula_once_from_threads(monkeypatch):
     monkeypatch.setattr(parallel, "cpus", lambda: 2)
     evaluate(spec, {"x": np.arange(4.0)}, progress=lambda done, total: calls.append((done, total)))
     assert sorted(calls) == [(k, 5) for k in range(1, 6)]
+
+
+def test_ctrl_c_in_the_callers_thread_does_not_wait_for_the_others():
+    release = threading.Event()
+    main = threading.get_ident()
+
+    def job():  # type: ignore[no-untyped-def]
+        if threading.get_ident() == main:
+            raise KeyboardInterrupt
+        release.wait(30)  # a long job on the other thread
+        return 0
+
+    try:
+        start = time.monotonic()
+        with pytest.raises(KeyboardInterrupt):
+            parallel.run_all([job, job, job], workers=2)
+        assert time.monotonic() - start < 10  # raised while the other thread's job still ran (30 s)
+    finally:
+        release.set()

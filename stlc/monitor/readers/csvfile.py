@@ -261,7 +261,7 @@ def _arrow_rows(data: bytes | _LargeFile, start: int, names: list[str], stop: in
             source = data.span(lo, hi) if isinstance(data, _LargeFile) else pa.BufferReader(pa.py_buffer(data)[lo:hi])
             own = heads if j == 0 else [np.empty((hi - lo) // (2 * len(names)) + 1) for _ in names]
             parts[j] = _stream(source, names, own, skip_empty)
-        except BaseException as exc:  # raised again below, in the caller's thread
+        except Exception as exc:  # raised again below, in the caller's thread (a Ctrl-C there at once)
             failed.append(exc)
 
     threads = [threading.Thread(target=part, args=(j,), daemon=True) for j in range(1, len(parts))]
