@@ -29,7 +29,7 @@ ALLOWED: dict[str, set[str]] = {
     "pipeline": BASE | {"logic", "dsl", "plant", "monitor", "milp", "encode", "solve", "simulate", "schedule"},
     "report": BASE | {"logic", "monitor", "schedule", "pipeline"},
     # the sweep's one adapter (sweep/point.py) calls the pipeline a direct compile/verify calls
-    "executor": set(),  # generic: a Dask cluster, knows nothing of what runs on it
+    "executor": {"errors"},  # generic: a Dask cluster, knows nothing of what runs on it (its ClusterError)
     "replay": BASE | {"logic", "plant", "simulate", "schedule", "report", "pipeline", "executor"},
     "sweep": BASE | {"logic", "dsl", "plant", "pipeline", "schedule", "executor"},
     # the edge: parses arguments, calls the pipeline, renders; the MILP and its solvers only through the pipeline
