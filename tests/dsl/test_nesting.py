@@ -10,7 +10,7 @@ import pytest
 
 from stlc.dsl import lower_text, parse_spec
 from stlc.dsl.check import lint_text
-from stlc.dsl.parse import MAX_NESTING
+from stlc.dsl.parse_errors import MAX_NESTING
 from stlc.dsl.printer import format_spec
 from stlc.errors import SpecError
 from stlc.monitor import evaluate
