@@ -62,12 +62,15 @@ def _show_spec_warnings(spec: Spec) -> None:
 @click.option("--lns-seconds", type=FiniteFloat(min=0), default=None, metavar="S",
               help="The longest the neighbourhood search runs [default: until --time-limit; without one, "
                    "until it stalls].")
+@click.option("--split-chain", is_flag=True,
+              help="Min-cost: solve by the exact split along the recovery's chain of literals, one settle step "
+                   "range at a time, best bound first (docs/compiler.md); no LNS worker. Plain without a chain.")
 @guarded
 def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time_limit: float | None,
             margin: tuple[str, ...], maximize_robustness: bool, cost_cap: float | None, output: str | None,
             as_json: bool, plot: str | None, emit: str | None, verify_model: str | None, auto_margin: bool,
             margin_tol: float, force: bool, report: str | None, rounding: str | None, lns: bool,
-            lns_seconds: float | None) -> None:
+            lns_seconds: float | None, split_chain: bool) -> None:
     """Compile SPEC into the cheapest Boolean support schedule for PLANT.
 
     Exit 0 with a schedule (optimal, or timeout with the best found), 1 when the spec cannot
@@ -101,7 +104,7 @@ def compile(spec: str, plant_path: str, sets: tuple[str, ...], solver: str, time
     options = CompileOptions(solver=solver, time_limit_s=time_limit, margins=margins,
                              maximize_robustness=maximize_robustness, cost_cap=cost_cap,
                              verify=None if auto_margin else replay_on, force=force,
-                             lns=LnsOptions(enabled=lns, lns_s=lns_seconds))
+                             lns=LnsOptions(enabled=lns, lns_s=lns_seconds), split_chain=split_chain)
     if emit == "milp":
         _emit(lowered, plant, options, output)
         return

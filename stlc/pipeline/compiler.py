@@ -37,6 +37,7 @@ from stlc.solve import SolveResult, Status, backend
 from stlc.solve.base import ProgressFn, out_of_time
 from stlc.solve.lns import LnsOptions
 from stlc.solve.portfolio import solve_within_budget
+from stlc.solve.split import find_chain, solve_split
 
 DEFAULT_SOLVER = "highs"
 CHECK_TOL = 1e-9  # float noise allowed between the MILP's rows and the monitor's arithmetic
@@ -86,6 +87,7 @@ def compile_schedule(
     on_solve: Callable[[], None] | None = None,
     hint: np.ndarray | None = None,
     lns: LnsOptions | None = None,
+    split_chain: bool = False,
 ) -> CompileResult:
     """The cheapest schedule whose predicted response meets `spec` (robustness >= margins).
 
@@ -108,6 +110,10 @@ def compile_schedule(
     (stlc.solve.lns); the cheaper schedule is returned, the bound and gap are the exact
     search's. Only with HiGHS, the default, and two threads: CP-SAT runs its own neighbourhood
     search; --maximize-robustness solves plainly.
+
+    `split_chain` (min-cost only) solves by the exact split along the longest chain of literals
+    the STL encoder wrote (stlc.solve.split: the recovery's "settled from k on"), in this process
+    and without the LNS worker; a model without such a chain is solved as without it.
     """
     prov = provenance or bare_provenance(spec, plant)
     t0 = time.perf_counter()
@@ -137,7 +143,11 @@ def compile_schedule(
     else:
         start = None if hint is None else enc.hint_from(hint)
         opts = LnsOptions() if lns is None else lns
-        if opts.enabled and solver == "highs" and not maximize_robustness:
+        chain = find_chain(enc.model) if split_chain and not maximize_robustness else None
+        if chain is not None:
+            res = solve_split(backend(solver), enc.model, chain, time_limit_s=left, threads=threads,
+                              progress=progress, hint=start)
+        elif opts.enabled and solver == "highs" and not maximize_robustness:
             res = solve_within_budget(backend(solver), enc.model, schedule_steps(enc), time_limit_s=left,
                                       threads=threads, progress=progress, hint=start, options=opts)
         else:

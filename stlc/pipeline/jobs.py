@@ -157,7 +157,7 @@ def _compile(spec: Spec, plant: Plant, options: CompileOptions, hooks: Hooks,
         on_build=hooks.on_build, build_progress=hooks.build_progress,
         on_solve=lambda: hooks.started(Stage.SOLVE, options.solver),
         hint=None if options.hint is None else hint_matrix(options.hint, plant.input_names, plant.steps),
-        lns=options.lns)
+        lns=options.lns, split_chain=options.split_chain)
     timings = Timings(build_s=res.build_time_s, solve_s=float(res.solve.time_s))
     if res.schedule is None:
         record = no_schedule_record(res, plant.linear, options.solver, prov)

@@ -91,6 +91,12 @@ class CompileOptions:
     the cheaper schedule is returned, bound and gap are the exact search's. On by default;
     `LnsOptions(enabled=False)` (`stlc compile --no-lns`) or `threads=1` is the plain exact
     search alone.
+
+    `split_chain` solves a min-cost compile by the exact split along the longest chain of STL
+    literals (stlc.solve.split; `stlc compile --split-chain`): one piece of the recovery's
+    "settled from step k on" at a time, best bound first, the incumbent as cutoff. The same
+    optimum as the plain search; off by default (docs/performance.md, "Heterogeneous wind farms",
+    has where it helps). A spec without such a chain is solved plainly.
     """
 
     solver: str = "highs"
@@ -107,6 +113,7 @@ class CompileOptions:
     force: bool = False  # build a model over the size budget (stlc.encode.size) instead of refusing it
     hint: Mapping[str, Sequence[int]] | None = None  # a schedule to warm-start from (docs above)
     lns: LnsOptions = field(default_factory=LnsOptions)
+    split_chain: bool = False  # min-cost: the exact split along the recovery's chain (docs above)
 
     def __post_init__(self) -> None:
         if self.solver not in SOLVERS:

@@ -120,9 +120,11 @@ class MathOptBackend:
     def __init__(self, name: str, solver_type: int):
         self.name = name
         self.solver_type = solver_type
+        # `solve(cutoff=...)`: HiGHS's objective_bound (MathOpt's cutoff_limit is refused for HiGHS)
+        self.takes_cutoff = name == "highs"
 
     def params(self, time_limit_s: float | None, threads: int, log: bool,
-               solution_limit: int | None = None) -> parameters_pb2.SolveParametersProto:
+               solution_limit: int | None = None, cutoff: float | None = None) -> parameters_pb2.SolveParametersProto:
         p = parameters_pb2.SolveParametersProto(enable_output=log, relative_gap_tolerance=1e-9, absolute_gap_tolerance=1e-7)
         if time_limit_s is not None and time_limit_s < NO_LIMIT_S:
             p.time_limit.FromTimedelta(timedelta(seconds=float(time_limit_s)))
@@ -135,6 +137,10 @@ class MathOptBackend:
             # HiGHS fixes its thread pool once per process (changing it later is an error),
             # and its MIP search is serial anyway: leave "threads" at its default.
             opts.bool_options["output_flag"] = log
+            if cutoff is not None:
+                # no schedule as good as this: "infeasible", which a caller that set it reads as
+                # "nothing cheaper" (stlc.solve.split); the objective is minimised here
+                opts.double_options["objective_bound"] = float(cutoff)
         elif self.name == "scip":
             p.threads = 1  # SCIP is single-threaded
             g = p.gscip
@@ -144,9 +150,13 @@ class MathOptBackend:
 
     def solve(self, model: Model, *, time_limit_s: float | None = None, threads: int = 2,
               progress: ProgressFn | None = None, hint: Hint | None = None,
-              solution_limit: int | None = None) -> SolveResult:
+              solution_limit: int | None = None, cutoff: float | None = None) -> SolveResult:
         """As Backend.solve; `solution_limit` ends the search at that many improving schedules
-        (a count, not a clock: the budget search's first schedule, the same at any load)."""
+        (a count, not a clock: the budget search's first schedule, the same at any load).
+        `cutoff` (HiGHS, a minimisation: `takes_cutoff`) makes the search look only for
+        schedules no costlier than it (HiGHS may return one equal to it); none is status INFEASIBLE."""
+        if cutoff is not None and (not self.takes_cutoff or model.maximize):
+            raise ValueError(f"{self.name}: a cutoff needs HiGHS and a minimisation")
         t0 = time.perf_counter()
         proto = to_proto(model)
         model_params = hint_parameters(None if hint is None else hint.valid_for(model))
@@ -155,7 +165,9 @@ class MathOptBackend:
             return out_of_time(self.name, handed)
         limit = None if time_limit_s is None else time_limit_s - handed
         # only when asked for, so that _solve's signature is the plain one otherwise
-        extra: dict[str, int] = {} if solution_limit is None else {"solution_limit": solution_limit}
+        extra: dict[str, float] = {} if solution_limit is None else {"solution_limit": solution_limit}
+        if cutoff is not None:
+            extra["cutoff"] = cutoff
         try:
             res = self._solve(proto, len(model.vars), limit, threads, progress, model_params, presolve=True, **extra)
         except SolverError as first:
@@ -188,7 +200,7 @@ class MathOptBackend:
 
     def _solve(self, proto: model_pb2.ModelProto, n: int, time_limit_s: float | None, threads: int,
                progress: ProgressFn | None, model_params: model_parameters_pb2.ModelSolveParametersProto, *,
-               presolve: bool, solution_limit: int | None = None) -> SolveResult:
+               presolve: bool, solution_limit: int | None = None, cutoff: float | None = None) -> SolveResult:
         t0 = time.perf_counter()
 
         def on_log(lines: list[str]) -> None:
@@ -202,7 +214,7 @@ class MathOptBackend:
         # The log is asked for even when no progress is shown: the solve stays in C++ on the main
         # thread, where Python runs a signal's handler only at a callback, and HiGHS ignores
         # MathOpt's interrupter. Without it, Ctrl-C in a notebook waited for the time limit.
-        params = self.params(time_limit_s, threads, log=True, solution_limit=solution_limit)
+        params = self.params(time_limit_s, threads, log=True, solution_limit=solution_limit, cutoff=cutoff)
         if not presolve:
             params.highs.string_options["presolve"] = "off"
         try:
