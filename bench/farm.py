@@ -3,6 +3,7 @@
     python bench/farm.py                                  # sizes 5, 10, 20, 50; 60 s limit (600 s at 50)
     python bench/farm.py --sizes 5,10 --limit 60          # a subset
     python bench/farm.py --sizes 50 --limit-large 600 --no-baseline   # the 10-minute run alone
+    python bench/farm.py --sizes 5,10 --no-baseline --modes plain,split   # plain search and --split-chain
 
 The plants and specs come from this checkout's `stlc.plant.farm` (rows of DFIG WTGs behind each
 other with Jensen wakes, three rating classes; the paper's frequency rules and a rotor-speed
@@ -12,6 +13,8 @@ model, solve it with HiGHS (one thread). The two trees run interleaved, size by 
 meet the same load. Printed per run: variables / binaries / rows / nonzeros, binaries per step,
 the groups of copies and how the model treats them, build time, solve wall and CPU time (the
 solver's process time), the whole process's CPU time (os.wait4), status, objective and gap.
+`--modes plain,split` also solves each size with this checkout's chain split (stlc.solve.split,
+`stlc compile --split-chain`) after its plain search; the baseline tree runs the plain search only.
 """
 
 from __future__ import annotations
@@ -43,6 +46,7 @@ from stlc.encode import build_model
 from stlc.plant.load import load_plant
 from stlc.solve import backend
 plant_path, spec_path, limit, threads = sys.argv[1], sys.argv[2], float(sys.argv[3]), int(sys.argv[4])
+mode = sys.argv[5] if len(sys.argv) > 5 else "plain"
 p = load_plant(plant_path)
 spec = lower_text(open(spec_path).read(), ts=p.ts, path=spec_path)
 t1 = time.perf_counter()
@@ -50,22 +54,30 @@ enc = build_model(spec, p)
 t2 = time.perf_counter()
 st = enc.model.stats()
 c0 = time.process_time()
-r = backend("highs").solve(enc.model, time_limit_s=limit, threads=threads, progress=None)
+split = {}
+if mode == "split":
+    from stlc.solve.split import find_chain, solve_split
+    chain = find_chain(enc.model)
+    r = solve_split(backend("highs"), enc.model, chain, time_limit_s=limit, threads=threads, progress=None) \
+        if chain is not None else backend("highs").solve(enc.model, time_limit_s=limit, threads=threads, progress=None)
+    split = r.extra.get("split", {})
+else:
+    r = backend("highs").solve(enc.model, time_limit_s=limit, threads=threads, progress=None)
 cpu = time.process_time() - c0
 print(json.dumps({
     "load": t1 - t0, "build": t2 - t1, "solve": r.time_s, "solve_cpu": cpu, "status": r.status.value,
     "objective": r.objective, "gap": r.gap, "vars": st.variables, "bins": st.binaries, "rows": st.constraints,
     "nnz": st.nonzeros, "T": p.steps, "groups": [list(g) for g in p.identical_groups],
-    "treated": [["counted" if any(g == c for c, _ in enc.counts) else k, list(g)] for k, g in enc.groups],
+    "split": split, "treated": [["counted" if any(g == c for c, _ in enc.counts) else k, list(g)] for k, g in enc.groups],
 }))
 """
 
 
-def run_one(tree: Path, plant: Path, spec: Path, limit: float, threads: int) -> dict:
+def run_one(tree: Path, plant: Path, spec: Path, limit: float, threads: int, mode: str = "plain") -> dict:
     env = dict(os.environ, PYTHONPATH=str(tree))
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         start = time.perf_counter()
-        proc = subprocess.Popen([sys.executable, "-c", WORKER, str(plant), str(spec), f"{limit:g}", str(threads)],
+        proc = subprocess.Popen([sys.executable, "-c", WORKER, str(plant), str(spec), f"{limit:g}", str(threads), mode],
                                 stdout=out, stderr=err, env=env, cwd=tree)
         _, status, usage = os.wait4(proc.pid, 0)
         wall = time.perf_counter() - start
@@ -89,6 +101,9 @@ def treatment(r: dict) -> str:
 def row(n: int, name: str, r: dict) -> str:
     obj = "-" if r["objective"] is None else f"{r['objective']:g}"
     gap = "-" if r["gap"] is None else f"{100 * r['gap']:.1f}%"
+    sp = r.get("split") or {}
+    if sp:
+        name += f" (split: {sp['chain']}-literal chain, {sp['solves']} piece solves, {sp['open']} open)"
     return (f"| {n} | {name} | {r['vars']} / {r['bins']} / {r['rows']} / {r['nnz']} | {r['bins'] / r['T']:.2f} | "
             f"{len(r['groups'])} ({treatment(r)}) | {r['build']:.2f} | {r['solve']:.1f} | {r['solve_cpu']:.1f} | "
             f"{r['cpu']:.1f} | {r['status']} | {obj} | {gap} |")
@@ -108,6 +123,7 @@ def main() -> None:
     ap.add_argument("--baseline", default=BASELINE, help="the commit to compare with")
     ap.add_argument("--no-baseline", action="store_true", help="this checkout only")
     ap.add_argument("--horizon", type=float, default=4.0)
+    ap.add_argument("--modes", default="plain", help="plain, split or plain,split: how this checkout solves")
     args = ap.parse_args()
     from stlc.plant.farm import farm_plant, farm_spec, groups
 
@@ -126,7 +142,9 @@ def main() -> None:
             print(f"<!-- {n} WTGs: {len(copies)} groups of copies, {len(groups(n)) - len(copies)} single; "
                   f"load average {os.getloadavg()[0]:.1f} -->", flush=True)
             for name, tree in trees.items():
-                print(row(n, name, run_one(tree, plant, spec, limit, args.threads)), flush=True)
+                for mode in args.modes.split(",") if tree == ROOT else ["plain"]:
+                    label = name if mode == "plain" else f"{name}, --split-chain"
+                    print(row(n, label, run_one(tree, plant, spec, limit, args.threads, mode)), flush=True)
     print(f"\nload average at the end: {os.getloadavg()[0]:.1f}")
 
 

@@ -12,6 +12,7 @@ import re
 import time
 from dataclasses import replace
 from datetime import timedelta
+from typing import Any
 
 import numpy as np
 from ortools.math_opt import (
@@ -165,7 +166,7 @@ class MathOptBackend:
             return out_of_time(self.name, handed)
         limit = None if time_limit_s is None else time_limit_s - handed
         # only when asked for, so that _solve's signature is the plain one otherwise
-        extra: dict[str, float] = {} if solution_limit is None else {"solution_limit": solution_limit}
+        extra: dict[str, Any] = {} if solution_limit is None else {"solution_limit": solution_limit}
         if cutoff is not None:
             extra["cutoff"] = cutoff
         try:

@@ -156,10 +156,9 @@ def solve_split(solver: Backend, model: Model, chain: Chain, *, time_limit_s: fl
     heap = [_Piece(-math.inf, a, b, first_slice_s) for a, b in first_pieces(chain.positions, first_pieces_n)]
     solved = closed = 0
     cutoff_ok = getattr(solver, "takes_cutoff", False) and not model.maximize
-    tol = lambda x: ABS_TOL + 1e-9 * abs(x)  # noqa: E731
 
-    def pruned(bound: float) -> bool:
-        return best is not None and bound >= best_obj - tol(best_obj)
+    def pruned(bound: float) -> bool:  # within the MathOpt backends' gap tolerances of the incumbent
+        return best is not None and bound >= best_obj - (ABS_TOL + 1e-9 * abs(best_obj))
 
     while heap and not pruned(heap[0].bound):
         left = None if deadline is None else deadline - time.perf_counter()
@@ -184,13 +183,13 @@ def solve_split(solver: Backend, model: Model, chain: Chain, *, time_limit_s: fl
         if res.status in (Status.OPTIMAL, Status.INFEASIBLE):
             closed += 1
         else:
-            bound = pc.bound if res.bound is None else max(pc.bound, sense * res.bound)
+            got = pc.bound if res.bound is None else max(pc.bound, sense * res.bound)
             if res.bound is not None and pc.b > pc.a:
                 mid = (pc.a + pc.b) // 2
-                heapq.heappush(heap, _Piece(bound, pc.a, mid, first_slice_s))
-                heapq.heappush(heap, _Piece(bound, mid + 1, pc.b, first_slice_s))
+                heapq.heappush(heap, _Piece(got, pc.a, mid, first_slice_s))
+                heapq.heappush(heap, _Piece(got, mid + 1, pc.b, first_slice_s))
             else:
-                heapq.heappush(heap, _Piece(bound, pc.a, pc.b, 2 * pc.slice_s))
+                heapq.heappush(heap, _Piece(got, pc.a, pc.b, 2 * pc.slice_s))
         if progress is not None:
             low = min([p.bound for p in heap] + [best_obj])
             progress(Progress(time.perf_counter() - t0, None if best is None else sense * best_obj,
@@ -207,7 +206,7 @@ def solve_split(solver: Backend, model: Model, chain: Chain, *, time_limit_s: fl
         return SolveResult(Status.OPTIMAL, solver.name, best.values, best.objective, best.objective, elapsed, what,
                            {"split": info})
     low = min(open_bounds + [best_obj])
-    bound = None if not math.isfinite(low) else sense * low
+    bound: float | None = None if not math.isfinite(low) else sense * low
     obj = None if best is None else best.objective
     if obj is not None and bound is not None and relative_gap(obj, bound) == 0.0:
         return SolveResult(Status.OPTIMAL, solver.name, best.values if best else None, obj, bound, elapsed, what,
