@@ -150,3 +150,16 @@ def test_a_monitor_report_loads_no_matplotlib(tmp_path):
     assert loaded("monitor", spec, path, "--report", tmp_path / "r.html") - {"numpy", "lark", "rich"} == set()
     page = (tmp_path / "r.html").read_text(encoding="utf-8")
     assert page.count("<svg") == 1 and "nadir fails" in page
+
+
+def test_a_compile_without_verify_imports_no_nonlinear_model_dfig_or_live_display(tmp_path):
+    """The schedule's re-check needs stlc.simulate.base and the plant's linear model only: not the
+    nonlinear microgrid's equations and integrator, nor (for a plant without a DFIG) the DFIG's
+    steady state and reduction, nor rich's live display (the spinner of a --verify replay)."""
+    modules = set(loaded("compile", ROOT / "specs" / "paper_no_tls.stl", "--plant", ROOT / "plants" / "microgrid.toml",
+                         "-o", tmp_path / "s.json", key="modules"))
+    unwanted = {"stlc.simulate.microgrid", "stlc.simulate.ode", "stlc.simulate.equations", "stlc.simulate.build",
+                "stlc.simulate.afr", "stlc.plant.sma", "stlc.plant.dfig_steady", "stlc.plant.dfig",
+                "rich.live", "rich.status", "rich.spinner"}
+    assert "stlc.simulate.base" in modules and "stlc.pipeline.replay" in modules  # the re-check ran
+    assert not modules & unwanted, sorted(modules & unwanted)

@@ -10,11 +10,14 @@ holds no mapping of the file: the AFR assembly (`stlc.plant.assemble`), the nonl
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from stlc.plant.dfig_params import DfigParams
 from stlc.plant.linear import LinearParts
-from stlc.plant.nonlinear_params import NonlinearParams
-from stlc.plant.sma import Reduction, reduce_cached
+
+if TYPE_CHECKING:  # a plant without a DFIG (every compile of one) imports no DFIG model
+    from stlc.plant.dfig_params import DfigParams
+    from stlc.plant.nonlinear_params import NonlinearParams
+    from stlc.plant.sma import Reduction
 
 
 @dataclass(frozen=True)
@@ -75,7 +78,11 @@ class WtgData:
     @property
     def reduction(self) -> Reduction | None:
         """The SMA reduction of `dfig` at its operating point (computed once per point), or None."""
-        return reduce_cached(self.dfig) if self.dfig is not None else None
+        if self.dfig is None:
+            return None
+        from stlc.plant.sma import reduce_cached
+
+        return reduce_cached(self.dfig)
 
     @property
     def model(self) -> tuple[float, float, float, float]:

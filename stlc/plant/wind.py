@@ -27,7 +27,6 @@ from stlc.errors import PlantError
 from stlc.plant.aero import cp_curve, mppt_speed
 from stlc.plant.data import WtgData
 from stlc.plant.dfig_params import DfigParams
-from stlc.plant.dfig_steady import electrical_steady_state, equilibrium
 
 P_LOW = 1e-4  # pu: the smallest generated power counted as "producing" (below it: below cut-in)
 SCAN = 9  # points on (P_LOW, rated] where the power balance is sampled to bracket its root (smooth: few suffice)
@@ -41,6 +40,8 @@ def _fail(message: str, path: str, key: str) -> PlantError:
 
 def rotor(p: DfigParams) -> tuple[float, float]:
     """(radius m, gear ratio) of the turbine: given, or calibrated at the file's operating point."""
+    from stlc.plant.dfig_steady import equilibrium  # the DFIG model, only for a WTG that has one
+
     if p.radius is not None and p.gear_ratio is not None:
         return p.radius, p.gear_ratio
     tb = equilibrium(p).turbine
@@ -69,6 +70,8 @@ def dfig_at_wind(p: DfigParams, v: float, *, path: str, key: str) -> DfigParams:
 
 
 def _solve_at_wind(p: DfigParams, v: float, *, path: str, key: str) -> DfigParams:
+    from stlc.plant.dfig_steady import electrical_steady_state  # the DFIG model, as in rotor()
+
     if not (math.isfinite(v) and v > 0):
         raise _fail(f"a wind speed must be a positive number of m/s, got {v!r}", path, key)
     if v > p.cut_out:
