@@ -6,7 +6,8 @@ what a compile costs beyond its solve), work nobody waits for the answer of. `ru
 that shutdown does that can be seen from outside, in its order: waits for the threads that
 are not daemons, runs the atexit functions (stlc's caches are written there), flushes stdout
 and stderr, and ends the process with the command's exit status. An exception other than
-SystemExit (a bug's traceback) takes the interpreter's own way out, unchanged.
+SystemExit (a bug's traceback) takes the interpreter's own way out, unchanged. Before the
+command, the garbage collector's first threshold is raised (GC_THRESHOLD).
 """
 
 from __future__ import annotations
@@ -15,8 +16,17 @@ import atexit
 import os
 import sys
 
+# The collector's first threshold: a start creates objects that nearly all live to the end
+# (modules, classes, the parser, the model), and at CPython's 700 it walks them again and again;
+# at 10,000 a replayed case-1 compile executes 2 % fewer instructions. The rare cyclic garbage
+# of a long command waits at most 10,000 allocations longer to be freed.
+GC_THRESHOLD = (10_000, 10, 10)
+
 
 def run() -> None:
+    import gc
+
+    gc.set_threshold(*GC_THRESHOLD)
     from stlc.cli import main
 
     try:

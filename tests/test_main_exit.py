@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from stlc.__main__ import exit_status
+from stlc.__main__ import GC_THRESHOLD, exit_status
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -39,6 +39,8 @@ def fake_main():
         open({str(tmp_path / "thread")!r}, "w").write("done")
     threading.Thread(target=late).start()  # not a daemon: waited for
     atexit.register(lambda: open({str(tmp_path / "atexit")!r}, "w").write("ran"))
+    import gc
+    open({str(tmp_path / "gc")!r}, "w").write(repr(gc.get_threshold()))
     sys.stdout.write("x" * 100000)  # buffered: flushed before the end
     {code}
 stlc.cli.main = fake_main
@@ -50,6 +52,7 @@ print("never")
     assert res.returncode == want, res.stderr
     assert res.stdout == "x" * 100000
     assert (tmp_path / "thread").read_text() == "done" and (tmp_path / "atexit").read_text() == "ran"
+    assert (tmp_path / "gc").read_text() == repr(GC_THRESHOLD)  # raised before the command
     assert res.stderr == ("went wrong\n" if "went" in code else "")
 
 
