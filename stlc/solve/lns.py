@@ -42,11 +42,14 @@ class LnsOptions:
     """How a min-cost solve spends its budget (docs/performance.md has the measurements).
 
     `enabled` False is exactly the plain exact search, and so is a solve given one thread.
-    The worker searches for at most `lns_s` seconds (None: until the time limit; without a
-    limit, until it stalls), each sub-MILP for at most `sub_s`.
+    The worker starts once the exact search has used `start_cpu_s` seconds of CPU without
+    ending (a problem proven sooner never pays for it), and searches for at most `lns_s`
+    seconds (None: until the time limit; without a limit, until it stalls), each sub-MILP for
+    at most `sub_s`.
     """
 
     enabled: bool = True
+    start_cpu_s: float = 2.0  # the exact search's CPU seconds before the worker starts
     lns_s: float | None = None  # the longest the worker searches
     stall_rounds: int = 30  # rounds without a cheaper schedule before it starts again (or ends)
     sub_s: float = 2.0  # one sub-MILP's limit
@@ -55,7 +58,7 @@ class LnsOptions:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        for name in ("lns_s", "sub_s"):
+        for name in ("lns_s", "sub_s", "start_cpu_s"):
             v = getattr(self, name)
             if v is not None and not (v >= 0 and math.isfinite(v)):
                 raise ValueError(f"{name} must be a finite number of seconds >= 0, got {v}")

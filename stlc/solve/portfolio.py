@@ -11,8 +11,9 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -131,6 +132,58 @@ def start_worker(model: Model, steps: Sequence[Sequence[int]], hint: Hint | None
     return Worker(proc, folder)
 
 
+class Launcher:
+    """Starts the worker once this process has used `after_cpu_s` seconds of CPU since the
+    launcher was made, from a thread of its own (HiGHS lets go of the interpreter while it
+    solves, so the thread runs beside the exact search).
+
+    Why a delay: the worker's start (an interpreter, numpy, OR-Tools, its first solve) took
+    the paper's case 1, which the exact search proves in about a second, 0.9-1.7 s of wall
+    time at load 6 although it ran at nice 19 (docs/performance.md). A problem proven within
+    the delay never starts a worker. The delay is CPU time, not a clock: the same work of the
+    exact search at any load."""
+
+    POLL_S = 0.02
+
+    def __init__(self, start: Callable[[], Worker], after_cpu_s: float) -> None:
+        self._start = start
+        self._lock = threading.Lock()
+        self._done = threading.Event()
+        self.worker: Worker | None = None
+        self._cpu0 = time.process_time()
+        self._after = after_cpu_s
+        self._thread: threading.Thread | None = None
+        if after_cpu_s <= 0:
+            self.worker = start()
+        else:
+            self._thread = threading.Thread(target=self._wait, name="stlc-lns-launcher", daemon=True)
+            self._thread.start()
+
+    def _wait(self) -> None:
+        while not self._done.wait(self.POLL_S):
+            if time.process_time() - self._cpu0 >= self._after:
+                with self._lock:
+                    if not self._done.is_set():
+                        self.worker = self._start()
+                return
+
+    @property
+    def found(self) -> list[float]:
+        return [] if self.worker is None else self.worker.found
+
+    def poll(self) -> list[float]:
+        with self._lock:
+            return [] if self.worker is None else self.worker.poll()
+
+    def stop(self) -> tuple[np.ndarray | None, float | None]:
+        """No worker is started after this; the one started, if any, is stopped (Worker.stop)."""
+        with self._lock:
+            self._done.set()
+        if self._thread is not None:
+            self._thread.join()
+        return (None, None) if self.worker is None else self.worker.stop()
+
+
 def objective_of(model: Model, values: np.ndarray) -> float:
     return float(model.obj_const + np.dot(np.asarray(model.obj_coef), values[np.asarray(model.obj_index, dtype=int)]))
 
@@ -148,7 +201,7 @@ def solve_within_budget(solver: Backend, model: Model, steps: Sequence[Sequence[
         return solver.solve(model, time_limit_s=time_limit_s, threads=threads, progress=progress, hint=hint)
     t0 = time.perf_counter()
     deadline = None if time_limit_s is None else time.monotonic() + time_limit_s
-    worker = start_worker(model, steps, hint, options, deadline)
+    worker = Launcher(lambda: start_worker(model, steps, hint, options, deadline), options.start_cpu_s)
     seen: list[float | None] = [None, None]  # the best incumbent and bound reported so far
 
     def report(p: Progress) -> None:

@@ -25,7 +25,7 @@ from stlc.plant.load import load_plant
 from stlc.solve import Status, backend, lns_worker
 from stlc.solve.base import SolveResult
 from stlc.solve.lns import LnsOptions, neighbourhood, objective_step, pick_windows, polish
-from stlc.solve.portfolio import solve_within_budget, start_worker
+from stlc.solve.portfolio import Launcher, solve_within_budget, start_worker
 
 ROOT = Path(__file__).resolve().parents[2]
 PLANT = str(ROOT / "plants" / "microgrid.toml")
@@ -170,8 +170,11 @@ def test_the_workers_schedule_is_returned_with_the_exact_searchs_bound(optima):
     spec, plant = setting("tighter")
     enc = build_model(spec, plant)
     seen: list[float] = []
+    # Stuck sleeps, using no CPU: the worker starts at once (by default it waits for the exact
+    # search's first CPU second)
     res = solve_within_budget(Stuck(bound=3.0), enc.model, schedule_steps(enc), time_limit_s=12.0, threads=2,
-                              progress=lambda p: seen.append(p.incumbent), hint=None, options=LnsOptions())
+                              progress=lambda p: seen.append(p.incumbent), hint=None,
+                              options=LnsOptions(start_cpu_s=0.0))
     assert res.status is Status.TIMEOUT and res.bound == 3.0 and res.values is not None
     assert res.extra["lns_better"] is True and res.extra["lns_found"] >= 1
     b = enc.schedule_from(res.values)
@@ -318,3 +321,56 @@ def test_the_model_the_worker_gets_is_the_same_milp():
         proto.variables.ClearField("names")
         proto.ClearField("name")
     assert a == b and len(a.linear_constraint_matrix.coefficients) > 0
+
+
+def spin(cpu_s: float) -> None:
+    """Uses `cpu_s` seconds of this process's CPU."""
+    end = time.process_time() + cpu_s
+    while time.process_time() < end:
+        pass
+
+
+def test_the_worker_starts_after_the_exact_searchs_cpu_not_a_clock():
+    """The launcher starts the worker once the process has used its CPU seconds, not after a
+    time: a sleeping process (a loaded machine's, in effect) never reaches it, a busy one does."""
+    started: list[float] = []
+
+    class Fake:
+        found: list[float] = []
+
+        def stop(self):
+            return None, None
+
+    def start():
+        started.append(time.process_time())
+        return Fake()
+
+    cpu0 = time.process_time()
+    launcher = Launcher(start, after_cpu_s=0.3)
+    time.sleep(0.6)  # no CPU used: not started
+    assert not started and launcher.worker is None
+    spin(0.4)
+    for _ in range(200):
+        if started:
+            break
+        time.sleep(0.01)
+    assert started and started[0] - cpu0 >= 0.3 and launcher.worker is not None
+    assert launcher.stop() == (None, None)
+    late = Launcher(start, after_cpu_s=0.3)
+    assert late.stop() == (None, None)  # stopped before its CPU second: no worker, ever
+    spin(0.4)
+    time.sleep(0.1)
+    assert len(started) == 1 and late.worker is None
+
+
+def test_a_problem_proven_within_the_delay_starts_no_worker(monkeypatch):
+    """Case 1's shape, proven by the exact search before its CPU delay: no worker process is
+    started at all (it would cost the easy case wall time), and the answer is the exact one."""
+    spec, plant = setting("case3")
+    easy = type(spec)(tuple(r for r in spec.requirements if r.name != "recovery"), spec.ts, spec.path)
+    enc = build_model(easy, plant)
+    monkeypatch.setattr("stlc.solve.portfolio.start_worker", lambda *a, **k: pytest.fail("a worker was started"))
+    rec = Recording()
+    res = solve_within_budget(rec, enc.model, schedule_steps(enc), time_limit_s=None, threads=2, progress=None,
+                              hint=None, options=LnsOptions(start_cpu_s=60.0))
+    assert res.status is Status.OPTIMAL and res.extra["lns_found"] == 0 and res.values is rec.calls[0][2].values
