@@ -10,9 +10,11 @@ the schedule's variables per time step, so it is the same for every spec and pla
 * the exact search runs here for the whole budget, exactly as without the LNS: an easy
   problem ends proven when it would have (no first search cut short by a clock, so nothing
   depends on how loaded the machine is), and the status, bound and gap are its own;
-* the worker (stlc.solve.lns_worker, a process of its own: HiGHS holds the interpreter while
-  it solves) takes the first schedule the solver finds (a count of solutions, not a clock),
-  then runs rounds: each frees `windows` random windows of steps (together a fraction of the
+* the worker (stlc.solve.lns_worker, a process of its own, so that the two HiGHS solves share
+  nothing) starts once the exact search has used `start_cpu_s` of CPU, takes the best of the
+  first schedules of a coarse restriction (the schedule constant over blocks of steps; else
+  the whole model's first schedule: counts of solutions, not a clock), then runs rounds:
+  each frees `windows` random windows of steps (together a fraction of the
   horizon that grows when a round proves its neighbourhood has nothing cheaper, and shrinks
   when a round runs out of time) or the steps near the edges of the on-periods, fixes every
   other step's variables to the incumbent, adds the row objective <= incumbent - step, and
@@ -30,11 +32,15 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from stlc.milp.ir import Model, Origin, VarKind
-from stlc.solve.base import Backend, Status
+from stlc.milp.ir import Hint, Model, Origin, VarKind
+from stlc.solve.base import Backend, SolveResult, Status
+
+if TYPE_CHECKING:
+    from stlc.solve.mathopt import MathOptBackend
 
 
 @dataclass(frozen=True)
@@ -104,6 +110,45 @@ def neighbourhood(model: Model, steps: Sequence[Sequence[int]], values: np.ndarr
             sub.vars[i] = replace(v, lo=x, hi=x)
     sub.add_row("lns.cutoff", model.obj_index, model.obj_coef, hi=cutoff - model.obj_const, origin=Origin("lns-cutoff"))
     return sub
+
+
+COARSE_BLOCK = 5  # steps per block of the coarse restriction (the worker's first schedule)
+COARSE_SOLUTIONS = 5  # its improving schedules before the worker moves on (a count, not a clock)
+COARSE_S = 5.0  # and its time limit, after which the full model's first schedule is taken
+
+
+def coarse(model: Model, steps: Sequence[Sequence[int]], block: int) -> Model:
+    """`model` with the schedule held constant over blocks of `block` steps (rows x(j) =
+    x(j+1) inside each block): a restriction, so each of its schedules is the whole model's,
+    with a fifth of the decisions at `block` 5."""
+    sub = replace(model, vars=list(model.vars), rows=list(model.rows), obj_index=list(model.obj_index),
+                  obj_coef=list(model.obj_coef))
+    origin = Origin("lns-coarse")
+    for j in range(len(steps) - 1):
+        if (j + 1) % block:
+            for a, b in zip(steps[j], steps[j + 1]):
+                sub.add_row("lns.coarse", (a, b), (1.0, -1.0), lo=0.0, hi=0.0, origin=origin)
+    return sub
+
+
+def first_schedule(solver: MathOptBackend, model: Model, steps: Sequence[Sequence[int]], *, time_limit_s: float | None,
+                   hint: Hint | None = None) -> SolveResult:
+    """The schedule the neighbourhood search starts from: the best of the coarse restriction's
+    first COARSE_SOLUTIONS schedules (within COARSE_S and half of `time_limit_s`), else the
+    first schedule the solver finds on the whole model.
+
+    Why coarse: on case 3 the whole model's first schedule costs 365 and the rounds took about
+    10 s of CPU to bring it to 210; blocks of 5 steps give 210 in 1.3 s of CPU (docs/performance.md).
+    Where the coarse model has no schedule (a spec that asks for a shorter pulse than a
+    block, say) or finds none in time, the whole model's first schedule is taken, as before."""
+    limit = COARSE_S if time_limit_s is None else min(COARSE_S, time_limit_s / 2)  # half, at most, for the rounds
+    if len(steps) >= 2 * COARSE_BLOCK:
+        res = solver.solve(coarse(model, steps, COARSE_BLOCK), time_limit_s=limit, threads=1, progress=None, hint=hint,
+                           solution_limit=COARSE_SOLUTIONS)
+        if res.values is not None and res.objective is not None:
+            return res
+    left = None if time_limit_s is None else time_limit_s - limit
+    return solver.solve(model, time_limit_s=left, threads=1, progress=None, hint=hint, solution_limit=1)
 
 
 def around_switches(steps: Sequence[Sequence[int]], values: np.ndarray, reach: int) -> set[int]:

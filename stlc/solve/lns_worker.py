@@ -25,7 +25,7 @@ import numpy as np
 
 from stlc.milp.ir import Hint, Model
 from stlc.solve import backend
-from stlc.solve.lns import LnsOptions, polish
+from stlc.solve.lns import LnsOptions, first_schedule, polish
 from stlc.solve.mathopt import MathOptBackend
 from stlc.solve.portfolio import unpack
 
@@ -53,9 +53,10 @@ def run(model: Model, steps: list[tuple[int, ...]], hint: Hint | None, options: 
     left = None if end is None else end - t0
     if left is not None and left <= 0.1:
         return
-    # the first schedule the solver finds: a count of solutions, the same work at any load
+    # the coarse restriction's first schedules, else the whole model's first: counts of
+    # solutions, the same work at any load
     if isinstance(solver, MathOptBackend):
-        first = solver.solve(model, time_limit_s=left, threads=1, progress=None, hint=hint, solution_limit=1)
+        first = first_schedule(solver, model, steps, time_limit_s=left, hint=hint)
     else:
         first = solver.solve(model, time_limit_s=min(left or 5.0, 5.0), threads=1, progress=None, hint=hint)
     if first.values is None or first.objective is None:

@@ -374,3 +374,59 @@ def test_a_problem_proven_within_the_delay_starts_no_worker(monkeypatch):
     res = solve_within_budget(rec, enc.model, schedule_steps(enc), time_limit_s=None, threads=2, progress=None,
                               hint=None, options=LnsOptions(start_cpu_s=60.0))
     assert res.status is Status.OPTIMAL and res.extra["lns_found"] == 0 and res.values is rec.calls[0][2].values
+
+
+def test_the_first_schedule_is_the_coarse_restrictions_and_the_whole_models():
+    """The worker's start is a schedule of the coarse model (constant over blocks), which is
+    a schedule of the whole model too: re-checked here by simulation and the monitor."""
+    from stlc.solve.lns import COARSE_BLOCK, first_schedule
+
+    for name in FAMILY:
+        spec, plant = setting(name)
+        enc = build_model(spec, plant)
+        steps = schedule_steps(enc)
+        res = first_schedule(backend("highs"), enc.model, steps, time_limit_s=60.0)
+        n = np.rint(res.values[[s[0] for s in steps]])
+        blocks = n[: len(n) // COARSE_BLOCK * COARSE_BLOCK].reshape(-1, COARSE_BLOCK)
+        assert (blocks == blocks[:, :1]).all(), name  # constant over each block: the coarse model's
+        b = enc.schedule_from(res.values)
+        assert schedule_cost(plant, b)[0] == pytest.approx(res.objective)
+        _, rob = check_schedule(spec, plant, b)
+        assert min(rob.values()) >= 0.0, name
+
+
+def test_a_coarse_restriction_without_a_schedule_falls_back_to_the_whole_model():
+    """A model whose schedule must change inside a block (off at step 0, on at step 1): the
+    coarse model is infeasible, and the start is the whole model's first schedule, which
+    honours that row; never a schedule of the coarse model's."""
+    from stlc.milp.ir import Origin
+    from stlc.solve.lns import first_schedule
+
+    spec, plant = setting("case3")
+    enc = build_model(spec, plant)
+    steps = schedule_steps(enc)
+    model = enc.model
+    model.add_row("test.off", (steps[0][0],), (1.0,), hi=0.0, origin=Origin("test"))
+    model.add_row("test.on", (steps[1][0],), (1.0,), lo=1.0, origin=Origin("test"))
+    rec = Recording()
+    res = first_schedule(rec, model, steps, time_limit_s=60.0)
+    assert [c[2].status for c in rec.calls] == [Status.INFEASIBLE, res.status] and res.values is not None
+    assert round(res.values[steps[0][0]]) == 0 and round(res.values[steps[1][0]]) >= 1
+    _, rob = check_schedule(spec, plant, enc.schedule_from(res.values))
+    assert min(rob.values()) >= 0.0
+
+
+def test_the_worker_starts_its_rounds_from_the_coarse_schedule(tmp_path, monkeypatch):
+    """The first schedule is used: the first round fixes the steps it does not free to it."""
+    spec, plant = setting("case3")
+    enc = build_model(spec, plant)
+    steps = schedule_steps(enc)
+    rec = Recording()
+    monkeypatch.setattr(lns_worker, "backend", lambda name: rec)
+    monkeypatch.setattr(lns_worker, "MathOptBackend", Recording)
+    lns_worker.run(enc.model, steps, None, LnsOptions(sub_s=0.5), time.monotonic() + 8.0, tmp_path / "b.npy")
+    assert len(rec.calls) >= 2
+    first, round1 = rec.calls[0], rec.calls[1]
+    assert any(r.name == "lns.coarse" for r in first[3].rows) and first[2].values is not None
+    fixed = [i for s in steps for i in s if round1[3].vars[i].lo == round1[3].vars[i].hi]
+    assert fixed and all(round1[3].vars[i].lo == round(first[2].values[i]) for i in fixed)
