@@ -14,9 +14,9 @@ the schedule's variables per time step, so it is the same for every spec and pla
   nothing) starts once the exact search has used `start_cpu_s` of CPU, takes the best of the
   first schedules of a coarse restriction (the schedule constant over blocks of steps; else
   the whole model's first schedule: counts of solutions, not a clock), then runs rounds:
-  each frees `windows` random windows of steps (together a fraction of the
-  horizon that grows when a round proves its neighbourhood has nothing cheaper, and shrinks
-  when a round runs out of time) or the steps near the edges of the on-periods, fixes every
+  each frees `windows` random windows of steps, the steps near the edges of the on-periods,
+  or a suffix of the horizon (each kind's size grows when one of its rounds proves its
+  neighbourhood has nothing cheaper, and shrinks when one runs out of time), fixes every
   other step's variables to the incumbent, adds the row objective <= incumbent - step, and
   solves that for at most `sub_s` seconds. After `stall_rounds` rounds without a cheaper
   schedule it starts again from its first schedule with another seed (under a time limit;
@@ -79,6 +79,11 @@ class LnsOptions:
 FREE_MIN = 0.1  # the freed fraction stays within [FREE_MIN, FREE_MAX]
 FREE_MAX = 0.8
 FREE_STEP = 0.05
+REACH_START = 4  # the edges rounds free the steps within this many of a switch at first
+REACH_MAX = 12
+SUFFIX_START = 0.4  # the suffix rounds start in the later 60 % of the horizon at first
+SUFFIX_MIN = 0.2
+SUFFIX_MAX = 0.9
 
 
 def objective_step(model: Model) -> float:
@@ -173,10 +178,10 @@ def pick_windows(rng: np.random.Generator, T: int, fraction: float, windows: int
     return out
 
 
-def suffix(rng: np.random.Generator, T: int) -> set[int]:
-    """The steps from a random one in the later 60 % of 0..T-1 to the end (at least one step
-    before the end, and never the whole horizon)."""
-    lo = max(1, int(0.4 * T))
+def suffix(rng: np.random.Generator, T: int, start: float = 0.4) -> set[int]:
+    """The steps from a random one in the later 1 - `start` of 0..T-1 to the end (at least one
+    step before the end, and never the whole horizon)."""
+    lo = max(1, int(start * T))
     hi = max(lo + 1, T - max(1, T // 20))
     return set(range(int(rng.integers(lo, hi)), T))
 
@@ -203,7 +208,11 @@ def polish(solver: Backend, model: Model, steps: Sequence[Sequence[int]], values
     `target` (a proven bound: nothing cheaper exists), or when `alive()` says False."""
     rng = np.random.default_rng(options.seed if seed is None else seed)
     T = len(steps)
-    fraction = options.free
+    # each kind of round sizes its own neighbourhood from its own outcomes (wider when a
+    # round proves there is nothing cheaper in it, narrower when it runs out of time): with
+    # one size for all, the edges' and the suffix's time-outs kept shrinking the windows that
+    # had just been proven to hold nothing cheaper (docs/performance.md, third round)
+    fraction, reach, start = options.free, REACH_START, SUFFIX_START
     rounds = improved = stalled = 0
     step = objective_step(model)
     while ((max_rounds is None or rounds < max_rounds) and (end is None or time.monotonic() < end - 0.05)
@@ -214,11 +223,14 @@ def polish(solver: Backend, model: Model, steps: Sequence[Sequence[int]], values
         # has the same periods at another phase, bench/case3/README.md); a suffix re-planned
         # whole (the response runs forward: a change early must be answered by all after it)
         kind = rounds % 3
-        edges = around_switches(steps, values, int(rng.integers(2, 7))) if kind == 1 else set()
+        edges = around_switches(steps, values, reach) if kind == 1 else set()
         if kind == 2:
-            free = suffix(rng, T)
+            free = suffix(rng, T, start)
+        elif 0 < len(edges) < T:
+            free = edges
         else:
-            free = edges if 0 < len(edges) < T else pick_windows(rng, T, fraction, options.windows)
+            kind = 0
+            free = pick_windows(rng, T, fraction, options.windows)
         cut = objective - (step or 1e-6 * max(1.0, abs(objective)))
         sub = neighbourhood(model, steps, values, free, cut + 1e-6 * max(1.0, abs(cut)))
         limit = None if end is None else min(options.sub_s, end - time.monotonic())
@@ -231,8 +243,11 @@ def polish(solver: Backend, model: Model, steps: Sequence[Sequence[int]], values
                 on_improve(objective, values)
             continue
         stalled += 1
-        if res.status in (Status.OPTIMAL, Status.INFEASIBLE):  # nothing cheaper here: look wider
-            fraction = min(FREE_MAX, fraction + FREE_STEP)
-        else:  # out of time in the neighbourhood: look narrower
-            fraction = max(FREE_MIN, fraction - FREE_STEP)
+        wider = res.status in (Status.OPTIMAL, Status.INFEASIBLE)  # else out of time: look narrower
+        if kind == 1:
+            reach = min(REACH_MAX, reach + 1) if wider else max(1, reach - 1)
+        elif kind == 2:
+            start = max(SUFFIX_MIN, start - FREE_STEP) if wider else min(SUFFIX_MAX, start + FREE_STEP)
+        else:
+            fraction = min(FREE_MAX, fraction + FREE_STEP) if wider else max(FREE_MIN, fraction - FREE_STEP)
     return Polished(values, objective, rounds, improved)

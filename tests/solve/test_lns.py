@@ -172,7 +172,8 @@ def test_the_workers_schedule_is_returned_with_the_exact_searchs_bound(optima):
     seen: list[float] = []
     # Stuck sleeps, using no CPU: the worker starts at once (by default it waits for the exact
     # search's first CPU second)
-    res = solve_within_budget(Stuck(bound=3.0), enc.model, schedule_steps(enc), time_limit_s=12.0, threads=2,
+    # 30 s: the worker runs at nice 19, and on a loaded machine it waits for a core
+    res = solve_within_budget(Stuck(bound=3.0), enc.model, schedule_steps(enc), time_limit_s=30.0, threads=2,
                               progress=lambda p: seen.append(p.incumbent), hint=None,
                               options=LnsOptions(start_cpu_s=0.0))
     assert res.status is Status.TIMEOUT and res.bound == 3.0 and res.values is not None
@@ -430,3 +431,32 @@ def test_the_worker_starts_its_rounds_from_the_coarse_schedule(tmp_path, monkeyp
     assert any(r.name == "lns.coarse" for r in first[3].rows) and first[2].values is not None
     fixed = [i for s in steps for i in s if round1[3].vars[i].lo == round1[3].vars[i].hi]
     assert fixed and all(round1[3].vars[i].lo == round(first[2].values[i]) for i in fixed)
+
+
+def test_each_kind_of_round_sizes_its_own_neighbourhood():
+    """Edges and suffix rounds that run out of time narrow their own neighbourhoods, not the
+    windows: windows proven to hold nothing cheaper grow at every window round (one size for
+    all kinds made them shrink here: 12, 8, 8, 8 steps)."""
+    from stlc.solve.lns import first_schedule
+
+    spec, plant = setting("case3")
+    enc = build_model(spec, plant)
+    steps = schedule_steps(enc)
+    start = first_schedule(backend("highs"), enc.model, steps, time_limit_s=60.0)
+    sizes: list[int] = []
+
+    class Scripted:
+        """Windows (every third round) proven empty of cheaper schedules; the others out of time."""
+
+        name = "highs"
+
+        def solve(self, model, *, time_limit_s, threads, progress, hint=None):
+            sizes.append(sum(model.vars[s[0]].lo != model.vars[s[0]].hi for s in steps))
+            status = Status.INFEASIBLE if len(sizes) % 3 == 0 else Status.TIMEOUT
+            return SolveResult(status, "highs", None, None, None, 0.0, "")
+
+    polish(Scripted(), enc.model, steps, start.values, start.objective, end=None,
+           options=LnsOptions(windows=1, stall_rounds=100), max_rounds=12)
+    edges, windows = sizes[0::3], sizes[2::3]
+    assert windows == sorted(windows) and windows[-1] > windows[0], windows
+    assert edges == sorted(edges, reverse=True) and edges[-1] < edges[0], edges
