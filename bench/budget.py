@@ -1,7 +1,8 @@
 """Case 3 and its neighbours within a budget: this tree's default (the exact search with the LNS
 worker beside it, stlc.solve.portfolio) against the release before it (BASELINE, a detached
-worktree), whose default was the plain exact search and whose `--lns` was the sequential
-budget search (a 5 s first search, LNS, the exact search again).
+worktree): its default (the worker beside the exact search as the second round built it:
+started at once, from the whole model's first schedule, one neighbourhood size for all
+kinds of round) and its plain exact search (`--no-lns`).
 
     PYTHONPATH=. python bench/budget.py                 # 30 s and 120 s limits, ~30 min
     PYTHONPATH=. python bench/budget.py --limits 30     # 30 s only, ~7 min
@@ -36,10 +37,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "bench"))
 from sidebyside import baseline_tree, compile_bytecode, machine  # noqa: E402
 
-BASELINE = "958d9af"  # main before the LNS worker (issue 19 item 4, second round)
+BASELINE = "d5e09bf"  # main before the third round (issue 19 item 4): the second round's worker
 METHODS = {  # name: (tree, mode)
-    "old": ("old", "default"),  # the previous release's default: the plain exact search
-    "old --lns": ("old", "lns"),  # its opt-in sequential budget search
+    "old --no-lns": ("old", "plain"),  # the plain exact search
+    "old": ("old", "default"),  # the previous release's default: the second round's worker
     "new": ("new", "default"),  # this tree's default
 }
 
@@ -186,9 +187,8 @@ def main() -> None:
             bound = None if x["bound"] is None else round(float(x["bound"]), 1)  # type: ignore[arg-type]
             print(f"| {name} (best {best[name]:g}) | {limit:g} | {k} | {x['status']} | {fmt(x['cost'])} | {fmt(bound)} "
                   f"| {fmt(gap, 's')} | {fmt(hit, '.1f')} | {x['wall']:.1f} / {x['cpu']:.1f} | {x['load']:.1f} |")
-    print(f"\nload average at the end: {os.getloadavg()[0]:.1f}; old = {a.baseline}'s default (the plain exact "
-          "search), old --lns = its sequential budget search, new = this tree's default (the LNS worker beside "
-          "the exact search)")
+    print(f"\nload average at the end: {os.getloadavg()[0]:.1f}; old = {a.baseline}'s default (its LNS worker "
+          "beside the exact search), old --no-lns = its plain exact search, new = this tree's default")
 
 
 if __name__ == "__main__":
