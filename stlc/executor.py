@@ -59,12 +59,31 @@ def connect(client_type: Any, address: str) -> Any:
 
     try:
         return client_type(address, timeout="20s")
-    except MemoryError:
+    except MemoryError as exc:
+        _close_half_made(exc, client_type)
         why = "what answers there does not speak Dask's protocol"
     except (OSError, ValueError, TypeError) as exc:  # TimeoutError and refused connections are OSErrors
+        _close_half_made(exc, client_type)
         why = str(exc) or type(exc).__name__
     raise ClusterError(f"error: cannot connect to the Dask scheduler at {address!r}: {why} "
                        "(expected tcp://HOST:PORT of a running `dask scheduler`)")
+
+
+def _close_half_made(exc: BaseException, client_type: Any) -> None:
+    """Close the Client whose constructor raised `exc`, now, while its event loop still runs.
+    Left to the garbage collector, its __del__ closes it later: at a collection inside another
+    Client's constructor, a deadlock on the loop runner's lock (seen in the test suite), or at
+    the interpreter's exit, a 40 s wait on a loop that has stopped."""
+    tb = exc.__traceback__
+    while tb is not None:
+        made = tb.tb_frame.f_locals.get("self")
+        if isinstance(made, client_type):
+            try:
+                made.close(timeout=5)
+            except Exception:  # noqa: BLE001 - closing what never opened; the error to report is exc
+                made.status = "closed"  # so its __del__ does nothing
+            return
+        tb = tb.tb_next
 
 
 def worker_count(client: Any, asked: int | None) -> int:

@@ -50,48 +50,53 @@ def test_replay_runs_on_the_executor(opened):
     assert opened == [(None, None)]
 
 
-def _garbage_server():  # type: ignore[no-untyped-def]
-    """A listening socket that answers every connection with bytes that are not Dask's."""
-    import socket
-    import threading
+# In a process of its own, with a deadline: the failure this guards against is a hang.
+_PROBE = """
+import gc, socket, sys, threading
+from stlc import executor
+from stlc.errors import ClusterError
 
-    srv = socket.socket()
-    srv.bind(("127.0.0.1", 0))
-    srv.listen()
+srv = socket.socket()  # answers every connection with bytes that are not Dask's
+srv.bind(("127.0.0.1", 0))
+srv.listen()
 
-    def serve() -> None:
-        while True:
-            try:
-                conn, _ = srv.accept()
-            except OSError:
-                return
-            with conn:
-                conn.sendall(b"HTTP/1.1 400 Bad Request\r\n\r\n" + b"\xff" * 64)
+def serve():
+    while True:
+        try:
+            conn, _ = srv.accept()
+        except OSError:
+            return
+        with conn:
+            conn.sendall(b"HTTP/1.1 400 Bad Request\\r\\n\\r\\n" + b"\\xff" * 64)
 
-    threading.Thread(target=serve, daemon=True).start()
-    return srv
+threading.Thread(target=serve, daemon=True).start()
+gc.set_threshold(20)  # collections at every turn, inside Dask's constructors too
+for _ in range(5):
+    for address in ("nonsense", "tcp://[::1", f"tcp://127.0.0.1:{srv.getsockname()[1]}"):
+        try:
+            with executor.cluster(address=address):
+                print("connected?", address)
+        except ClusterError as exc:
+            print(exc.exit_code, exc)
+print("threads", threading.active_count())
+"""
 
 
-@pytest.mark.parametrize("address, why", [
-    ("nonsense", "missing port number"),
-    ("tcp://[::1", "invalid address"),
-    ("garbage", "does not speak Dask's protocol"),
-])
-def test_an_address_with_no_scheduler_is_a_clean_error(address, why):
-    """Dask's own traceback before; and a server that is not a scheduler made Dask allocate an
-    exabyte for its 'message length', which the CLI reported as out of memory (exit 3)."""
-    from stlc.errors import ClusterError
+def test_an_address_with_no_scheduler_is_a_clean_error():
+    """Dask's own traceback before; a server that is not a scheduler made Dask allocate an
+    exabyte for its 'message length', which the CLI reported as out of memory (exit 3); and the
+    Client each failure left half-made was closed by the garbage collector, inside the next
+    Client's constructor: an AssertionError, or a deadlock that hung the suite."""
+    import subprocess
+    import sys
 
-    srv = _garbage_server() if address == "garbage" else None
-    try:
-        if srv is not None:
-            address = f"tcp://127.0.0.1:{srv.getsockname()[1]}"
-        with pytest.raises(ClusterError, match=why) as info, executor.cluster(address=address):
-            pass
-        assert info.value.exit_code == 2 and repr(address) in str(info.value)
-    finally:
-        if srv is not None:
-            srv.close()
+    r = subprocess.run([sys.executable, "-c", _PROBE], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert len(lines) == 16 and lines[-1] == "threads 2", r.stdout + r.stderr  # no event loop left running
+    for i, why in enumerate(["missing port number", "invalid address", "does not speak Dask's protocol"] * 5):
+        assert lines[i].startswith("2 error: cannot connect to the Dask scheduler at ") and why in lines[i], lines[i]
+    assert "Traceback" not in r.stderr
 
 
 def test_the_cli_says_so_with_exit_2(tmp_path):
