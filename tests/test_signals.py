@@ -128,6 +128,16 @@ def test_sigterm_during_a_real_solve_exits_143(tmp_path: Path) -> None:
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.fixture
+def python_ctrl_c():  # type: ignore[no-untyped-def]
+    """Python's own Ctrl-C handler for the test, the one before it back after: a process started
+    in the background by a shell (`cmd &`, nohup, some CI runners) inherits SIGINT ignored, and
+    Python then leaves it ignored (the suite hung here, run that way)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 def _signal_during(monkeypatch, owner: object, name: str, sig: int) -> None:
     """`sig` to this process 2 s into the native call owner.name, the solver's search."""
     import threading
@@ -151,7 +161,7 @@ def _case3(solver: str):  # type: ignore[no-untyped-def]
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
-def test_ctrl_c_reaches_a_highs_solve_the_api_shows_no_progress_of(monkeypatch) -> None:
+def test_ctrl_c_reaches_a_highs_solve_the_api_shows_no_progress_of(monkeypatch, python_ctrl_c) -> None:
     """Without a progress callback HiGHS had no log callback, the one place Python runs a signal's
     handler during its search, so Ctrl-C in a notebook waited for the time limit (600 s here)."""
     import time
@@ -167,7 +177,7 @@ def test_ctrl_c_reaches_a_highs_solve_the_api_shows_no_progress_of(monkeypatch) 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_a_signal_stops_a_cpsat_search(monkeypatch, sig: int) -> None:
+def test_a_signal_stops_a_cpsat_search(monkeypatch, python_ctrl_c, sig: int) -> None:
     """CP-SAT took SIGINT for the end of its time (a schedule of status timeout, exit 1), and in
     C++ it never ran Python's SIGTERM handler before its time limit (600 s here)."""
     import time
