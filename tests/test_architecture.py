@@ -8,13 +8,14 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1] / "stlc"
-BASE = {"source", "errors", "fileio", "diskcache"}
+BASE = {"source", "errors", "fileio", "diskcache", "numtext"}
 
 ALLOWED: dict[str, set[str]] = {
     "source": set(),
     "errors": {"source"},
     "fileio": set(),
     "diskcache": set(),
+    "numtext": set(),
     "methodcache": {"diskcache"},
     "logic": {"source"},
     "dsl": BASE | {"logic"},

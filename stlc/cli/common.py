@@ -15,6 +15,7 @@ import click
 
 from stlc.cli import signals
 from stlc.errors import StlcError
+from stlc.numtext import plain
 
 if TYPE_CHECKING:
     from rich.console import Console
@@ -155,10 +156,26 @@ class FiniteFloat(click.FloatRange):
     are all false) and then fails deep inside a solver or a resampler."""
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
-        x = super().convert(value, param, ctx)
+        x = super().convert(_plain_text(value, self, param, ctx), param, ctx)
         if not math.isfinite(x):
             self.fail(f"expected a finite number, got {value!r}", param, ctx)
         return x
+
+
+class Count(click.IntRange):
+    """An IntRange that reads only what the user would write: `int` also takes '1_0' and '١٠'."""
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        return super().convert(_plain_text(value, self, param, ctx), param, ctx)
+
+
+def _plain_text(value: Any, kind: click.ParamType, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+    if isinstance(value, str):
+        try:
+            plain(value)
+        except ValueError:
+            kind.fail(f"{value!r} is not a number (ASCII digits, no '_')", param, ctx)
+    return value
 
 
 def split_sets(values: tuple[str, ...]) -> tuple[dict[str, str], dict[str, str]]:

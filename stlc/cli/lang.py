@@ -96,7 +96,7 @@ def lint(spec: str, plant: str | None, fmt: str, as_json: bool, sets: tuple[str,
 @click.option("--set", "sets", multiple=True, hidden=True)  # refused with the reason (docs/cli.md)
 @click.option("--expand", is_flag=True,
               help="Print each schedule pattern (min_up, min_down, stays_off_after) as the STL it means; needs --ts or --plant.")
-@click.option("--ts", type=float, default=None, help="The sample time (s) for --expand's one-sample shifts.")
+@click.option("--ts", type=FiniteFloat(), default=None, help="The sample time (s) for --expand's one-sample shifts.")
 @click.option("--plant", type=click.Path(dir_okay=False), help="Take --expand's sample time from this plant.")
 @guarded
 def fmt(spec: str, check: bool, write: bool, sets: tuple[str, ...], expand: bool, ts: float | None,

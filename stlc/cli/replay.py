@@ -15,7 +15,7 @@ import click
 from rich.table import Table
 
 from stlc.cli import main
-from stlc.cli.common import err, guarded, out
+from stlc.cli.common import Count, err, guarded, out
 from stlc.cli.outputs import check_output
 
 OUTPUTS = ("events.parquet", "reschedules.parquet", "summary.json", "day.png", "events.png")
@@ -100,7 +100,7 @@ def rows_clock(t: float) -> str:
 @click.argument("day_file", metavar="DAY.toml", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False), metavar="OUT_DIR",
               help="Folder for events.parquet, reschedules.parquet, summary.json, day.png and events.png.")
-@click.option("--workers", type=click.IntRange(min=1), metavar="N",
+@click.option("--workers", type=Count(min=1), metavar="N",
               help="Worker processes of the local cluster [default: the number of cores].")
 @click.option("--scheduler", metavar="ADDRESS", help="Run on the Dask cluster at ADDRESS (tcp://host:8786) instead.")
 @click.option("--no-plot", is_flag=True, help="Write the tables only.")

@@ -17,7 +17,7 @@ import click
 from rich.table import Table
 
 from stlc.cli import main
-from stlc.cli.common import err, guarded, out
+from stlc.cli.common import Count, err, guarded, out
 from stlc.cli.outputs import check_output, check_plot_suffix, writing
 
 
@@ -42,7 +42,7 @@ def sweep() -> None:
 @click.argument("sweep_file", metavar="SWEEP.toml", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", "results", required=True, type=click.Path(file_okay=False),
               help="Results folder (a Parquet dataset, one part file per point); re-running adds the missing points.")
-@click.option("--workers", type=click.IntRange(min=1), metavar="N",
+@click.option("--workers", type=Count(min=1), metavar="N",
               help="Worker processes of the local cluster [default: the number of cores].")
 @click.option("--scheduler", metavar="ADDRESS", help="Run on the Dask cluster at ADDRESS (tcp://host:8786) instead.")
 @click.option("--retry-failed", is_flag=True, help="Compute again the points whose row has status error.")
@@ -135,7 +135,7 @@ class _Printer:
 @click.option("--y", "y_axis", metavar="AXIS", help="The plot's y axis [default: the next one].")
 @click.option("--export", type=click.Path(dir_okay=False), metavar="FILE",
               help="Write the point's schedule.json (one point, given by --point), for stlc verify.")
-@click.option("--limit", type=click.IntRange(min=1), default=200, show_default=True, help="Rows shown in the table.")
+@click.option("--limit", type=Count(min=1), default=200, show_default=True, help="Rows shown in the table.")
 @click.option("--report", type=click.Path(dir_okay=False), metavar="FILE.html",
               help="One self-contained HTML report of the points shown: the worst robustness per requirement, "
                    "every point, the figure.")

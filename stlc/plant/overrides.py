@@ -23,7 +23,7 @@ from typing import Any
 from stlc.errors import PlantError
 from stlc.plant.schema import describe, did_you_mean
 
-_SEGMENT = re.compile(r"^(?P<name>[A-Za-z_][A-Za-z0-9_-]*)(?:\[(?P<index>\d+)\])?$")
+_SEGMENT = re.compile(r"^(?P<name>[A-Za-z_][A-Za-z0-9_-]*)(?:\[(?P<index>[0-9]+)\])?$")
 
 
 def parse_value(text: str) -> Any:

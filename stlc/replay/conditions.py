@@ -16,6 +16,7 @@ import bisect
 import math
 from dataclasses import dataclass
 
+from stlc.numtext import number
 from stlc.plant.schema import did_you_mean
 from stlc.replay.csvtable import Cell, CsvTable, read_csv
 from stlc.replay.errors import ReplayError
@@ -83,7 +84,7 @@ QUANTITIES = ("wind_speed", "load", "dg_p", "online")
 
 def _number(table: CsvTable, cell: Cell, what: str, *, nonneg: bool = False, positive: bool = False) -> float:
     try:
-        x = float(cell.text)
+        x = number(cell.text)
     except ValueError:
         raise table.error(cell, f"{what}: expected a number, got {cell.text!r}") from None
     if not math.isfinite(x):

@@ -9,7 +9,9 @@ from __future__ import annotations
 import math
 import re
 
-_CLOCK = re.compile(r"^(\d{1,3}):([0-5]\d)(?::([0-5]\d(?:\.\d+)?))?$")
+from stlc.numtext import number
+
+_CLOCK = re.compile(r"^([0-9]{1,3}):([0-5][0-9])(?::([0-5][0-9](?:\.[0-9]+)?))?$")
 
 
 def parse_time(text: str) -> float | None:
@@ -23,7 +25,7 @@ def parse_time(text: str) -> float | None:
     if m:
         return int(m.group(1)) * 60.0 + int(m.group(2)) + (float(m.group(3)) / 60.0 if m.group(3) else 0.0)
     try:
-        x = float(s)
+        x = number(s)
     except ValueError:
         return None
     return x if math.isfinite(x) else None

@@ -11,8 +11,8 @@ import pytest
 from stlc.errors import TraceError
 from stlc.monitor.readers import csvfile
 from stlc.monitor.readers.comtrade import write
-from stlc.monitor.readers.numbers import number, whole
 from stlc.monitor.trace import read_trace
+from stlc.numtext import number, whole
 
 ODD = ["1_0", "0.0_1", "\u0661\u0662", "1e1_0"]
 

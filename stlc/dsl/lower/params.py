@@ -13,7 +13,7 @@ from stlc.dsl.units import UNITS, unit_dim
 from stlc.source import NO_SPAN
 
 _OVERRIDE = re.compile(
-    r"^\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*(" + "|".join(sorted(UNITS, key=len, reverse=True)) + r")?\s*$"
+    r"^\s*([+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)\s*(" + "|".join(sorted(UNITS, key=len, reverse=True)) + r")?\s*$"
 )
 
 

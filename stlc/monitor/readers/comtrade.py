@@ -25,8 +25,8 @@ import numpy as np
 from stlc.errors import TraceError
 from stlc.monitor.readers.arrowfile import to_numpy
 from stlc.monitor.readers.columns import Columns, where
-from stlc.monitor.readers.numbers import number as plain_number
-from stlc.monitor.readers.numbers import whole
+from stlc.numtext import number as plain_number
+from stlc.numtext import whole
 
 FORMATS = ("ASCII", "BINARY", "BINARY32", "FLOAT32")
 _ANALOG = {"BINARY": "<i2", "BINARY32": "<i4", "FLOAT32": "<f4"}
@@ -144,7 +144,7 @@ def parse_cfg(text: str, name: str) -> Config:
 
     line("station_name,rec_dev_id,rev_year")
     no, counts = line("TT,##A,##D")
-    found = re.fullmatch(r"\s*(\d+)\s*,\s*(\d+)\s*A\s*,\s*(\d+)\s*D\s*", lines[no - 1], re.IGNORECASE)
+    found = re.fullmatch(r"\s*([0-9]+)\s*,\s*([0-9]+)\s*A\s*,\s*([0-9]+)\s*D\s*", lines[no - 1], re.IGNORECASE)
     if found is None:
         raise TraceError(f"{name}:{no}: error: {lines[no - 1].strip()!r} is not a channel count; "
                          "expected TT,##A,##D (such as '3,2A,1D')")

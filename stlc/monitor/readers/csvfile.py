@@ -29,7 +29,7 @@ import numpy as np
 from stlc.errors import TraceError
 from stlc.monitor import parallel
 from stlc.monitor.readers.columns import Columns, did_you_mean
-from stlc.monitor.readers.numbers import number
+from stlc.numtext import number
 
 # Bytes of body up to which loadtxt parses first (about 6,000 rows of a time and a value).
 SMALL_BYTES = 256 * 1024
