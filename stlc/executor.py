@@ -6,14 +6,10 @@
 from __future__ import annotations
 
 import logging
-import os
 import warnings
 from typing import Any
 
-
-def default_workers() -> int:
-    """The cores this process may use."""
-    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1))
+from stlc.cpus import cpus
 
 
 class cluster:
@@ -35,7 +31,7 @@ class cluster:
             # cluster already holds that port, on another one, with a warning that is not the user's news.
             warnings.filterwarnings("ignore", message=r"Port \d+ is already in use")
             self.cluster = LocalCluster(  # type: ignore[no-untyped-call]
-                n_workers=self.workers or default_workers(), threads_per_worker=1, processes=True,
+                n_workers=self.workers or cpus(), threads_per_worker=1, processes=True,
                 dashboard_address=None, silence_logs=logging.CRITICAL, scheduler_kwargs={"dashboard": False})
             self.client = Client(self.cluster)  # type: ignore[no-untyped-call]
         return self.client

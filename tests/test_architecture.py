@@ -8,7 +8,7 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1] / "stlc"
-BASE = {"source", "errors", "fileio", "diskcache", "numtext"}
+BASE = {"source", "errors", "fileio", "diskcache", "numtext", "cpus"}
 
 ALLOWED: dict[str, set[str]] = {
     "source": set(),
@@ -16,6 +16,7 @@ ALLOWED: dict[str, set[str]] = {
     "fileio": set(),
     "diskcache": set(),
     "numtext": set(),
+    "cpus": set(),
     "methodcache": {"diskcache"},
     "logic": {"source"},
     "dsl": BASE | {"logic"},
@@ -30,7 +31,7 @@ ALLOWED: dict[str, set[str]] = {
     "pipeline": BASE | {"logic", "dsl", "plant", "monitor", "milp", "encode", "solve", "simulate", "schedule"},
     "report": BASE | {"logic", "monitor", "schedule", "pipeline"},
     # the sweep's one adapter (sweep/point.py) calls the pipeline a direct compile/verify calls
-    "executor": {"errors"},  # generic: a Dask cluster, knows nothing of what runs on it (its ClusterError)
+    "executor": {"errors", "cpus"},  # generic: a Dask cluster, knows nothing of what runs on it (its ClusterError)
     "replay": BASE | {"logic", "plant", "simulate", "schedule", "report", "pipeline", "executor"},
     "sweep": BASE | {"logic", "dsl", "plant", "pipeline", "schedule", "executor"},
     # the edge: parses arguments, calls the pipeline, renders; the MILP and its solvers only through the pipeline

@@ -10,20 +10,11 @@ are daemons, so the process does not wait for their jobs to exit.
 
 from __future__ import annotations
 
-import os
 import threading
 from collections.abc import Callable, Sequence
 from typing import TypeVar
 
 T = TypeVar("T")
-
-
-def cpus() -> int:
-    """The CPUs this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):  # not on Linux
-        return os.cpu_count() or 1
 
 
 def run_all(jobs: Sequence[Callable[[], T]], workers: int) -> list[T]:

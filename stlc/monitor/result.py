@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from stlc.cpus import cpus
 from stlc.errors import TraceError
 from stlc.logic.formula import (
     Always,
@@ -224,7 +225,7 @@ def evaluate(
         return judged
 
     # a long trace's requirements side by side on the CPUs (numpy's loops let go of the GIL)
-    workers = parallel.cpus() if n >= PARALLEL_SAMPLES else 1
+    workers = cpus() if n >= PARALLEL_SAMPLES else 1
     verdicts = parallel.run_all([job(i, req) for i, req in enumerate(spec.requirements)], workers)
     results = {req.name: v for req, v in zip(spec.requirements, verdicts, strict=True)}
     return MonitorResult(requirements=results, ts=step, samples=n, t0=t0)

@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 
 from stlc.errors import TraceError
-from stlc.monitor import parallel
 from stlc.monitor.readers import csvfile
 from stlc.monitor.trace import read_trace
 
@@ -111,7 +110,7 @@ def test_a_body_parsed_in_parts_reads_as_one_part(tmp_path, monkeypatch, case, p
         cuts.append(real(*args))
         return cuts[-1]
 
-    monkeypatch.setattr(parallel, "cpus", lambda: parts)
+    monkeypatch.setattr(csvfile, "cpus", lambda: parts)
     monkeypatch.setattr(csvfile, "PART_BYTES", 1)
     monkeypatch.setattr(csvfile, "_cuts", counted)
     assert outcome(path) == whole
@@ -120,7 +119,7 @@ def test_a_body_parsed_in_parts_reads_as_one_part(tmp_path, monkeypatch, case, p
 
 
 def test_parts_of_a_body_start_at_lines(monkeypatch):
-    monkeypatch.setattr(parallel, "cpus", lambda: 4)
+    monkeypatch.setattr(csvfile, "cpus", lambda: 4)
     monkeypatch.setattr(csvfile, "PART_BYTES", 100)
     data = b"t,df\n" + b"".join(b"%d,%d\n" % (i, i * i) for i in range(1000))
     cuts = csvfile._cuts(data, 5, len(data))

@@ -24,7 +24,7 @@ def _both(spec: CoreSpec, trace: dict[str, np.ndarray], monkeypatch: pytest.Monk
     monkeypatch.setattr(result_module, "PARALLEL_SAMPLES", 10**18)
     one_by_one = evaluate(spec, trace)
     monkeypatch.setattr(result_module, "PARALLEL_SAMPLES", 1)
-    monkeypatch.setattr(parallel, "cpus", lambda: 3)
+    monkeypatch.setattr(result_module, "cpus", lambda: 3)
     return one_by_one, evaluate(spec, trace)
 
 
@@ -48,7 +48,7 @@ def test_the_first_requirements_error_is_raised(monkeypatch):
            for i in range(4)]
     spec = CoreSpec((Requirement("ok", Eventually(0, 2, Pred((("x", 1.0),), 0.0))), *far), ts=0.02, path="s.stl")
     monkeypatch.setattr(result_module, "PARALLEL_SAMPLES", 1)
-    monkeypatch.setattr(parallel, "cpus", lambda: 4)
+    monkeypatch.setattr(result_module, "cpus", lambda: 4)
     with pytest.raises(TraceError, match=r"^s\.stl:1:1: error: requirement 'late0'"):
         evaluate(spec, x)
 
@@ -74,7 +74,7 @@ def test_progress_counts_every_subformula_once_from_threads(monkeypatch):
     x = Pred((("x", 1.0),), 0.0)
     spec = CoreSpec((Requirement("a", Always(0, None, x)), Requirement("b", Eventually(0, 2, Always(0, 1, x)))), ts=0.5)
     monkeypatch.setattr(result_module, "PARALLEL_SAMPLES", 1)
-    monkeypatch.setattr(parallel, "cpus", lambda: 2)
+    monkeypatch.setattr(result_module, "cpus", lambda: 2)
     evaluate(spec, {"x": np.arange(4.0)}, progress=lambda done, total: calls.append((done, total)))
     assert sorted(calls) == [(k, 5) for k in range(1, 6)]
 

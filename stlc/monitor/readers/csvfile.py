@@ -26,8 +26,8 @@ from typing import Any
 
 import numpy as np
 
+from stlc.cpus import cpus
 from stlc.errors import TraceError
-from stlc.monitor import parallel
 from stlc.monitor.readers.columns import Columns, did_you_mean
 from stlc.numtext import number
 
@@ -293,7 +293,7 @@ def _arrow_rows(data: bytes | _LargeFile, start: int, names: list[str], stop: in
 
 def _cuts(data: bytes | _LargeFile, start: int, stop: int) -> list[int]:
     """start, the first byte of a line near each part's end, stop."""
-    count = max(1, min(parallel.cpus(), _MAX_PARTS, (stop - start) // PART_BYTES))
+    count = max(1, min(cpus(), _MAX_PARTS, (stop - start) // PART_BYTES))
     cuts = [start]
     for j in range(1, count):
         feed = data.find(b"\n", start + (stop - start) * j // count)
