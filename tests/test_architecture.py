@@ -8,7 +8,7 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1] / "stlc"
-BASE = {"source", "errors", "fileio", "diskcache", "numtext", "cpus"}
+BASE = {"source", "errors", "fileio", "diskcache", "numtext", "cpus", "digest"}
 
 ALLOWED: dict[str, set[str]] = {
     "source": set(),
@@ -17,6 +17,7 @@ ALLOWED: dict[str, set[str]] = {
     "diskcache": set(),
     "numtext": set(),
     "cpus": set(),
+    "digest": set(),
     "methodcache": {"diskcache"},
     "logic": {"source"},
     "dsl": BASE | {"logic"},

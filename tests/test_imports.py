@@ -5,6 +5,7 @@ or a `stlc monitor` run. Run in a fresh interpreter, since this one has imported
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -29,11 +30,12 @@ print(json.dumps({"code": code, "loaded": sorted({m.split(".")[0] for m in sys.m
 """
 
 
-def loaded(*args: str | Path, key: str = "loaded") -> set[str]:
+def loaded(*args: str | Path, key: str = "loaded", cache: Path | None = None) -> set[str]:
     """The heavy top-level packages `stlc ARGS` imported (it must exit 0 or 1); key="stlc": its
-    own modules."""
+    own modules, key="modules": every module; `cache`: the STLC_CACHE_DIR to run it with."""
+    env = None if cache is None else dict(os.environ, STLC_CACHE_DIR=str(cache))
     res = subprocess.run([sys.executable, "-c", PROBE, json.dumps([str(a) for a in args]), json.dumps(HEAVY)],
-                         capture_output=True, text=True, cwd=ROOT, timeout=300)
+                         capture_output=True, text=True, cwd=ROOT, timeout=300, env=env)
     assert res.returncode == 0, res.stderr
     report = json.loads(res.stdout.strip().splitlines()[-1])
     assert report["code"] in (0, 1, None), res.stderr
@@ -83,6 +85,23 @@ def test_monitor_loads_no_solver_scipy_pandas_or_matplotlib(tmp_path, suffix):
     assert loaded("monitor", spec, path, "--json") - {"numpy", "lark"} == set()
 
 
+def test_a_spec_monitored_before_loads_no_lark_nor_openssl(tmp_path):
+    """The second `stlc monitor` of a spec reads its parsed tree from the cache folder
+    (stlc.dsl.ast_cache): no lark, no parser; the spec's sha256 is CPython's own (stlc.digest),
+    not OpenSSL's through hashlib."""
+    t = np.arange(1000) * 0.02
+    path = tmp_path / "trace.npz"
+    np.savez(path, t=t, df=0.3 * np.exp(-t) * np.sin(3 * t))
+    spec = tmp_path / "s.stl"
+    spec.write_text("requirement nadir: always |df| <= 0.5 Hz\n")
+    cache = tmp_path / "cache"
+    first = loaded("monitor", spec, path, "--json", cache=cache, key="modules")
+    assert "lark" in first
+    again = loaded("monitor", spec, path, "--json", cache=cache, key="modules")
+    assert {m.split(".")[0] for m in again} & set(HEAVY) == {"numpy"}
+    assert not again & {"lark", "hashlib", "_hashlib", "logging", "stlc.dsl.parse", "stlc.dsl.grammar"}, again
+
+
 def test_a_large_csv_is_read_by_pyarrow(tmp_path):
     from stlc.monitor.readers.csvfile import SMALL_BYTES
 
@@ -113,7 +132,7 @@ def test_lark_is_imported_without_regex():
     """lark imports the optional `regex` package (15-20 ms) only for an option stlc does not use;
     stlc.dsl.lark_import hides it while lark loads, and leaves it importable afterwards."""
     assert "regex" not in loaded("lint", ROOT / "specs" / "paper.stl")
-    res = subprocess.run([sys.executable, "-c", "import stlc.dsl, sys; assert 'regex' not in sys.modules; "
+    res = subprocess.run([sys.executable, "-c", "import stlc.dsl.parse, sys; assert 'regex' not in sys.modules; "
                           "import lark.utils; assert not lark.utils._has_regex; import regex"],
                          capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert res.returncode == 0, res.stderr

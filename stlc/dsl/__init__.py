@@ -1,18 +1,32 @@
-"""The spec language: parse text to a surface AST, print it back, lower it to the core IR."""
+"""The spec language: parse text to a surface AST, print it back, lower it to the core IR.
+
+`parse_spec` (stlc.dsl.parse, with lark) is imported at its first use: importing the package
+loads no lark, so that a spec read back from stlc.dsl.ast_cache costs none.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-from stlc.dsl import lark_import  # noqa: F401  (first: lark without `regex`)
 from stlc.dsl.ast import SpecFile
 from stlc.dsl.lower import LowerOptions, lower_checked, lower_collect, lower_spec
-from stlc.dsl.parse import parse_spec
 from stlc.dsl.printer import format_spec
 from stlc.errors import SpecError
 from stlc.logic import CoreSpec
 from stlc.source import Diagnostic, Severity, Source, Span
+
+if TYPE_CHECKING:
+    from stlc.dsl.parse import parse_spec
+
+
+def __getattr__(name: str) -> Any:
+    if name == "parse_spec":  # the parser and lark, when first asked for
+        from stlc.dsl.parse import parse_spec
+
+        return parse_spec
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def read_spec_text(path: str | Path) -> str:
@@ -38,6 +52,8 @@ def decode_spec(data: bytes, path: str | Path) -> str:
 
 def read_spec(path: str | Path) -> tuple[Source, SpecFile]:
     """Read and parse a spec file; SpecError carries the source for caret rendering."""
+    from stlc.dsl.parse import parse_spec
+
     text = read_spec_text(path)
     src = Source(text, str(path))
     try:
@@ -49,6 +65,8 @@ def read_spec(path: str | Path) -> tuple[Source, SpecFile]:
 def lower_text(text: str, *, ts: float, path: str = "<string>", params: Mapping[str, str | float] | None = None,
                signal_units: Mapping[str, str] | None = None) -> CoreSpec:
     """Parse and lower spec text in one step."""
+    from stlc.dsl.parse import parse_spec
+
     src = Source(text, path)
     try:
         spec = parse_spec(text, path=path)

@@ -6,7 +6,6 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 from stlc.dsl.lower import LowerOptions, lower_collect
-from stlc.dsl.parse import parse_spec
 from stlc.errors import SpecError
 from stlc.logic.formula import Pred
 from stlc.source import Diagnostic, Severity, Source
@@ -44,6 +43,8 @@ def lint_text(
     """Diagnostics of a spec, sorted by position; a syntax error stops at the first one."""
     src = Source(text, path)
     try:
+        from stlc.dsl.parse import parse_spec  # lark: not for the RESULT_WARNINGS a compile reads
+
         spec = parse_spec(text, path=path)
     except SpecError as exc:
         return LintReport(src, exc.diagnostics)

@@ -1,6 +1,8 @@
 """Find the grammar file (packaged in the wheel, or the repository copy) and build the parser."""
 
-from __future__ import annotations
+from __future__ import annotations  # noqa: I001 (lark_import first)
+
+from stlc.dsl import lark_import  # noqa: F401  (before lark: lark without `regex`)
 
 import functools
 from collections.abc import Callable

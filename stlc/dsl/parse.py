@@ -1,6 +1,8 @@
 """Text -> surface AST. Every failure becomes a SpecError with a span; nothing else escapes."""
 
-from __future__ import annotations
+from __future__ import annotations  # noqa: I001 (lark_import first)
+
+from stlc.dsl import lark_import  # noqa: F401  (before lark: lark without `regex`)
 
 from typing import Any
 

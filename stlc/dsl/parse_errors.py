@@ -2,7 +2,9 @@
 hints for a misspelt keyword, a missing comparison or a unit in the wrong case), and the limit
 on how deeply a formula may nest. stlc.dsl.parse raises what this module builds."""
 
-from __future__ import annotations
+from __future__ import annotations  # noqa: I001 (lark_import first)
+
+from stlc.dsl import lark_import  # noqa: F401  (before lark: lark without `regex`)
 
 import difflib
 import re

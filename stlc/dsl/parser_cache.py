@@ -16,7 +16,9 @@ racing a writer sees half a file. This cache is the user's own instead:
   cache can make a start-up faster, never make it fail.
 """
 
-from __future__ import annotations
+from __future__ import annotations  # noqa: I001 (lark_import first)
+
+from stlc.dsl import lark_import  # noqa: F401  (before lark: lark without `regex`)
 
 import contextlib
 import hashlib

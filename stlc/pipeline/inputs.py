@@ -9,15 +9,16 @@ objects, never a path.
 
 from __future__ import annotations
 
-import hashlib
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from stlc.dsl import decode_spec, lower_checked, parse_spec
+from stlc.digest import sha256_hex
+from stlc.dsl import decode_spec, lower_checked
 from stlc.dsl.ast import ParamDef
+from stlc.dsl.ast_cache import parse_spec  # a spec parsed before: no lark
 from stlc.dsl.check import RESULT_WARNINGS
 from stlc.errors import SpecError
 from stlc.logic import CoreSpec
@@ -42,11 +43,11 @@ class SpecSource:
     def read(path: str | os.PathLike[str]) -> SpecSource:
         name = os.fspath(path)
         data = Path(name).read_bytes()
-        return SpecSource(decode_spec(data, name), name, hashlib.sha256(data).hexdigest(), on_disk=True)
+        return SpecSource(decode_spec(data, name), name, sha256_hex(data), on_disk=True)
 
     @staticmethod
     def of_text(text: str, path: str = "<string>") -> SpecSource:
-        return SpecSource(text, path, hashlib.sha256(text.encode("utf-8")).hexdigest())
+        return SpecSource(text, path, sha256_hex(text.encode("utf-8")))
 
     @property
     def source(self) -> Source:
