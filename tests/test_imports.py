@@ -148,6 +148,8 @@ def test_compile_with_highs_and_no_plot_loads_neither_pandas_nor_matplotlib(tmp_
     # MathOpt's core and protos only, not its Python modelling layer (stlc.solve.mathopt builds
     # the proto itself; the initialiser it would take from there is an empty proto)
     assert not {m for m in modules if m.startswith("ortools.math_opt.python")}, modules
+    # the spec's and the plant's sha256 are CPython's own (stlc.digest): OpenSSL is not loaded
+    assert not {"hashlib", "_hashlib"} & set(modules)
 
 
 def test_a_feasible_compile_imports_neither_explain_nor_margin(tmp_path):

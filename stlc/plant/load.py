@@ -9,7 +9,6 @@ typed `PlantData` the plant carries in `LinearPlant.data`, never the TOML tree.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import math
 import os
 import re
@@ -22,6 +21,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from stlc.digest import sha256_hex
 from stlc.errors import PlantError
 from stlc.plant.afr import signal_names
 from stlc.plant.assemble import assemble
@@ -81,7 +81,7 @@ def load_plant_offering(path: str | os.PathLike[str], *, overrides: Mapping[str,
         line, col = before.count("\n") + 1, len(before) - (before.rfind("\n") + 1) + 1
         raise PlantError(f"byte 0x{body[exc.start]:02x} is not UTF-8 text; save the plant file as UTF-8",
                          path=f"{name}:{line}:{col}") from None
-    return _loads(text, path=name, overrides=overrides, sha256=hashlib.sha256(data).hexdigest(), undotted=undotted)
+    return _loads(text, path=name, overrides=overrides, sha256=sha256_hex(data), undotted=undotted)
 
 
 def loads_plant(
@@ -108,7 +108,7 @@ def _loads(text: str, *, path: str, overrides: Mapping[str, str] | None, sha256:
     taken = {k: v for k, v in (undotted or {}).items() if k in top_level}
     overrides = {**(overrides or {}), **taken}
     tree = apply_overrides(tree, overrides, path=path)
-    digest = sha256 if sha256 is not None else hashlib.sha256(text.encode("utf-8")).hexdigest()
+    digest = sha256 if sha256 is not None else sha256_hex(text.encode("utf-8"))
     try:
         return Loaded(build_plant(tree, path=path, sha256=digest), taken, top_level)
     except PlantError as exc:
