@@ -98,7 +98,7 @@ class Table:
     Read on the first `get`; what `put` adds is written back at exit (by `save`; with
     autosave=False the owner calls it), merged with what another process wrote meanwhile. Past
     `max_entries` (entries of old versions that nobody asks for any more) it is cut to those this
-    process used, at most the `max_entries` it used last. An unreadable file is an empty table.
+    process used. An unreadable file is an empty table.
     """
 
     def __init__(self, name: str, key: str, max_entries: int, autosave: bool = True) -> None:
@@ -107,21 +107,19 @@ class Table:
         # writes back where it read, whatever STLC_CACHE_DIR says by then (a test's tmp folder)
         self.path = path_for(name)
         self._entries: dict[Any, Any] | None = None
-        self._used: dict[Any, None] = {}  # in the order of last use
+        self._used: set[Any] = set()
         self._pending = False
 
     def get(self, k: Any) -> Any:
         if self._entries is None:
             self._entries = self._read()
-        self._used.pop(k, None)
-        self._used[k] = None
+        self._used.add(k)
         return self._entries.get(k)
 
     def put(self, k: Any, value: Any) -> None:
         if self._entries is None:
             self._entries = self._read()
-        self._used.pop(k, None)
-        self._used[k] = None
+        self._used.add(k)
         self._entries[k] = value
         if self.autosave and not self._pending:
             self._pending = True
@@ -145,9 +143,7 @@ class Table:
             return False
         merged = {**self._read(), **self._entries}
         if len(merged) > self.max_entries:
-            # those this process used, and of them (a test run's thousands) the most recent
-            kept = list(self._used)[-self.max_entries:]
-            merged = {k: merged[k] for k in kept if k in merged}
+            merged = {k: v for k, v in merged.items() if k in self._used}
         try:
             payload = marshal.dumps(merged)
         except Exception:  # noqa: BLE001 - a value marshal cannot write: keep nothing rather than fail

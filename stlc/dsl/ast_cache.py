@@ -40,10 +40,10 @@ from stlc import diskcache
 from stlc.dsl import ast
 
 FORMAT = 1
-MAX_ENTRIES = 64  # spec texts; past it the table keeps the most recently used
+MAX_ENTRIES = 64  # spec texts; past it the table keeps those the last process used (diskcache.Table)
 MAX_TEXT = 256 * 1024  # characters: a longer spec is parsed every time (its tree would bloat every start's read)
 _ALLOWED = ("stlc.dsl.ast", "stlc.source")  # the modules whose classes an entry may name
-stats = {"hits": 0, "misses": 0}
+stats = {"hits": 0, "misses": 0, "stored": 0}
 
 
 def _digest() -> Any:
@@ -132,13 +132,14 @@ def load(text: str, path: str = "<string>") -> ast.SpecFile | None:
 def store(text: str, tree: ast.SpecFile) -> bool:
     """Keep a successful parse of `text` (written at exit); whether it was taken."""
     table = _table()
-    if table is None or len(text) > MAX_TEXT:
-        return False
+    if table is None or len(text) > MAX_TEXT or stats["stored"] >= MAX_ENTRIES:
+        return False  # (a test run parses thousands of texts: a process keeps at most MAX_ENTRIES)
     try:
         payload = pickle.dumps((tree.statements, tree.comments), protocol=pickle.HIGHEST_PROTOCOL)
     except Exception:  # noqa: BLE001 - a tree too deep for the pickler: not kept
         return False
     table.put(text, payload)
+    stats["stored"] += 1
     return True
 
 

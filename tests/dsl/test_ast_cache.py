@@ -50,6 +50,7 @@ def same(a: object, b: object, where: str = "tree") -> None:
 def cache_dir(tmp_path, monkeypatch):
     where = tmp_path / "cache"
     monkeypatch.setenv("STLC_CACHE_DIR", str(where))
+    monkeypatch.setitem(ast_cache.stats, "stored", 0)  # what this "process" has stored
     ast_cache._table.cache_clear()
     yield where
     ast_cache._table.cache_clear()
@@ -216,14 +217,14 @@ def test_no_cache_folder_means_every_spec_is_parsed(monkeypatch):
         ast_cache._table.cache_clear()
 
 
-def test_the_table_keeps_the_most_recently_used_past_its_bound(tmp_path, monkeypatch):
-    monkeypatch.setenv("STLC_CACHE_DIR", str(tmp_path))
-    table = diskcache.Table("t.marshal", "k", max_entries=3)
-    for i in range(10):
-        table.put(i, i)
-    table.get(2)
-    assert table.save()
-    assert set(diskcache.Table("t.marshal", "k", 3)._read()) == {8, 9, 2}
+def test_a_process_keeps_at_most_max_entries_new_trees(cache_dir, monkeypatch):
+    """A test run parses thousands of texts: the file (read at every start) stays small."""
+    monkeypatch.setattr(ast_cache, "MAX_ENTRIES", 3)
+    texts = [f"requirement r{i}: always df <= {i} Hz\n" for i in range(6)]
+    for text in texts:
+        ast_cache.parse_spec(text)
+    restart()
+    assert [ast_cache.load(t) is not None for t in texts] == [True] * 3 + [False] * 3
 
 
 def test_a_spec_seen_before_is_monitored_without_lark(tmp_path):
