@@ -148,8 +148,14 @@ def test_compile_with_highs_and_no_plot_loads_neither_pandas_nor_matplotlib(tmp_
     # MathOpt's core and protos only, not its Python modelling layer (stlc.solve.mathopt builds
     # the proto itself; the initialiser it would take from there is an empty proto)
     assert not {m for m in modules if m.startswith("ortools.math_opt.python")}, modules
-    # the spec's and the plant's sha256 are CPython's own (stlc.digest): OpenSSL is not loaded
-    assert not {"hashlib", "_hashlib"} & set(modules)
+    # the spec's and the plant's sha256 are CPython's own (stlc.digest); a spec parsed before
+    # (stlc.dsl.ast_cache) loads no lark, which would import hashlib: OpenSSL is not loaded
+    cache = tmp_path / "cache"
+    args = ("compile", ROOT / "specs" / "paper_no_tls.stl", "--plant", ROOT / "plants" / "microgrid.toml",
+            "-o", tmp_path / "s.json")
+    assert "lark" in loaded(*args, cache=cache, key="modules")
+    again = loaded(*args, cache=cache, key="modules")
+    assert not {"hashlib", "_hashlib", "lark"} & again, sorted(again)
 
 
 def test_a_feasible_compile_imports_neither_explain_nor_margin(tmp_path):
@@ -184,3 +190,19 @@ def test_a_compile_without_verify_imports_no_nonlinear_model_dfig_or_live_displa
                 "rich.live", "rich.status", "rich.spinner"}
     assert "stlc.simulate.base" in modules and "stlc.pipeline.replay" in modules  # the re-check ran
     assert not modules & unwanted, sorted(modules & unwanted)
+
+
+def test_a_path_is_printed_as_it_is_and_no_emoji_table_is_loaded(tmp_path):
+    """rich's consoles are made with emoji=False (stlc.cli.common): `-o run:ok:1.json` is
+    reported as written there, not as "run🆗1.json", and rich's table of emoji codes is not
+    imported by a command that prints through rich."""
+    target = tmp_path / "run:ok:1.json"
+    modules = loaded("compile", ROOT / "specs" / "paper_no_tls.stl", "--plant", ROOT / "plants" / "microgrid.toml",
+                     "-o", target, key="modules")
+    assert "rich.console" in modules and "rich._emoji_codes" not in modules
+    res = subprocess.run([sys.executable, "-m", "stlc", "compile", str(ROOT / "specs" / "paper_no_tls.stl"), "--plant",
+                          str(ROOT / "plants" / "microgrid.toml"), "-o", str(target)],
+                         capture_output=True, text=True, cwd=ROOT, timeout=300,
+                         env={k: v for k, v in os.environ.items() if k != "COLUMNS"})  # a pipe's own width
+    assert res.returncode == 0, res.stderr
+    assert f"wrote {target}" in res.stdout and target.is_file()
