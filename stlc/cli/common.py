@@ -83,9 +83,11 @@ class _LazyConsole:
         self._console().__exit__(*exc)
 
 
-# Results go to stdout, diagnostics and progress to stderr.
-out = cast("Console", _LazyConsole(highlight=False, soft_wrap=False))
-err = cast("Console", _LazyConsole(stderr=True, highlight=False))
+# Results go to stdout, diagnostics and progress to stderr. emoji=False: a path or a name is
+# printed as it is (rich would show `-o run:ok:1.json` as "run🆗1.json"), and rich's table of
+# emoji codes (13 M instructions to import, on every command that prints through rich) is not loaded.
+out = cast("Console", _LazyConsole(highlight=False, soft_wrap=False, emoji=False))
+err = cast("Console", _LazyConsole(stderr=True, highlight=False, emoji=False))
 
 
 # What makes rich call a stream a terminal besides isatty() (rich.console.Console.is_terminal).

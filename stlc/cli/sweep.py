@@ -273,7 +273,7 @@ def _print_wide(table: Table) -> None:
         return
     from rich.console import Console
 
-    Console(width=need, highlight=False, soft_wrap=False).print(table)  # Console.print caps width at its own
+    Console(width=need, highlight=False, soft_wrap=False, emoji=False).print(table)  # Console.print caps width at its own
 
 
 def _schedule(row: dict[str, Any]) -> Any:
