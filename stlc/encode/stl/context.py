@@ -100,6 +100,7 @@ class EncoderContext(ABC):
         # lower bounds every feasible schedule obeys, from unconditional predicate rows:
         # normalised terms -> per-step lower bound of sum(c * y) (see `learn_unconditional`)
         self._floor: dict[tuple[object, ...], dict[int, float]] = {}  # by _floor_key
+        self._directions: dict[int, tuple[Direction | None, float]] = {}  # by predicate id (learn._direction_of)
         self._learnt: set[tuple[Target, int, int]] = set()  # visited by learn_unconditional
         # per unbounded Always/Historically, the step whose window was walked furthest (_uncovered)
         self._learnt_span: dict[tuple[Target, int], int] = {}

@@ -54,7 +54,7 @@ class LearnEncoding(EncoderContext):
             self._learnt.add(key)
             match f:
                 case Pred(const=const):
-                    direction, scale = _direction(f)
+                    direction, scale = self._direction_of(f, key[1])
                     if direction is not None:
                         floor = (target.lo - const) / scale
                         per_k = self._floor.setdefault(self._floor_key(f, direction), {})
@@ -143,9 +143,18 @@ class LearnEncoding(EncoderContext):
         """A shifted predicate's value at k depends on where its lags are clipped (the span's end)."""
         return (direction, self.end) if pred.lags else direction
 
+    def _direction_of(self, pred: Pred, fid: int | None = None) -> tuple[Direction | None, float]:
+        """`_direction(pred)`, computed once per predicate (`fid`: its id, when known): a window
+        visits the same predicate at each of its steps (1,206 calls for 4 predicates on case 1)."""
+        k = self.fid(pred) if fid is None else fid
+        found = self._directions.get(k)
+        if found is None:
+            found = self._directions[k] = _direction(pred)
+        return found
+
     def _feasible_floor(self, pred: Pred, k: int) -> float:
         """A lower bound of pred's value at k on the feasible set (-inf if none known)."""
-        key, scale = _direction(pred)
+        key, scale = self._direction_of(pred)
         if key is None:
             return -math.inf
         floor = self._floor.get(self._floor_key(pred, key), {}).get(k)
