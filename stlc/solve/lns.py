@@ -15,10 +15,12 @@ the schedule's variables per time step, so it is the same for every spec and pla
   first schedules of a coarse restriction (the schedule constant over blocks of steps; else
   the whole model's first schedule: counts of solutions, not a clock), then runs rounds:
   each frees `windows` random windows of steps, the steps near the edges of the on-periods,
-  or a suffix of the horizon (each kind's size grows when one of its rounds proves its
+  or a suffix of the horizon, or lets a run of the incumbent's switch points move without
+  adding a switch (shift_switches; each kind's size grows when one of its rounds proves its
   neighbourhood has nothing cheaper, and shrinks when one runs out of time), fixes every
   other step's variables to the incumbent, adds the row objective <= incumbent - step, and
-  solves that for at most `sub_s` seconds. After `stall_rounds` rounds without a cheaper
+  solves that for at most `sub_s` seconds or to its first cheaper schedule
+  (`sub_solutions`). After `stall_rounds` rounds without a cheaper
   schedule it starts again from its first schedule with another seed (under a time limit;
   without one it ends there);
 * when the exact search ends, the worker is stopped and the cheaper of the two schedules is
@@ -30,7 +32,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
@@ -58,9 +60,11 @@ class LnsOptions:
     start_cpu_s: float = 2.0  # the exact search's CPU seconds before the worker starts
     lns_s: float | None = None  # the longest the worker searches
     stall_rounds: int = 30  # rounds without a cheaper schedule before it starts again (or ends)
-    sub_s: float = 2.0  # one sub-MILP's limit
+    sub_s: float = 1.0  # one sub-MILP's limit
     free: float = 0.25  # the fraction of the steps a round frees at first
     windows: int = 2  # the freed steps come in this many windows
+    shift: bool = True  # a fourth kind of round: the incumbent's switch points move (shift_switches)
+    sub_solutions: int | None = 1  # a sub-MILP (HiGHS) ends at this many cheaper schedules (None: at its limit)
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -72,6 +76,8 @@ class LnsOptions:
             raise ValueError(f"free must be in (0, 1], got {self.free}")
         if self.windows < 1:
             raise ValueError(f"windows must be >= 1, got {self.windows}")
+        if self.sub_solutions is not None and self.sub_solutions < 1:
+            raise ValueError(f"sub_solutions must be >= 1 or None, got {self.sub_solutions}")
         if self.stall_rounds < 1:
             raise ValueError(f"stall_rounds must be >= 1, got {self.stall_rounds}")
 
@@ -168,6 +174,88 @@ def around_switches(steps: Sequence[Sequence[int]], values: np.ndarray, reach: i
     return out
 
 
+SHIFT_SIZE = 3  # the shift rounds move this many consecutive switch points at first
+SHIFT_REACH_MIN = 4  # each by up to a random reach in this range
+SHIFT_REACH_MAX = 12
+
+
+def switch_points(steps: Sequence[Sequence[int]], values: np.ndarray) -> list[int]:
+    """The steps j >= 1 where the incumbent's schedule differs from step j - 1."""
+    at = [tuple(round(float(values[i])) for i in idx) for idx in steps]
+    return [j for j in range(1, len(at)) if at[j] != at[j - 1]]
+
+
+def shift_switches(model: Model, steps: Sequence[Sequence[int]], values: np.ndarray, reach: int,
+                   cutoff: float, moving: Collection[int] | None = None) -> Model | None:
+    """`model` where the incumbent `values`' switch points may move by up to `reach` steps and
+    no new switch may appear, with the objective <= `cutoff`; None when the schedule has no
+    switch (or its steps are not alike, so no per-step order of the variables is known).
+
+    Each schedule variable (the p-th of every step's tuple, a binary or a count) is fixed to
+    the incumbent outside windows of `reach` steps on either side of its changes; windows that
+    overlap merge. Inside a window, the incumbent's changes are split into unit switches (a
+    count 0 -> 2 is two, which may then happen at different steps), each a new binary z_u(j)
+    that is non-decreasing in j and never ahead of the unit switch before it (z_u+1 <= z_u),
+    and x(j) = x(window start) + sum_u sign_u z_u(j). So the variable passes through the
+    incumbent's values in the same order, each change anywhere in the window, and two
+    changes of a merged window may coincide: a pulse may shrink to nothing (a schedule with
+    fewer switches, decided so because such a schedule is often the cheaper one, and it is
+    still a schedule of the whole model).
+
+    Why: the incumbents where the rounds stop have the optimum's shape with each switch a
+    few steps off (case 3: a 192 against the 185, docs/performance.md, fourth round); freeing
+    the steps around all switches outright (the edges rounds) is 2^(free steps) patterns,
+    which HiGHS does not finish in 2 s, while here each window has about 2 * reach + 1 and
+    the sub-MILP proves in a fraction of a second. The z's are appended after the model's
+    variables (a solution's first len(model.vars) values are the schedule)."""
+    T = len(steps)
+    if T < 2 or len({len(s) for s in steps}) != 1 or not steps[0]:
+        return None
+    sub = replace(model, vars=list(model.vars), rows=list(model.rows), obj_index=list(model.obj_index),
+                  obj_coef=list(model.obj_coef))
+    origin = Origin("lns-shift")
+    any_switch = False
+    for p in range(len(steps[0])):
+        col = [steps[j][p] for j in range(T)]
+        at = [round(float(values[i])) for i in col]
+        windows: list[list[int]] = []  # [lo, hi) merged
+        for j in range(1, T):
+            if at[j] != at[j - 1] and (moving is None or j in moving):
+                lo, hi = max(0, j - reach), min(T, j + reach)
+                if windows and lo <= windows[-1][1]:
+                    windows[-1][1] = hi
+                else:
+                    windows.append([lo, hi])
+        inside: set[int] = set()
+        for lo, hi in windows:
+            inside.update(range(lo, hi))
+            any_switch = True
+            signs = [1 if at[j] > at[j - 1] else -1 for j in range(lo + 1, hi) if at[j] != at[j - 1]
+                     for _ in range(abs(at[j] - at[j - 1]))]
+            # (no change at lo or hi: each change's own window reaches past it on both sides
+            # but the horizon's, and windows that touch are merged)
+            z = [[sub.add_var(f"lns.z{p}.{lo}.{u}[{j}]") for j in range(lo, hi)] for u in range(len(signs))]
+            for u, zu in enumerate(z):
+                for a, b in zip(zu, zu[1:]):
+                    sub.add_row("lns.shift.mono", (a, b), (1.0, -1.0), hi=0.0, origin=origin)
+                if u:
+                    for a, b in zip(zu, z[u - 1]):
+                        sub.add_row("lns.shift.order", (a, b), (1.0, -1.0), hi=0.0, origin=origin)
+            for k, j in enumerate(range(lo, hi)):
+                idx = (col[j], *(zu[k] for zu in z))
+                sub.add_row("lns.shift.x", idx, (1.0, *(-float(s) for s in signs)), lo=float(at[lo]), hi=float(at[lo]),
+                            origin=origin)
+        for j in range(T):
+            if j not in inside:
+                v = sub.vars[col[j]]
+                x = min(max(float(at[j]), v.lo), v.hi)
+                sub.vars[col[j]] = replace(v, lo=x, hi=x)
+    if not any_switch:
+        return None
+    sub.add_row("lns.cutoff", model.obj_index, model.obj_coef, hi=cutoff - model.obj_const, origin=Origin("lns-cutoff"))
+    return sub
+
+
 def pick_windows(rng: np.random.Generator, T: int, fraction: float, windows: int) -> set[int]:
     """`windows` random windows of steps, together about `fraction` of 0..T-1."""
     width = max(1, round(fraction * T / windows))
@@ -212,31 +300,50 @@ def polish(solver: Backend, model: Model, steps: Sequence[Sequence[int]], values
     # round proves there is nothing cheaper in it, narrower when it runs out of time): with
     # one size for all, the edges' and the suffix's time-outs kept shrinking the windows that
     # had just been proven to hold nothing cheaper (docs/performance.md, third round)
-    fraction, reach, start = options.free, REACH_START, SUFFIX_START
+    fraction, reach, start, size = options.free, REACH_START, SUFFIX_START, SHIFT_SIZE
     rounds = improved = stalled = 0
     step = objective_step(model)
+    kinds = 4 if options.shift else 3
+    # MathOpt's HiGHS (the one that takes a cutoff): a wrong "infeasible" of its presolve only
+    # loses a round here, and confirming each one without presolve took 3-5x the round; and a
+    # round may end at its first cheaper schedules (docs/performance.md, fourth round)
+    fast: dict[str, object] = {}
+    if getattr(solver, "takes_cutoff", False):
+        fast["confirm_infeasible"] = False
+        if options.sub_solutions is not None:
+            fast["solution_limit"] = options.sub_solutions
     while ((max_rounds is None or rounds < max_rounds) and (end is None or time.monotonic() < end - 0.05)
            and (target is None or objective > target + 1e-6 * max(1.0, abs(target)))
            and stalled < options.stall_rounds and (alive is None or alive())):
         rounds += 1
         # rounds in turn: random windows; the edges of the on-periods (a cheaper schedule often
         # has the same periods at another phase, bench/case3/README.md); a suffix re-planned
-        # whole (the response runs forward: a change early must be answered by all after it)
-        kind = rounds % 3
-        edges = around_switches(steps, values, reach) if kind == 1 else set()
-        if kind == 2:
-            free = suffix(rng, T, start)
-        elif 0 < len(edges) < T:
-            free = edges
-        else:
-            kind = 0
-            free = pick_windows(rng, T, fraction, options.windows)
+        # whole (the response runs forward: a change early must be answered by all after it);
+        # a run of the incumbent's switch points moved, no new switch
+        kind = rounds % kinds
         cut = objective - (step or 1e-6 * max(1.0, abs(objective)))
-        sub = neighbourhood(model, steps, values, free, cut + 1e-6 * max(1.0, abs(cut)))
+        cut += 1e-6 * max(1.0, abs(cut))
+        sub = None
+        if kind == 3:
+            points = switch_points(steps, values)
+            first = int(rng.integers(0, max(1, len(points) - size + 1)))
+            sub = shift_switches(model, steps, values, int(rng.integers(SHIFT_REACH_MIN, SHIFT_REACH_MAX + 1)), cut,
+                                 set(points[first:first + size])) if points else None
+            kind = 3 if sub is not None else 0
+        if sub is None:
+            edges = around_switches(steps, values, reach) if kind == 1 else set()
+            if kind == 2:
+                free = suffix(rng, T, start)
+            elif kind == 1 and 0 < len(edges) < T:
+                free = edges
+            else:
+                kind = 0
+                free = pick_windows(rng, T, fraction, options.windows)
+            sub = neighbourhood(model, steps, values, free, cut)
         limit = None if end is None else min(options.sub_s, end - time.monotonic())
-        res = solver.solve(sub, time_limit_s=limit, threads=threads, progress=None)
+        res = solver.solve(sub, time_limit_s=limit, threads=threads, progress=None, **fast)  # type: ignore[arg-type]
         if res.values is not None and res.objective is not None and improves(model, res.objective, objective):
-            values, objective = res.values, res.objective
+            values, objective = res.values[:len(model.vars)], res.objective
             improved += 1
             stalled = 0
             if on_improve is not None:
@@ -248,6 +355,8 @@ def polish(solver: Backend, model: Model, steps: Sequence[Sequence[int]], values
             reach = min(REACH_MAX, reach + 1) if wider else max(1, reach - 1)
         elif kind == 2:
             start = max(SUFFIX_MIN, start - FREE_STEP) if wider else min(SUFFIX_MAX, start + FREE_STEP)
+        elif kind == 3:
+            size = size + 1 if wider else max(1, size - 1)
         else:
             fraction = min(FREE_MAX, fraction + FREE_STEP) if wider else max(FREE_MIN, fraction - FREE_STEP)
     return Polished(values, objective, rounds, improved)

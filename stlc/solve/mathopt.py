@@ -151,11 +151,15 @@ class MathOptBackend:
 
     def solve(self, model: Model, *, time_limit_s: float | None = None, threads: int = 2,
               progress: ProgressFn | None = None, hint: Hint | None = None,
-              solution_limit: int | None = None, cutoff: float | None = None) -> SolveResult:
+              solution_limit: int | None = None, cutoff: float | None = None,
+              confirm_infeasible: bool = True) -> SolveResult:
         """As Backend.solve; `solution_limit` ends the search at that many improving schedules
         (a count, not a clock: the budget search's first schedule, the same at any load).
         `cutoff` (HiGHS, a minimisation: `takes_cutoff`) makes the search look only for
-        schedules no costlier than it (HiGHS may return one equal to it); none is status INFEASIBLE."""
+        schedules no costlier than it (HiGHS may return one equal to it); none is status INFEASIBLE.
+        `confirm_infeasible` False takes HiGHS's presolved "infeasible" as it is (below): for a
+        caller to whom a wrong "infeasible" only loses a schedule it did not need (the
+        neighbourhood search's sub-MILPs, stlc.solve.lns), never for an answer to the user."""
         if cutoff is not None and (not self.takes_cutoff or model.maximize):
             raise ValueError(f"{self.name}: a cutoff needs HiGHS and a minimisation")
         t0 = time.perf_counter()
@@ -184,7 +188,7 @@ class MathOptBackend:
                 raise first from None
             res = replace(res, detail=f"presolve failed ({first}); solved without presolve. {res.detail}".strip())
         res = replace(res, time_s=res.time_s + handed)
-        if self.name != "highs" or res.status is not Status.INFEASIBLE:
+        if self.name != "highs" or res.status is not Status.INFEASIBLE or not confirm_infeasible:
             return res
         # The HiGHS bundled with OR-Tools 9.15 has a presolve bug: on some thin models (a
         # tightened margin, the --maximize-robustness tie-break) it declares a feasible model

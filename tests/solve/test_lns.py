@@ -19,7 +19,7 @@ import pytest
 
 from stlc.dsl import load_spec
 from stlc.encode import build_model, schedule_cost
-from stlc.milp.ir import Model
+from stlc.milp.ir import Model, VarKind
 from stlc.pipeline.compiler import check_schedule, compile_schedule, schedule_steps
 from stlc.plant.load import load_plant
 from stlc.solve import Status, backend, lns_worker
@@ -249,6 +249,8 @@ def test_options_are_checked():
         LnsOptions(sub_s=math.inf)
     with pytest.raises(ValueError, match="lns_s"):
         LnsOptions(lns_s=-1.0)
+    with pytest.raises(ValueError, match="sub_solutions"):
+        LnsOptions(sub_solutions=0)
 
 
 def test_the_budget_search_is_the_default():
@@ -456,7 +458,168 @@ def test_each_kind_of_round_sizes_its_own_neighbourhood():
             return SolveResult(status, "highs", None, None, None, 0.0, "")
 
     polish(Scripted(), enc.model, steps, start.values, start.objective, end=None,
-           options=LnsOptions(windows=1, stall_rounds=100), max_rounds=12)
+           options=LnsOptions(windows=1, stall_rounds=100, shift=False), max_rounds=12)  # the three kinds
     edges, windows = sizes[0::3], sizes[2::3]
     assert windows == sorted(windows) and windows[-1] > windows[0], windows
     assert edges == sorted(edges, reverse=True) and edges[-1] < edges[0], edges
+
+
+def moves_of(at: list[int], reach: int, kind: VarKind) -> set[tuple[int, ...]]:
+    """Every schedule of shift_switches(reach) from `at` on a line of one variable per step
+    and no other row, enumerated by CP-SAT (all solutions, projected on the line)."""
+    from ortools.sat.python import cp_model
+
+    from stlc.solve.cpsat import build_cp
+    from stlc.solve.lns import shift_switches
+
+    m = Model(name="line")
+    steps = [(m.add_var(f"x[{j}]", kind, 0, 2),) for j in range(len(at))]
+    m.obj_index.extend(i for (i,) in steps)
+    m.obj_coef.extend(1.0 for _ in steps)
+    sub = shift_switches(m, steps, np.array(at, dtype=float), reach, math.inf)
+    assert sub is not None and len(sub.vars) > len(m.vars)
+    cp, _, _ = build_cp(sub)
+    cp.clear_objective()
+    seen: set[tuple[int, ...]] = set()
+
+    class Keep(cp_model.CpSolverSolutionCallback):
+        def on_solution_callback(self) -> None:
+            seen.add(tuple(self.value(cp.get_int_var_from_proto_index(i)) for (i,) in steps))
+
+    solver = cp_model.CpSolver()
+    solver.parameters.enumerate_all_solutions = True
+    solver.parameters.num_workers = 1
+    assert solver.solve(cp, Keep()) == cp_model.OPTIMAL
+    return seen
+
+
+def test_a_switch_point_moves_within_its_reach_and_no_switch_appears():
+    """One rise of a binary at step 3, reach 2: the rise anywhere in steps 1..5, nothing else."""
+    got = moves_of([0, 0, 0, 1, 1, 1, 1, 1], 2, VarKind.BINARY)
+    assert got == {tuple([0] * p + [1] * (8 - p)) for p in range(1, 6)}
+
+
+def test_a_count_switch_of_two_may_split_in_two_steps():
+    """A count 0 -> 2 at step 3, reach 1: x(2) <= x(3) in 0..2, the rest fixed."""
+    got = moves_of([0, 0, 0, 2, 2, 2], 1, VarKind.INTEGER)
+    pairs = {(a, b) for a in range(3) for b in range(3) if a <= b}
+    assert got == {(0, 0, a, b, 2, 2) for a, b in pairs}
+
+
+def test_switches_whose_windows_overlap_keep_their_order_and_a_pulse_may_vanish():
+    """A pulse 2..3 with reach 2 (the windows of its two switches merge over the whole line):
+    every 0*1*0* pattern, the pulse gone included (all 22), never a second pulse."""
+    import re
+
+    got = moves_of([0, 0, 1, 1, 0, 0], 2, VarKind.BINARY)
+    every = {tuple(int(c) for c in f"{k:06b}") for k in range(64)}
+    assert got == {x for x in every if re.fullmatch("0*1*0*", "".join(map(str, x)))}
+    assert len(got) == 22
+
+
+def variation(steps, x) -> float:
+    """The sum over steps of |x(j) - x(j - 1)| of every schedule variable: the unit switches."""
+    n = np.rint(x[[i for s in steps for i in s]]).reshape(len(steps), -1)
+    return float(np.abs(np.diff(n, axis=0)).sum())
+
+
+def test_a_shift_round_finds_a_cheaper_schedule_with_no_new_switch():
+    """On each member of the family, from the coarse start, moving its switch points (reach 4,
+    a few at a time) gives a cheaper schedule of the whole model with no new switch (no more
+    unit changes of the counts); re-checked by simulation and the monitor."""
+    from stlc.solve.lns import first_schedule, shift_switches, switch_points
+
+    hs = backend("highs")
+    for name in FAMILY:
+        spec, plant = setting(name)
+        enc = build_model(spec, plant)
+        steps = schedule_steps(enc)
+        start = first_schedule(hs, enc.model, steps, time_limit_s=60.0)
+        points = switch_points(steps, start.values)
+        best = None
+        for first in range(0, len(points), 3):
+            sub = shift_switches(enc.model, steps, start.values, 4, start.objective - 1 + 1e-6,
+                                 set(points[first:first + 3]))
+            res = hs.solve(sub, time_limit_s=60.0, threads=1, progress=None)
+            if res.values is not None:
+                best = res
+                break
+        assert best is not None, name
+        values = best.values[:len(enc.model.vars)]
+        # the unit switches: a count 0 -> 2 may become two steps of 1, never more
+        assert variation(steps, values) <= variation(steps, start.values)
+        b = enc.schedule_from(values)
+        assert schedule_cost(plant, b)[0] == pytest.approx(best.objective) and best.objective < start.objective
+        _, rob = check_schedule(spec, plant, b)
+        assert min(rob.values()) >= 0.0, name
+
+
+@pytest.mark.parametrize("status, expected", [(Status.INFEASIBLE, [3, 4, 5, 6]), (Status.TIMEOUT, [3, 2, 1, 1])])
+def test_every_fourth_round_moves_switch_points_as_many_as_prove(status, expected, monkeypatch):
+    """The rounds' fourth kind moves a run of the incumbent's switch points (its rows in the
+    sub-MILP): three at first, one more after a round proven empty of cheaper schedules, one
+    fewer after one out of time. (Reach 1 and a pulse every 5 steps: one unit switch each.)"""
+    from stlc.solve import lns
+
+    monkeypatch.setattr(lns, "SHIFT_REACH_MIN", 1)
+    monkeypatch.setattr(lns, "SHIFT_REACH_MAX", 1)
+    spec, plant = setting("case3")
+    enc = build_model(spec, plant)
+    steps = schedule_steps(enc)
+    x = np.zeros(len(enc.model.vars))
+    for j, idx in enumerate(steps):
+        x[list(idx)] = (j // 5) % 2
+    moving: list[int] = []
+
+    class Scripted:
+        name = "highs"
+
+        def solve(self, model, *, time_limit_s, threads, progress, hint=None):
+            moving.append(len({v.name.split("[")[0] for v in model.vars[len(enc.model.vars):]}))
+            return SolveResult(status, "highs", None, None, None, 0.0, "")
+
+    polish(Scripted(), enc.model, steps, x, 1e9, end=None, options=LnsOptions(stall_rounds=100), max_rounds=16)
+    assert [k for k, n in enumerate(moving) if n] == [2, 6, 10, 14]  # rounds 3, 7, 11, 15
+    assert [moving[k] for k in (2, 6, 10, 14)] == expected
+
+
+def test_the_rounds_take_highs_presolved_infeasible_as_it_is(monkeypatch):
+    """A sub-MILP's "infeasible" is not solved again without presolve (that took 3-5x the
+    round, docs/performance.md); an answer to the user still is (the witness model)."""
+    import importlib.util
+
+    from stlc.solve.mathopt import MathOptBackend
+
+    spec_ = importlib.util.spec_from_file_location("presolve_witness", Path(__file__).with_name("test_highs_presolve.py"))
+    mod = importlib.util.module_from_spec(spec_)
+    spec_.loader.exec_module(mod)
+
+    calls: list[bool] = []
+    real = MathOptBackend._solve
+
+    def counted(self, *a, presolve, **k):
+        calls.append(presolve)
+        return real(self, *a, presolve=presolve, **k)
+
+    monkeypatch.setattr(MathOptBackend, "_solve", counted)
+    model, _ = mod.witness()
+    hs = backend("highs")
+    assert hs.solve(model, time_limit_s=60, threads=1, confirm_infeasible=False).status is Status.INFEASIBLE
+    assert calls == [True]
+    calls.clear()
+    assert hs.solve(model, time_limit_s=60, threads=1).status is Status.OPTIMAL and calls == [True, False]
+    # and polish asks for it
+    spec, plant = setting("case3")
+    enc = build_model(spec, plant)
+    steps = schedule_steps(enc)
+    asked: list[object] = []
+    monkeypatch.setattr(MathOptBackend, "solve", lambda self, m, **k: asked.append(
+        (k.get("confirm_infeasible"), k.get("solution_limit"))) or SolveResult(Status.INFEASIBLE, "highs", None, None,
+                                                                                None, 0.0, ""))
+    polish(hs, enc.model, steps, np.ones(len(enc.model.vars)), 1e9, end=None, options=LnsOptions(stall_rounds=100),
+           max_rounds=4)
+    assert asked == [(False, 1)] * 4  # and each round ends at its first cheaper schedule (sub_solutions)
+    asked.clear()
+    polish(hs, enc.model, steps, np.ones(len(enc.model.vars)), 1e9, end=None,
+           options=LnsOptions(stall_rounds=100, sub_solutions=None), max_rounds=2)
+    assert asked == [(False, None)] * 2
