@@ -1,8 +1,9 @@
 """Case 3 and its neighbours within a budget: this tree's default (the exact search with the LNS
 worker beside it, stlc.solve.portfolio) against the release before it (BASELINE, a detached
-worktree): its default (the worker beside the exact search as the second round built it:
-started at once, from the whole model's first schedule, one neighbourhood size for all
-kinds of round) and its plain exact search (`--no-lns`).
+worktree): its default (the worker beside the exact search as the third round built it:
+started after 2 s of the exact search's CPU, from the coarse restriction, three kinds of
+round each sizing its own neighbourhood, sub-MILPs of 2 s) and its plain exact search
+(`--no-lns`).
 
     PYTHONPATH=. python bench/budget.py                 # 30 s and 120 s limits, ~30 min
     PYTHONPATH=. python bench/budget.py --limits 30     # 30 s only, ~7 min
@@ -37,10 +38,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "bench"))
 from sidebyside import baseline_tree, compile_bytecode, machine  # noqa: E402
 
-BASELINE = "d5e09bf"  # main before the third round (issue 19 item 4): the second round's worker
+BASELINE = "1c4e59d"  # main before the fourth round (issue 19 item 4): the third round's worker
 METHODS = {  # name: (tree, mode)
     "old --no-lns": ("old", "plain"),  # the plain exact search
-    "old": ("old", "default"),  # the previous release's default: the second round's worker
+    "old": ("old", "default"),  # the previous release's default: the third round's worker
     "new": ("new", "default"),  # this tree's default
 }
 
