@@ -1,7 +1,8 @@
 """The surface AST: what the user wrote (seconds, units, `->`, params), with source spans.
 
 Nodes are frozen; the span is excluded from equality so that parse(fmt(s)) == parse(s).
-Binary connectives stay binary (as parsed), so the printer can restore the user's grouping.
+Binary connectives stay binary (as parsed), so the printer can restore the user's grouping;
+only a run of more than FLAT_CHAIN same operators is one flat `Chain` or `Sum` (stlc.dsl.chains).
 """
 
 from __future__ import annotations
@@ -95,7 +96,22 @@ class WindowOp(_Node):
     arg: "Expr"
 
 
-Expr = Num | Ref | Shifted | Neg | BinOp | Abs | Call | Pwl | WindowOp
+@dataclass(frozen=True, slots=True)
+class Sum(_Node):
+    """`a + b - c ...` written as one run of more than FLAT_CHAIN (stlc.dsl.chains) `+`/`-`: the
+    left fold of BinOp(ops[i], ..., args[i + 1]) over args, kept flat so that no pass recurses
+    once per term. Same meaning, lint and fmt as that fold; the sum is still taken left to right.
+
+    `steps[i]` is the span of the partial sum up to args[i + 1] (a binary `+`'s own span, where
+    its carets point).
+    """
+
+    args: tuple["Expr", ...]
+    ops: tuple[str, ...]  # + or -, one per args[1:]
+    steps: tuple[Span, ...] = field(default=(), compare=False, repr=False)
+
+
+Expr = Num | Ref | Shifted | Neg | BinOp | Abs | Call | Pwl | WindowOp | Sum
 
 
 # ---- formulas -----------------------------------------------------------------------------
@@ -131,6 +147,16 @@ class Binary(_Node):
     op: str  # one of and or -> <->
     left: "Formula"
     right: "Formula"
+
+
+@dataclass(frozen=True, slots=True)
+class Chain(_Node):
+    """`a and b and ...` / `a or b or ...` written as one run of more than FLAT_CHAIN
+    (stlc.dsl.chains) operators: the left fold of Binary(op) over args, kept flat so that no
+    pass recurses once per operator. Same meaning, lint, fmt and core IR as that fold."""
+
+    op: str  # and | or
+    args: tuple["Formula", ...]
 
 
 @dataclass(frozen=True, slots=True)
@@ -186,7 +212,7 @@ class PatternCall(_Node):
     args: tuple[Expr, ...]
 
 
-Formula = Compare | BoolConst | Not | Binary | Temporal | TemporalBinary | Edge | When | Atom | PatternCall
+Formula = Compare | BoolConst | Not | Binary | Chain | Temporal | TemporalBinary | Edge | When | Atom | PatternCall
 
 FUTURE_OPS = frozenset({"always", "eventually", "until"})
 PAST_OPS = frozenset({"historically", "once", "since"})
@@ -239,3 +265,70 @@ class SpecFile:
     statements: tuple[Statement, ...]
     path: str = field(default="<string>", compare=False)
     comments: tuple[Comment, ...] = field(default=(), compare=False, repr=False)
+
+
+# ---- chains -------------------------------------------------------------------------------
+
+# A run of more than this many operators of one kind (`and`, `or`, `+`/`-`) parses as one flat
+# `Chain` or `Sum` (stlc.dsl.chains); a shorter one is the left-deep Binary / BinOp it always was.
+FLAT_CHAIN = 64
+
+
+def chain(op: str, args: tuple[Formula, ...], *, span: Span = NO_SPAN) -> Formula:
+    """`args[0] op args[1] op ...` in the form the parser gives it: the left-deep Binary for at
+    most FLAT_CHAIN operators, else one flat Chain (whose first operand is never itself a chain
+    of `op`: the parser reads `(a and b) and c` as `a and b and c`)."""
+    flat: list[Formula] = []
+    for i, a in enumerate(args):
+        if i == 0:
+            flat.extend(_left_spine(op, a))
+        else:
+            flat.append(a)
+    if len(flat) < 2:
+        raise ValueError("a chain needs two operands or more")
+    if len(flat) - 1 > FLAT_CHAIN:
+        return Chain(op, tuple(flat), span=span)
+    out = flat[0]
+    for a in flat[1:]:
+        out = Binary(op, out, a, span=span)
+    return out
+
+
+def _left_spine(op: str, f: Formula) -> list[Formula]:
+    out: list[Formula] = []
+    while True:
+        if isinstance(f, Chain) and f.op == op:
+            out[:0] = f.args[1:]
+            f = f.args[0]
+        elif isinstance(f, Binary) and f.op == op:
+            out.insert(0, f.right)
+            f = f.left
+        else:
+            return [f, *out]
+
+
+def sum_chain(args: tuple[Expr, ...], ops: tuple[str, ...], *, span: Span = NO_SPAN) -> Expr:
+    """`args[0] ops[0] args[1] ...` as the parser gives it: left-deep BinOps for at most
+    FLAT_CHAIN operators, else one flat Sum (a left operand that is a sum is taken apart, as
+    the parser reads `(a + b) - c` as `a + b - c`)."""
+    if len(ops) != len(args) - 1 or not ops or any(op not in ("+", "-") for op in ops):
+        raise ValueError("a sum needs one + or - between each two of two operands or more")
+    first, first_ops = args[0], list[str]()
+    rest: list[Expr] = []
+    while True:
+        if isinstance(first, Sum):
+            rest[:0], first_ops[:0] = first.args[1:], first.ops
+            first = first.args[0]
+        elif isinstance(first, BinOp) and first.op in ("+", "-"):
+            rest.insert(0, first.right)
+            first_ops.insert(0, first.op)
+            first = first.left
+        else:
+            break
+    flat, all_ops = (first, *rest, *args[1:]), (*first_ops, *ops)
+    if len(all_ops) > FLAT_CHAIN:
+        return Sum(flat, all_ops, span=span)
+    out = flat[0]
+    for op, a in zip(all_ops, flat[1:]):
+        out = BinOp(op, out, a, span=span)
+    return out

@@ -34,6 +34,8 @@ def _formula(f: ast.Formula, ts: float, path: str) -> ast.Formula:
             return _expand(f, ts, path)
         case ast.Binary("and", left, right):
             return replace(f, left=_formula(left, ts, path), right=_formula(right, ts, path))
+        case ast.Chain("and", args):
+            return replace(f, args=tuple(_formula(a, ts, path) for a in args))
     return f  # patterns stand only at the top and in its `and`s (E151 elsewhere)
 
 

@@ -10,6 +10,7 @@ from lark import Token, Transformer, v_args
 from lark.exceptions import LarkError, UnexpectedInput, VisitError
 
 from stlc.dsl import ast
+from stlc.dsl.chains import flatten_chains
 from stlc.dsl.grammar import comment_sinks, parser
 from stlc.dsl.parse_errors import RESERVED, check_nesting, needs_comparison, syntax_error, too_deep
 from stlc.errors import SpecError
@@ -80,6 +81,14 @@ class _Builder(Transformer):  # type: ignore[type-arg]
     @v_args(meta=True)
     def and_(self, meta: Any, items: list[Any]) -> ast.Binary:
         return self._binary("and", meta, items)
+
+    @v_args(meta=True)
+    def flat_and(self, meta: Any, items: list[Any]) -> ast.Chain:
+        return ast.Chain("and", tuple(items), span=self._sp(meta))
+
+    @v_args(meta=True)
+    def flat_or(self, meta: Any, items: list[Any]) -> ast.Chain:
+        return ast.Chain("or", tuple(items), span=self._sp(meta))
 
     @v_args(meta=True)
     def when(self, meta: Any, items: list[Any]) -> ast.When:
@@ -212,6 +221,12 @@ class _Builder(Transformer):  # type: ignore[type-arg]
         return self._binop("-", meta, items)
 
     @v_args(meta=True)
+    def flat_sum(self, meta: Any, items: list[Any]) -> ast.Sum:
+        steps, *args = items  # stlc.dsl.chains: (operator, meta of the partial sum) per operator
+        return ast.Sum(tuple(args), tuple(op for op, _ in steps), tuple(self._sp(m) for _, m in steps),
+                       span=self._sp(meta))
+
+    @v_args(meta=True)
     def mul(self, meta: Any, items: list[Any]) -> ast.BinOp:
         return self._binop("*", meta, items)
 
@@ -292,7 +307,7 @@ def parse_spec(text: str, *, path: str = "<string>") -> ast.SpecFile:
 
     comment_sinks.append(keep)
     try:
-        tree = parser().parse(text)
+        tree = flatten_chains(parser().parse(text))
         check_nesting(src, tree)
         statements = _Builder(src).transform(tree)
     except UnexpectedInput as exc:

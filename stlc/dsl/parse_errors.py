@@ -176,7 +176,8 @@ def _unit_hint(word: str) -> list[str]:
 # Every later walk (lowering, fmt, the encoder, the monitor) recurses once or twice per level of
 # the formula, within Python's limit of 1000 frames: a spec nested deeper than this is refused here,
 # with a caret, instead of failing somewhere downstream. A chain `a and b and ...` is one level per
-# operator. docs/language.md states the limit.
+# operator, up to FLAT_CHAIN operators; a longer one is one flat node (stlc.dsl.chains), one level.
+# docs/language.md states the limit.
 MAX_NESTING = 200
 
 _TOO_DEEP = "the spec nests too deeply to parse"

@@ -39,7 +39,7 @@ def _interval(iv: ast.Interval | None) -> str:
 
 def _expr_level(e: ast.Expr) -> int:
     match e:
-        case ast.BinOp(op="+" | "-"):
+        case ast.BinOp(op="+" | "-") | ast.Sum():
             return _SUM
         case ast.BinOp():
             return _PRODUCT
@@ -69,6 +69,10 @@ def _expr(e: ast.Expr, in_abs: bool) -> str:
             right_level = _PRODUCT if op in "+-" else _FACTOR
             left_level = _SUM if op in "+-" else _PRODUCT
             return f"{format_expr(left, left_level, in_abs)} {op} {format_expr(right, right_level, in_abs)}"
+        case ast.Sum(args, ops):  # as the BinOps of its left fold print (a long run, stlc.dsl.chains)
+            terms = [format_expr(args[0], _SUM, in_abs)]
+            terms.extend(f"{op} {format_expr(a, _PRODUCT, in_abs)}" for op, a in zip(ops, args[1:]))
+            return " ".join(terms)
         case ast.Abs(arg):
             # `|a - |b||` would lex its end as the `||` operator: nested absolutes use abs().
             return f"abs({format_expr(arg)})" if in_abs else f"|{format_expr(arg, in_abs=True)}|"
@@ -88,9 +92,9 @@ def _level(f: ast.Formula) -> int:
             return _IMPLIES
         case ast.Binary(op="<->"):
             return _IFF
-        case ast.Binary(op="or"):
+        case ast.Binary(op="or") | ast.Chain(op="or"):
             return _OR
-        case ast.Binary(op="and"):
+        case ast.Binary(op="and") | ast.Chain(op="and"):
             return _AND
         case ast.TemporalBinary():
             return _UNTIL
@@ -135,6 +139,9 @@ def _formula(f: ast.Formula) -> str:
             return f"{format_formula(left, _OR)} or {format_formula(right, _AND)}"
         case ast.Binary("and", left, right):
             return f"{format_formula(left, _AND)} and {format_formula(right, _UNTIL)}"
+        case ast.Chain(op, args):  # as the Binary nodes of its left fold print (a long run, stlc.dsl.chains)
+            first, rest = (_OR, _AND) if op == "or" else (_AND, _UNTIL)
+            return f" {op} ".join([format_formula(args[0], first), *(format_formula(a, rest) for a in args[1:])])
     raise TypeError(f)
 
 

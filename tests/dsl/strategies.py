@@ -93,3 +93,22 @@ ALPHABET = "abcdfxyz_.0123456789 \n\t()[]|,:;+-*/<>=!&#eE" + "GFU"
 TOKENS = ["always", "eventually", "until", "since", "not", "and", "or", "->", "<->", "param", "requirement",
           "historically", "once", "abs", "true", "false", "Hz", "ms", "s", "[0, 1]", "|df|", ">=", "<=",
           "df(-500 ms)", "x(+win)", "(-", "rise(", "fall(", "inf)", "[1, inf)", "set", "cycles", "15 cycles", "rounding ="]
+
+
+def long_chains() -> st.SearchStrategy[ast.Formula]:
+    """Runs of more than ast.FLAT_CHAIN `and` / `or` (a flat ast.Chain) and comparisons of sums of
+    more than FLAT_CHAIN terms (a flat ast.Sum), in the form the parser gives them (ast.chain,
+    ast.sum_chain), with ordinary formulas and expressions among their operands."""
+    n = ast.FLAT_CHAIN
+    cheap = st.builds(ast.Compare, st.one_of(refs, shifted), st.sampled_from(["<=", ">="]), numbers)
+    operands = st.lists(st.one_of(cheap, cheap, cheap, cheap, formulas()), min_size=n + 2, max_size=n + 6)
+    chains = st.builds(lambda op, xs: ast.chain(op, tuple(xs)), st.sampled_from(["and", "or"]), operands)
+    terms = st.lists(st.tuples(st.sampled_from("+-"), st.one_of(refs, refs, numbers, exprs())), min_size=n + 1,
+                     max_size=n + 5)
+    sums = st.builds(lambda first, rest: ast.sum_chain((first, *(e for _, e in rest)), tuple(op for op, _ in rest)),
+                     exprs(), terms)
+    compares = st.builds(ast.Compare, sums, st.sampled_from(["<=", ">="]), exprs())
+    nested = st.one_of(chains, compares).flatmap(lambda f: st.one_of(
+        st.just(f), st.builds(ast.Not, st.just(f)), st.builds(ast.Temporal, st.just("always"), intervals, st.just(f)),
+        st.builds(lambda g, op: ast.Binary(op, g, f), formulas(), st.sampled_from(["and", "or", "->"]))))
+    return nested

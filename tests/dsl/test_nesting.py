@@ -20,9 +20,10 @@ CONSTRUCTS: dict[str, Callable[[int], str]] = {
     "until": lambda n: "df >= -1 until[0, 0.02] " * n + "df >= -1",
     "not": lambda n: "not " * n + "df >= 1",
     "neg": lambda n: "-" * n + "df >= -1",
-    "and": lambda n: " and ".join(["df >= -1"] * n),
+    # a flat run of `and` or `+` has no such limit (tests/dsl/test_chains.py); nested, they do
+    "and": lambda n: "df >= -1 and (" * n + "df >= -1" + ")" * n,
     "implies": lambda n: " -> ".join(["df >= -1"] * n),
-    "sum": lambda n: " + ".join(["df"] * n) + " >= -1000",
+    "sum": lambda n: "df + (" * n + "df" + ")" * n + " >= -1000",
     "product": lambda n: "df" + " * 1" * n + " >= -1",
 }
 

@@ -106,6 +106,8 @@ def _bare_edges(f: ast.Formula) -> list[ast.Edge]:
             return _bare_edges(arg)
         case ast.Binary(_, left, right):
             return _bare_edges(left) + _bare_edges(right)
+        case ast.Chain(_, args):
+            return [e for a in args for e in _bare_edges(a)]
     return []
 
 

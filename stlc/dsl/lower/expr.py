@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Callable
+from dataclasses import replace
+from functools import partial
 
 from stlc import logic
 from stlc.dsl import ast, shapes
@@ -16,6 +19,11 @@ from stlc.dsl.units import unit_dim
 from stlc.source import Span
 
 _FLOAT_MAX = sys.float_info.max
+
+
+def _prefix_refs(e: ast.Sum, n: int) -> list[str]:
+    """The names the first n operands of a long sum read (a partial sum's, for E105's note)."""
+    return [name for a in e.args[:n] for name in refs(a)]
 
 
 class ExprLowering(LowerContext):
@@ -67,6 +75,8 @@ class ExprLowering(LowerContext):
                 if a is None or b is None:
                     return None
                 return self._binop(op, a, b, e)
+            case ast.Sum():
+                return self._sum(e, allow_signals=allow_signals, target=target)
             case ast.Abs(arg):
                 inner = self._expr(arg, allow_signals=allow_signals, target=target)
                 if inner is None:
@@ -151,18 +161,45 @@ class ExprLowering(LowerContext):
             return None
         return Lin(coefs={(name, lag): 1.0})
 
-    def _binop(self, op: str, a: Lin, b: Lin, e: ast.BinOp) -> Lin | None:
-        if op in "+-" and a.shape is not None and b.shape is not None and \
+    def _sum(self, e: ast.Sum, *, allow_signals: bool, target: "Target | None") -> Lin | None:
+        """A long run of `+` / `-` (stlc.dsl.chains) as its left fold of BinOps lowers: operand by
+        operand, left to right (the same floating-point sums), each partial sum checked at its
+        own span (`steps`, where a BinOp's caret was); added in place, as the fold's copy of the
+        partial sum at every `+` was quadratic."""
+        acc = self._expr(e.args[0], allow_signals=allow_signals, target=target)
+        if acc is not None:  # a copy of its own to add into (not acc.plus(Lin()): -0.0 + 0.0 is 0.0)
+            acc = replace(acc, coefs=dict(acc.coefs), absolutes=list(acc.absolutes))
+        for i, (op, arg) in enumerate(zip(e.ops, e.args[1:])):
+            b = self._expr(arg, allow_signals=allow_signals, target=target)
+            if acc is None or b is None:
+                acc = None
+                continue
+            span = e.steps[i] if i < len(e.steps) else e.span
+            if not self._sum_checks(op, acc, b, span, partial(_prefix_refs, e, i + 2)):
+                acc = None
+                continue
+            if not acc.add_in_place(b.scaled(-1.0) if op == "-" else b) and i + 1 < len(e.ops):
+                acc = self._finite(acc, span)  # the E107 of the partial sum that overflowed (the last: the caller's)
+        return acc
+
+    def _sum_checks(self, op: str, a: Lin, b: Lin, span: Span, names: Callable[[], list[str]]) -> bool:
+        """The checks of a + b or a - b (E110, E105); False when the sum is refused."""
+        if a.shape is not None and b.shape is not None and \
                 shapes.size(a.shape) * shapes.size(b.shape) > shapes.MAX_LEAVES:
             # a + b distributes every piece of a over every piece of b: refuse before building it
-            self.error("E110", f"this sum has more than {shapes.MAX_LEAVES} affine pieces", e.span,
+            self.error("E110", f"this sum has more than {shapes.MAX_LEAVES} affine pieces", span,
                        "help: split it: a sum of several min/max/pwl terms multiplies their pieces")
-            return None
+            return False
+        if a.dim and b.dim and a.dim != b.dim and a.constant and b.constant:
+            given = [f"{r}={self.opts.params[r]}" for r in dict.fromkeys(names()) if r in self.opts.params]
+            self.error("E105", f"cannot add a {a.dim} quantity and a {b.dim} quantity", span,
+                       *([f"note: from --set {', '.join(given)}"] if given else []))
+        return True
+
+    def _binop(self, op: str, a: Lin, b: Lin, e: ast.BinOp) -> Lin | None:
         if op in "+-":
-            if a.dim and b.dim and a.dim != b.dim and a.constant and b.constant:
-                given = [f"{r}={self.opts.params[r]}" for r in dict.fromkeys(refs(e)) if r in self.opts.params]
-                self.error("E105", f"cannot add a {a.dim} quantity and a {b.dim} quantity", e.span,
-                           *([f"note: from --set {', '.join(given)}"] if given else []))
+            if not self._sum_checks(op, a, b, e.span, lambda: refs(e)):
+                return None
             return a.plus(b.scaled(-1.0) if op == "-" else b)
         if op == "*":
             if not a.constant and not b.constant:

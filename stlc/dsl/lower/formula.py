@@ -61,6 +61,8 @@ class FormulaLowering(LowerContext):
                 if a is None or b is None:
                     return None
                 return _connective("and", a, b, sp)
+            case ast.Chain(op, args):
+                return self._chain(op, args, sp, unbounded_above=unbounded_above, top=top and op == "and")
             case ast.BoolConst(value):
                 return logic.Const(value, span=sp)
             case ast.Not(arg):
@@ -107,6 +109,20 @@ class FormulaLowering(LowerContext):
             case ast.When(cond, body, unsupported):
                 return self._when(f, cond, body, unsupported, unbounded_above=unbounded_above)
         raise TypeError(f)
+
+    def _chain(self, op: str, args: tuple[ast.Formula, ...], sp: Span, *, unbounded_above: bool,
+               top: bool) -> logic.Formula | None:
+        """A long run of `and` / `or` (stlc.dsl.chains): what its left fold of Binary lowers to,
+        one And / Or over every operand's conjuncts, in one pass (the fold's re-flattening at each
+        operator was quadratic). Every operand is lowered, as the fold's are, for their diagnostics."""
+        lowered = [self._formula(a, unbounded_above=unbounded_above, top=top) for a in args]
+        cls = logic.And if op == "and" else logic.Or
+        flat: list[logic.Formula] = []
+        for x in lowered:
+            if x is None:
+                return None
+            flat.extend(x.args if isinstance(x, cls) else (x,))
+        return cls(tuple(flat), span=sp)
 
     def _predicate(self, f: ast.Compare) -> logic.Formula | None:
         target = self._target(f)

@@ -17,6 +17,8 @@ def mentions_time(e: ast.Expr) -> bool:
             return mentions_time(arg)
         case ast.BinOp(_, left, right):
             return mentions_time(left) or mentions_time(right)
+        case ast.Sum(args):
+            return any(mentions_time(a) for a in args)
     return False
 
 
@@ -30,6 +32,8 @@ def ref_nodes(e: ast.Expr) -> list[ast.Ref]:
             return ref_nodes(arg)
         case ast.BinOp(_, left, right):
             return ref_nodes(left) + ref_nodes(right)
+        case ast.Sum(args):
+            return [r for a in args for r in ref_nodes(a)]
     return []
 
 
@@ -45,6 +49,8 @@ def refs(e: ast.Expr) -> list[str]:
             return refs(arg)
         case ast.BinOp(_, left, right):
             return refs(left) + refs(right)
+        case ast.Sum(args):
+            return [n for a in args for n in refs(a)]
         case ast.Call("rate", args):
             return [rate_name(n) for a in args for n in refs(a)]
         case ast.Call(_, args):

@@ -61,6 +61,23 @@ class Lin:
         return Lin(coefs, self.const + other.const, self.dim or other.dim, self.absolutes + other.absolutes, shape,
                     self.converted | other.converted)
 
+    def add_in_place(self, other: "Lin") -> bool:
+        """`self = self.plus(other)` without copying self (a long sum, stlc.dsl.chains, would copy
+        its terms at every `+`): the same additions in the same order, so the same floats. Whether
+        the result is finite, given that self and other were (only what other touched can overflow)."""
+        coefs = self.coefs
+        finite = True
+        for s, c in other.coefs.items():
+            coefs[s] = v = coefs.get(s, 0.0) + c
+            finite = finite and math.isfinite(v)
+        self.const = self.const + other.const
+        self.dim = self.dim or other.dim
+        self.absolutes = self.absolutes + other.absolutes
+        if other.shape is not None:
+            self.shape = other.shape if self.shape is None else shapes.add(self.shape, other.shape)
+        self.converted = self.converted | other.converted
+        return finite and math.isfinite(self.const) and (self.shape is None or _shape_finite(self.shape))
+
     def node(self) -> "shapes.Node[Lin]":
         """The whole value as one min/max tree: absolute values as max(e, -e), the affine part
         added to every leaf."""

@@ -19,6 +19,8 @@ def _find_when(f: ast.Formula) -> ast.When | None:
                 stack.append(arg)
             case ast.Binary(_, left, right) | ast.TemporalBinary(_, _, left, right):
                 stack.extend((right, left))
+            case ast.Chain(_, args):
+                stack.extend(reversed(args))
     return None
 
 
