@@ -297,8 +297,22 @@ def _lone_atoms(src: Source, statements: tuple[ast.Statement, ...]) -> None:
             raise needs_comparison(src, end)
 
 
+# The last successful parse: a command reads one spec, and its report, lint and unit labels asked
+# for its tree again, a parse each (lark's, ~50 us a token: 2 s a time for a generated spec of
+# 5,000 terms). The tree is frozen, so handing out the same one is safe.
+_last: list[tuple[str, str, ast.SpecFile]] = []
+
+
 def parse_spec(text: str, *, path: str = "<string>") -> ast.SpecFile:
     """Parse spec text; raises SpecError (and only SpecError) on any problem."""
+    if _last and _last[0][1] == path and _last[0][0] == text:
+        return _last[0][2]
+    tree = _parse(text, path)
+    _last[:] = [(text, path, tree)]
+    return tree
+
+
+def _parse(text: str, path: str) -> ast.SpecFile:
     src = Source(text, path)
     comments: list[ast.Comment] = []
 

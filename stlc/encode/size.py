@@ -102,8 +102,9 @@ def predict_size(spec: CoreSpec, plant: LinearPlant, *, margins: dict[str, float
         live = set()
         for r in spec.requirements:
             t = marg.get(r.name, 0.0)
+            rb = spans.of(r.formula)  # once: its judged span is a walk over the whole formula
             for p in preds_of(r.formula):
-                L, U = spans.of(r.formula).seq(p)
+                L, U = rb.seq(p)
                 if ((L < t) & (U >= t)).any():  # undecided at some step (build._live_preds)
                     live.add(p)
         groups = [g for g in aggregate_groups(affine, live) if any(affine.rows(p).h[:, g].any() for p in live)]

@@ -25,8 +25,9 @@ from tests.dsl.strategies import long_chains
 N = ast.FLAT_CHAIN
 
 
-def _and_terms(n: int) -> list[str]:
-    return [f"wtg{i % 7 + 1}.dwr >= -{0.001 * (i + 1):.6g}" for i in range(n)]
+def _and_terms(n: int, signals: int | None = None) -> list[str]:
+    """One limit per turbine (a farm's), or per `signals` turbines in turn (many limits each)."""
+    return [f"wtg{i % (signals or n) + 1}.dwr >= -{0.001 * (i + 1):.6g}" for i in range(n)]
 
 
 def _mixed_terms(n: int) -> list[str]:
@@ -48,9 +49,9 @@ def _spec(kind: str, n: int) -> str:
     return f"requirement r: always ({body})\n"
 
 
-def _signals(k: int = 40) -> dict[str, np.ndarray]:
+def _signals(k: int = 40, n: int = 1000) -> dict[str, np.ndarray]:
     rng = np.random.default_rng(7)
-    names = [f"wtg{i}.{s}" for i in range(1, 10) for s in ("dwr", "dPg")] + ["df"]
+    names = [f"wtg{i}.{s}" for i in range(1, n + 1) for s in ("dwr", "dPg")] + ["df"]
     return {name: rng.normal(0.0, 0.01, k) for name in names}
 
 
@@ -225,3 +226,54 @@ def test_the_ast_helpers_give_the_parsers_form() -> None:
     assert isinstance(s, ast.Sum) and len(s.args) == N + 2
     with pytest.raises(ValueError):
         ast.sum_chain((x, x), ("*",))
+
+
+def test_a_chain_past_the_old_limit_keeps_its_dominant_predicates_only() -> None:
+    """Per-turbine limits on few signals: of `wtg1.dwr >= -a` for many a, an `and` keeps the
+    tightest, an `or` the loosest; the robustness is that of every operand, bit for bit."""
+    from stlc.dsl.lower.formula import PRUNED_CHAIN
+
+    assert PRUNED_CHAIN == MAX_NESTING  # only chains no spec could hold before
+    ys = _signals(12, 7)
+    for op in ("and", "or"):
+        terms = _and_terms(300, signals=7) + ["df >= 0"]
+        (req,) = lower_text(f"requirement r: always ({f' {op} '.join(terms)})", ts=0.02).requirements
+        inner = req.formula.arg  # type: ignore[attr-defined]
+        assert len(inner.args) == 7 + 1  # one per wtgN.dwr, and df >= 0
+        limits = [0.001 * (i + 1) for i in range(300) if i % 7 == 0]
+        consts = [p.const for p in inner.args if p.terms[0][0] == "wtg1.dwr"]
+        assert consts == [max(limits) if op == "or" else min(limits)]
+        # the same operands in groups of at most PRUNED_CHAIN: nothing dropped, the same robustness
+        grouped = f"{terms[0]} {op} ({f' {op} '.join(terms[1:151])}) {op} ({f' {op} '.join(terms[151:])})"
+        (full,) = lower_text(f"requirement r: always ({grouped})", ts=0.02).requirements
+        assert len(full.formula.arg.args) == len(terms)  # type: ignore[attr-defined]
+        fast, slow = robustness_signal(req.formula, ys), robustness_signal(full.formula, ys)
+        assert [v.hex() for v in fast.tolist()] == [v.hex() for v in slow.tolist()]
+        assert reference.robustness(req.formula, ys, 3) == reference.robustness(full.formula, ys, 3)
+    (short,) = lower_text("requirement r: " + " and ".join(_and_terms(PRUNED_CHAIN + 1, 7)), ts=0.02).requirements
+    assert len(short.formula.args) == PRUNED_CHAIN + 1  # type: ignore[attr-defined]  # as before: nothing dropped
+
+
+def test_dominance_keeps_zeros_of_two_signs_and_the_first_of_equals() -> None:
+    from stlc.dsl.lower.formula import dominant
+
+    def p(c: float) -> logic.Pred:
+        return logic.Pred((("x", 1.0),), c)
+
+    a, b, z, mz, q = p(1.0), p(2.0), p(0.0), p(-0.0), logic.Pred((("x", 1.0),), 1.0, (1,))
+    assert dominant([b, a, p(1.0), q, b], take_min=True) == [a, q]
+    assert dominant([b, a, q, p(2.0)], take_min=False) == [b, q]
+    kept = dominant([z, mz, p(0.0)], take_min=True)
+    assert [math.copysign(1.0, k.const) for k in kept] == [1.0, -1.0]  # type: ignore[union-attr]
+
+
+def test_the_last_parse_is_handed_out_again() -> None:
+    """A command asks for its spec's tree several times (report, lint, units): one parse."""
+    text = _spec("and", 300)
+    first = parse_spec(text, path="a.stl")
+    assert parse_spec(text, path="a.stl") is first
+    assert parse_spec(text, path="b.stl") is not first and parse_spec(text, path="b.stl").path == "b.stl"
+    with pytest.raises(SpecError):
+        parse_spec("requirement r: df >=")
+    with pytest.raises(SpecError):  # an error is never remembered as a tree
+        parse_spec("requirement r: df >=")

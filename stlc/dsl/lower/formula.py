@@ -3,6 +3,8 @@ temporal operators, rise/fall."""
 
 from __future__ import annotations
 
+import math
+
 from stlc import logic
 from stlc.dsl import ast
 from stlc.dsl.lower.context import LowerContext
@@ -42,6 +44,43 @@ def _flat(cls: type[logic.And] | type[logic.Or], a: logic.Formula, b: logic.Form
     for x in (a, b):
         args.extend(x.args if isinstance(x, cls) else (x,))
     return cls(tuple(args), span=sp)
+
+
+# A chain longer than this (= stlc.dsl.parse_errors.MAX_NESTING: one no spec could hold before
+# chains were flat, so no earlier result changes) keeps only the dominant one of its predicates
+# that differ in their constant alone.
+PRUNED_CHAIN = 200
+
+
+def dominant(args: list[logic.Formula], *, take_min: bool) -> list[logic.Formula]:
+    """args without the predicates another predicate of args with the same terms and shifts
+    dominates: of `e + a` and `e + b` (a <= b) an And keeps `e + a`, an Or `e + b`, the first
+    of equal ones. Exact: rounding is monotone, so fl(e + a) <= fl(e + b) whatever order e is
+    summed in, and min / max of the two is the kept one bit for bit, at every sample, in the
+    monitor and the encoder alike. A long chain of per-turbine limits (`wtg1.dwr >= -0.001 and
+    wtg1.dwr >= -0.002 and ...`) then costs the MILP one row per step and signal, not per limit."""
+    best: dict[tuple[object, ...], logic.Pred] = {}
+    for a in args:
+        if isinstance(a, logic.Pred):
+            key = _group(a)
+            kept = best.get(key)
+            if kept is None or (a.const < kept.const if take_min else a.const > kept.const):
+                best[key] = a
+    out: list[logic.Formula] = []
+    for a in args:
+        if isinstance(a, logic.Pred):
+            key = _group(a)
+            if best.get(key) is not a:
+                continue
+            del best[key]  # a is the first of the dominant ones
+        out.append(a)
+    return out
+
+
+def _group(p: logic.Pred) -> tuple[object, ...]:
+    """Predicates that differ in their constant alone; a constant -0.0 apart from 0.0 (e + 0.0 and
+    e - 0.0 differ in the sign of a zero, and only equal constants can tie)."""
+    return p.terms, p.lags, p.const == 0.0 and math.copysign(1.0, p.const) < 0
 
 
 class FormulaLowering(LowerContext):
@@ -122,6 +161,8 @@ class FormulaLowering(LowerContext):
             if x is None:
                 return None
             flat.extend(x.args if isinstance(x, cls) else (x,))
+        if len(args) - 1 > PRUNED_CHAIN:
+            flat = dominant(flat, take_min=op == "and")
         return cls(tuple(flat), span=sp)
 
     def _predicate(self, f: ast.Compare) -> logic.Formula | None:
