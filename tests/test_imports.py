@@ -192,6 +192,14 @@ def test_a_compile_without_verify_imports_no_nonlinear_model_dfig_or_live_displa
     assert not modules & unwanted, sorted(modules & unwanted)
 
 
+def test_a_compile_that_starts_no_lns_worker_imports_no_subprocess(tmp_path):
+    """Case 1 is proven before the LNS worker's start (stlc.solve.portfolio): the worker's
+    process machinery is imported where it is started, not by every compile."""
+    modules = set(loaded("compile", ROOT / "specs" / "paper_no_tls.stl", "--plant", ROOT / "plants" / "microgrid.toml",
+                         "-o", tmp_path / "s.json", key="modules"))
+    assert "stlc.solve.portfolio" in modules and "subprocess" not in modules
+
+
 def test_a_path_is_printed_as_it_is_and_no_emoji_table_is_loaded(tmp_path):
     """rich's consoles are made with emoji=False (stlc.cli.common): `-o run:ok:1.json` is
     reported as written there, not as "run🆗1.json", and rich's table of emoji codes is not

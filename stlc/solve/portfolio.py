@@ -6,22 +6,22 @@ from __future__ import annotations
 import atexit
 import contextlib
 import os
-import pickle
-import shutil
-import subprocess
 import sys
-import tempfile
 import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from stlc.milp.ir import Hint, Model, Origin, Row, Var, VarKind
 from stlc.solve.base import Backend, Progress, ProgressFn, SolveResult, Status
 from stlc.solve.lns import LnsOptions
+
+if TYPE_CHECKING:
+    import subprocess
 
 
 @dataclass
@@ -68,6 +68,8 @@ class Worker:
             values = np.load(self.best_path)
         if self.proc.stdout is not None:
             self.proc.stdout.close()
+        import shutil
+
         shutil.rmtree(self.folder, ignore_errors=True)
         if self.proc.poll() is None:
             _DYING.append(self.proc)
@@ -114,6 +116,12 @@ def unpack(packed: Packed) -> Model:
 def start_worker(model: Model, steps: Sequence[Sequence[int]], hint: Hint | None, options: LnsOptions,
                  deadline: float | None) -> Worker:
     """Starts the LNS worker on `model`; `deadline` is a time.monotonic() value or None."""
+    # here, not at the top: a compile that never starts a worker (one proven within its first
+    # seconds, case 1) need not import subprocess, pickle and tempfile (~10 M instructions)
+    import pickle
+    import subprocess
+    import tempfile
+
     folder = Path(tempfile.mkdtemp(prefix="stlc-lns-"))
     job = folder / "job.pickle"
     job.write_bytes(pickle.dumps({"model": pack(model), "steps": [tuple(s) for s in steps], "hint": hint,
