@@ -33,14 +33,24 @@ from __future__ import annotations
 
 import math
 import operator
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 from stlc.source import Span
 
 
+class _HashOnce:
+    """A slot for a node's hash, outside the dataclass fields (so never pickled: a str hash differs
+    between processes): the generated __hash__ walks the whole subtree, and the monitor's and the
+    encoder's sets and dicts of subformulas hashed every node again per lookup (a 5,000-operand
+    chain: 4.6 M hash calls, 15 of 21 s of its monitor, profiled). _cache_hashes below."""
+
+    __slots__ = ("_hash",)
+    _hash: int
+
+
 @dataclass(frozen=True, slots=True)
-class _Node:
+class _Node(_HashOnce):
     span: Span | None = field(default=None, compare=False, repr=False, kw_only=True)
 
 
@@ -364,3 +374,25 @@ def horizon(phi: Formula) -> int | None:
         case When():
             return None  # the trigger is searched for to the end of the trace
     raise TypeError(f"not a formula: {phi!r}")
+
+
+def _cache_hashes(cls: type) -> None:
+    """cls's generated __hash__, computed once per node: the same value, so every set and dict
+    of nodes iterates in the same order as before."""
+    generated: Callable[[object], int] = cls.__hash__  # type: ignore[assignment]  # the dataclass's
+
+    def __hash__(self: _HashOnce) -> int:
+        try:
+            return self._hash
+        except AttributeError:
+            h = generated(self)
+            object.__setattr__(self, "_hash", h)
+            return h
+
+    cls.__hash__ = __hash__  # type: ignore[method-assign, assignment]
+
+
+for _cls in (Pred, Const, Input, Pattern, And, Or, Always, Eventually, Historically, Once, Until, Release, Since,
+             Trigger, When):
+    _cache_hashes(_cls)
+
