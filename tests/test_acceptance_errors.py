@@ -345,8 +345,9 @@ def test_spec_with_a_byte_order_mark_is_read(tmp_path: Path) -> None:
 
 
 def test_too_deep_a_spec_says_what_to_do(tmp_path: Path) -> None:
-    """A 1000-term conjunction overflows the parser's recursion: 'cannot parse: RecursionError'."""
-    spec = _spec(tmp_path, "requirement a: " + " and ".join(["|df| <= 0.5 Hz"] * 1000) + "\n")
+    """1000 levels of nesting overflowed the parser's recursion ('cannot parse: RecursionError').
+    (A flat 1000-term conjunction is one level since long chains are flat nodes: tests/dsl/test_chains.py.)"""
+    spec = _spec(tmp_path, "requirement a: " + "|df| <= 0.5 Hz and (" * 999 + "|df| <= 0.5 Hz" + ")" * 999 + "\n")
     r = run("fmt", spec)
     assert_clean_failure(r)
     assert "RecursionError" not in r.stderr

@@ -171,7 +171,8 @@ class Count(click.IntRange):
         return super().convert(_plain_text(value, self, param, ctx), param, ctx)
 
 
-def _plain_text(value: Any, kind: click.ParamType, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+def _plain_text(value: Any, kind: click.FloatRange | click.IntRange, param: click.Parameter | None,
+                ctx: click.Context | None) -> Any:
     if isinstance(value, str):
         try:
             plain(value)
