@@ -29,3 +29,8 @@ _sha256 = _constructor()
 def sha256_hex(data: bytes) -> str:
     """hashlib.sha256(data).hexdigest()."""
     return str(_sha256(data).hexdigest())
+
+
+def sha256() -> Any:
+    """An empty sha256 to `update` piece by piece (hashlib.sha256())."""
+    return _sha256(b"")

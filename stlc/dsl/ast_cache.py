@@ -34,9 +34,9 @@ import io
 import os
 import pickle
 import sys
-from typing import Any
 
 from stlc import diskcache
+from stlc.digest import sha256
 from stlc.dsl import ast
 
 FORMAT = 1
@@ -44,15 +44,6 @@ MAX_ENTRIES = 64  # spec texts; past it the table keeps those the last process u
 MAX_TEXT = 256 * 1024  # characters: a longer spec is parsed every time (its tree would bloat every start's read)
 _ALLOWED = ("stlc.dsl.ast", "stlc.source")  # the modules whose classes an entry may name
 stats = {"hits": 0, "misses": 0, "stored": 0}
-
-
-def _digest() -> Any:
-    # blake2b from its own small extension: hashlib would load OpenSSL (5-10 ms) for it
-    try:
-        from _blake2 import blake2b
-    except ImportError:  # pragma: no cover - a Python built without it
-        from hashlib import blake2b
-    return blake2b(digest_size=20)
 
 
 def sources() -> list[str]:
@@ -78,7 +69,7 @@ def _lark_init() -> str | None:
 @functools.lru_cache(maxsize=1)
 def key() -> str | None:
     """The digest of what a parse depends on besides its text; None if a file cannot be read."""
-    h = _digest()
+    h = sha256()  # stlc.digest: without loading OpenSSL
     h.update(repr((FORMAT, sys.version, pickle.HIGHEST_PROTOCOL)).encode())
     lark_init = _lark_init()
     if lark_init is None:
